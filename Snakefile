@@ -1,0 +1,36 @@
+# hab: ERA5 + radiosondes -> wind cubes -> forecast scores -> DQN station-keeping -> the paper's results.
+# Stages live in workflow/rules/*.smk; every rule's logic is a function of the `hab` library.
+from pathlib import Path
+
+from snakemake.utils import min_version, validate
+
+from hab.config import from_dict
+
+min_version("8.20")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "config/schema.yaml")
+CFG = from_dict(config, validate=False)
+MONTHS = list(CFG.months)
+
+
+wildcard_constraints:
+    month=r"\d{4}-\d{2}",
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/raw.smk"
+include: "workflow/rules/winds.smk"
+include: "workflow/rules/score.smk"
+include: "workflow/rules/sim.smk"
+include: "workflow/rules/train.smk"
+include: "workflow/rules/eval.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        "results/tables/twr50.csv",

@@ -1,0 +1,128 @@
+# hab pipeline configuration. Every key is documented in config/README.md and
+# validated against config/schema.yaml when Snakemake starts (a typo is an error).
+
+# Where the raw data come from: "offline" (a seeded observing-system simulation that
+# needs no network, the default) or "real" (ERA5 from the CDS with cdsapi, soundings
+# from the University of Wyoming with siphon).
+source: offline
+
+# Seed of every random draw in the pipeline (nature run, episodes, training, evaluation).
+seed: 20230101
+
+# Months to build, train and evaluate, as YYYY-MM.
+months: ["2023-01", "2023-04", "2023-07", "2023-10"]
+
+# The region of the master forecast (degrees; longitude in [-180, 180)).
+region:
+  lat_min: 30.0
+  lat_max: 45.0
+  lon_min: -125.0
+  lon_max: -100.0
+
+era5:
+  dataset: reanalysis-era5-pressure-levels
+  pressure_levels_hpa: [20, 30, 50, 70, 100, 125, 150]
+  grid_deg: 0.25
+  retries: 5
+  backoff_s: 30.0
+
+soundings:
+  hours_utc: [0, 12]
+  request_delay_s: 2.0
+  retries: 4
+  backoff_s: 10.0
+  refetch_missing: false
+
+# Radiosonde sites of the region: ICAO id, WMO number, name, coordinates (deg) and
+# station elevation (m above sea level).
+stations:
+  - {id: TUS, wmo: 72274, name: "Tucson, AZ", lat: 32.23, lon: -110.96, elevation_m: 751}
+  - {id: FGZ, wmo: 72376, name: "Flagstaff, AZ", lat: 35.23, lon: -111.82, elevation_m: 2179}
+  - {id: ABQ, wmo: 72365, name: "Albuquerque, NM", lat: 35.04, lon: -106.62, elevation_m: 1619}
+  - {id: EPZ, wmo: 72364, name: "Santa Teresa, NM", lat: 31.87, lon: -106.70, elevation_m: 1252}
+  - {id: NKX, wmo: 72293, name: "San Diego, CA", lat: 32.85, lon: -117.12, elevation_m: 128}
+  - {id: VBG, wmo: 72393, name: "Vandenberg AFB, CA", lat: 34.75, lon: -120.57, elevation_m: 121}
+  - {id: VEF, wmo: 72388, name: "Las Vegas, NV", lat: 36.05, lon: -115.18, elevation_m: 697}
+  - {id: EDW, wmo: 72381, name: "Edwards AFB, CA", lat: 34.90, lon: -117.92, elevation_m: 724}
+  - {id: REV, wmo: 72489, name: "Reno, NV", lat: 39.57, lon: -119.80, elevation_m: 1516}
+  - {id: SLC, wmo: 72572, name: "Salt Lake City, UT", lat: 40.77, lon: -111.95, elevation_m: 1289}
+  - {id: GJT, wmo: 72476, name: "Grand Junction, CO", lat: 39.12, lon: -108.53, elevation_m: 1475}
+  - {id: DNR, wmo: 72469, name: "Denver, CO", lat: 39.77, lon: -104.87, elevation_m: 1611}
+  - {id: AMA, wmo: 72363, name: "Amarillo, TX", lat: 35.23, lon: -101.70, elevation_m: 1095}
+  - {id: MAF, wmo: 72265, name: "Midland, TX", lat: 31.95, lon: -102.18, elevation_m: 873}
+  - {id: OAK, wmo: 72493, name: "Oakland, CA", lat: 37.73, lon: -122.22, elevation_m: 3}
+  - {id: LKN, wmo: 72582, name: "Elko, NV", lat: 40.87, lon: -115.73, elevation_m: 1608}
+  - {id: BOI, wmo: 72681, name: "Boise, ID", lat: 43.57, lon: -116.22, elevation_m: 874}
+  - {id: MFR, wmo: 72597, name: "Medford, OR", lat: 42.37, lon: -122.87, elevation_m: 405}
+  - {id: RIW, wmo: 72672, name: "Riverton, WY", lat: 43.06, lon: -108.48, elevation_m: 1688}
+  - {id: LBF, wmo: 72562, name: "North Platte, NE", lat: 41.13, lon: -100.68, elevation_m: 849}
+
+# The offline observing-system simulation (see docs/offline-source.md).
+offline:
+  missing_ascent_fraction: 0.04
+  burst_height_mean_m: 28500.0
+  burst_height_sd_m: 3000.0
+  anomaly_scale_ms: 1.0
+  era5_bias_ms: 0.5
+
+winds:
+  altitude_min_m: 15000.0
+  altitude_max_m: 26250.0
+  bin_m: 250.0
+  grid_deg: 0.25
+  smoothing_sigma_km: 60.0
+  timewarp_hours: 3.0
+
+score:
+  n_bins: 8
+  min_speed_ms: 0.0
+  samples: 10000
+  window_hours: 20.0
+  edge_km: 75.0
+
+sim:
+  dt_s: 60.0
+  steps: 1200
+  arena_km: 150.0
+  altitude_min_m: 15000.0
+  altitude_max_m: 25000.0
+  ascend_ms: {mean: 1.80, sd: 0.14}
+  descend_ms: {mean: 2.80, sd: 0.30}
+  stay_ms: {mean: 0.00, sd: 1.25}
+  observe: forecast
+  reward: piecewise
+  c_cliff: 0.4
+  tau_km: 100.0
+
+train:
+  total_timesteps: 3000000
+  n_envs: 64
+  score_threshold: 0.0
+  checkpoint_every_steps: 500000
+  device: cpu
+  torch_threads: 1
+  dqn:
+    learning_rate: 0.0005
+    buffer_size: 500000
+    learning_starts: 20000
+    batch_size: 256
+    tau: 1.0
+    gamma: 0.995
+    train_freq: 4
+    gradient_steps: 1
+    target_update_interval: 10000
+    exploration_fraction: 0.33
+    exploration_initial_eps: 0.5
+    exploration_final_eps: 0.1
+    net_arch: [128, 128]
+
+tune:
+  storage: "sqlite:///results/tuning/optuna.db"
+  trials: 20
+  timesteps_per_trial: 300000
+  validation_episodes: 128
+
+eval:
+  episodes: 512
+  policies: [dqn, stay, random, greedy, oracle]
+  batch_size: 512

@@ -1,0 +1,176 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: hab pipeline configuration (documented in config/README.md)
+type: object
+additionalProperties: false
+required: [source, seed, months, region, era5, soundings, stations]
+
+$defs:
+  number: {type: number}
+  positive: {type: number, exclusiveMinimum: 0}
+  nonneg: {type: number, minimum: 0}
+  normal:
+    type: object
+    additionalProperties: false
+    required: [mean, sd]
+    properties:
+      mean: {type: number}
+      sd: {type: number, minimum: 0}
+
+properties:
+  source:
+    enum: [offline, real]
+    description: offline = seeded observing-system simulation; real = CDS + UWyo
+  seed: {type: integer, minimum: 0}
+  months:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, pattern: "^[0-9]{4}-(0[1-9]|1[0-2])$"}
+
+  region:
+    type: object
+    additionalProperties: false
+    required: [lat_min, lat_max, lon_min, lon_max]
+    properties:
+      lat_min: {type: number, minimum: -90, maximum: 90}
+      lat_max: {type: number, minimum: -90, maximum: 90}
+      lon_min: {type: number, minimum: -180, maximum: 180}
+      lon_max: {type: number, minimum: -180, maximum: 180}
+
+  era5:
+    type: object
+    additionalProperties: false
+    properties:
+      dataset: {type: string}
+      pressure_levels_hpa:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 1, maximum: 1000}
+      grid_deg: {$ref: "#/$defs/positive"}
+      retries: {type: integer, minimum: 0}
+      backoff_s: {$ref: "#/$defs/nonneg"}
+
+  soundings:
+    type: object
+    additionalProperties: false
+    properties:
+      hours_utc:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 0, maximum: 23}
+      request_delay_s: {$ref: "#/$defs/nonneg"}
+      retries: {type: integer, minimum: 0}
+      backoff_s: {$ref: "#/$defs/nonneg"}
+      refetch_missing: {type: boolean}
+
+  stations:
+    type: array
+    minItems: 1
+    items:
+      type: object
+      additionalProperties: false
+      required: [id, wmo, name, lat, lon]
+      properties:
+        id: {type: string, pattern: "^[A-Z0-9]{3,4}$"}
+        wmo: {type: integer, minimum: 1000, maximum: 99999}
+        name: {type: string}
+        lat: {type: number, minimum: -90, maximum: 90}
+        lon: {type: number, minimum: -180, maximum: 180}
+        elevation_m: {type: number}
+
+  offline:
+    type: object
+    additionalProperties: false
+    properties:
+      missing_ascent_fraction: {type: number, minimum: 0, maximum: 1}
+      burst_height_mean_m: {$ref: "#/$defs/positive"}
+      burst_height_sd_m: {$ref: "#/$defs/nonneg"}
+      anomaly_scale_ms: {$ref: "#/$defs/nonneg"}
+      era5_bias_ms: {$ref: "#/$defs/nonneg"}
+
+  winds:
+    type: object
+    additionalProperties: false
+    properties:
+      altitude_min_m: {$ref: "#/$defs/nonneg"}
+      altitude_max_m: {$ref: "#/$defs/positive"}
+      bin_m: {$ref: "#/$defs/positive"}
+      grid_deg: {$ref: "#/$defs/positive"}
+      smoothing_sigma_km: {$ref: "#/$defs/nonneg"}
+      timewarp_hours: {$ref: "#/$defs/positive"}
+
+  score:
+    type: object
+    additionalProperties: false
+    properties:
+      n_bins: {type: integer, minimum: 2, multipleOf: 2}
+      min_speed_ms: {$ref: "#/$defs/nonneg"}
+      samples: {type: integer, minimum: 1}
+      window_hours: {$ref: "#/$defs/positive"}
+      edge_km: {$ref: "#/$defs/nonneg"}
+
+  sim:
+    type: object
+    additionalProperties: false
+    properties:
+      dt_s: {$ref: "#/$defs/positive"}
+      steps: {type: integer, minimum: 1}
+      arena_km: {$ref: "#/$defs/positive"}
+      altitude_min_m: {$ref: "#/$defs/nonneg"}
+      altitude_max_m: {$ref: "#/$defs/positive"}
+      ascend_ms: {$ref: "#/$defs/normal"}
+      descend_ms: {$ref: "#/$defs/normal"}
+      stay_ms: {$ref: "#/$defs/normal"}
+      observe: {enum: [forecast, synthetic]}
+      reward: {enum: [piecewise, google, euclidean]}
+      c_cliff: {$ref: "#/$defs/nonneg"}
+      tau_km: {$ref: "#/$defs/positive"}
+
+  train:
+    type: object
+    additionalProperties: false
+    properties:
+      total_timesteps: {type: integer, minimum: 1}
+      n_envs: {type: integer, minimum: 1}
+      score_threshold: {type: number, minimum: 0, maximum: 1}
+      checkpoint_every_steps: {type: integer, minimum: 1}
+      device: {type: string}
+      torch_threads: {type: integer, minimum: 1}
+      dqn:
+        type: object
+        additionalProperties: false
+        properties:
+          learning_rate: {$ref: "#/$defs/positive"}
+          buffer_size: {type: integer, minimum: 1}
+          learning_starts: {type: integer, minimum: 0}
+          batch_size: {type: integer, minimum: 1}
+          tau: {type: number, minimum: 0, maximum: 1}
+          gamma: {type: number, minimum: 0, maximum: 1}
+          train_freq: {type: integer, minimum: 1}
+          gradient_steps: {type: integer}
+          target_update_interval: {type: integer, minimum: 1}
+          exploration_fraction: {type: number, minimum: 0, maximum: 1}
+          exploration_initial_eps: {type: number, minimum: 0, maximum: 1}
+          exploration_final_eps: {type: number, minimum: 0, maximum: 1}
+          net_arch: {type: array, items: {type: integer, minimum: 1}}
+
+  tune:
+    type: object
+    additionalProperties: false
+    properties:
+      storage: {type: string}
+      trials: {type: integer, minimum: 1}
+      timesteps_per_trial: {type: integer, minimum: 1}
+      validation_episodes: {type: integer, minimum: 1}
+
+  eval:
+    type: object
+    additionalProperties: false
+    properties:
+      episodes: {type: integer, minimum: 1}
+      policies:
+        type: array
+        items: {enum: [dqn, stay, random, greedy, oracle]}
+      batch_size: {type: integer, minimum: 1}

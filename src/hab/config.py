@@ -1,0 +1,324 @@
+"""The typed configuration of the pipeline, loaded once and passed down.
+
+`config/config.yaml` is validated against `config/schema.yaml` (Snakemake does this at start
+with `snakemake.utils.validate`; `load_config` does the same for library and CLI users), then
+turned into the frozen dataclasses below. Nothing here is global or mutable: every stage takes
+the `Config` (or the one section it needs) as an argument.
+
+Units are in the field names: `_m` metres, `_km` kilometres, `_ms` m/s, `_s` seconds,
+`_hpa` hectopascal, `_deg` degrees.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_CONFIG = REPO_ROOT / "config" / "config.yaml"
+SCHEMA = REPO_ROOT / "config" / "schema.yaml"
+
+
+class ConfigError(ValueError):
+    """A configuration that does not match the schema or is inconsistent."""
+
+
+@dataclass(frozen=True)
+class Region:
+    """Bounds of the master forecast region (deg N, deg E in [-180, 180))."""
+
+    lat_min: float
+    lat_max: float
+    lon_min: float
+    lon_max: float
+
+
+@dataclass(frozen=True)
+class Era5Config:
+    dataset: str = "reanalysis-era5-pressure-levels"
+    pressure_levels_hpa: tuple[int, ...] = (20, 30, 50, 70, 100, 125, 150)
+    grid_deg: float = 0.25
+    retries: int = 5
+    backoff_s: float = 30.0
+
+
+@dataclass(frozen=True)
+class SoundingsConfig:
+    hours_utc: tuple[int, ...] = (0, 12)
+    request_delay_s: float = 2.0
+    retries: int = 4
+    backoff_s: float = 10.0
+    refetch_missing: bool = False
+
+
+@dataclass(frozen=True)
+class Station:
+    """A radiosonde site: ICAO id, WMO number, coordinates (deg) and elevation (m)."""
+
+    id: str
+    wmo: int
+    name: str
+    lat: float
+    lon: float
+    elevation_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class OfflineConfig:
+    missing_ascent_fraction: float = 0.04
+    burst_height_mean_m: float = 28500.0
+    burst_height_sd_m: float = 3000.0
+    anomaly_scale_ms: float = 1.0
+    era5_bias_ms: float = 0.5
+
+
+@dataclass(frozen=True)
+class WindsConfig:
+    altitude_min_m: float = 15000.0
+    altitude_max_m: float = 26250.0
+    bin_m: float = 250.0
+    grid_deg: float = 0.25
+    smoothing_sigma_km: float = 60.0
+    timewarp_hours: float = 3.0
+
+
+@dataclass(frozen=True)
+class ScoreConfig:
+    n_bins: int = 8
+    min_speed_ms: float = 0.0
+    samples: int = 10000
+    window_hours: float = 20.0
+    edge_km: float = 75.0
+
+
+@dataclass(frozen=True)
+class Normal:
+    """A normal distribution (m/s)."""
+
+    mean: float
+    sd: float
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    dt_s: float = 60.0
+    steps: int = 1200
+    arena_km: float = 150.0
+    altitude_min_m: float = 15000.0
+    altitude_max_m: float = 25000.0
+    ascend_ms: Normal = Normal(1.80, 0.14)
+    descend_ms: Normal = Normal(2.80, 0.30)
+    stay_ms: Normal = Normal(0.00, 1.25)
+    observe: Literal["forecast", "synthetic"] = "forecast"
+    reward: Literal["piecewise", "google", "euclidean"] = "piecewise"
+    c_cliff: float = 0.4
+    tau_km: float = 100.0
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    total_timesteps: int = 3_000_000
+    n_envs: int = 64
+    score_threshold: float = 0.0
+    checkpoint_every_steps: int = 500_000
+    device: str = "cpu"
+    torch_threads: int = 1
+    # stable-baselines3 DQN keyword arguments (net_arch goes into policy_kwargs).
+    dqn: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class TuneConfig:
+    storage: str = "sqlite:///results/tuning/optuna.db"
+    trials: int = 20
+    timesteps_per_trial: int = 300_000
+    validation_episodes: int = 128
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    episodes: int = 512
+    policies: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle")
+    batch_size: int = 512
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole pipeline configuration (see config/README.md)."""
+
+    source: Literal["offline", "real"]
+    seed: int
+    months: tuple[str, ...]
+    region: Region
+    era5: Era5Config
+    soundings: SoundingsConfig
+    stations: tuple[Station, ...]
+    offline: OfflineConfig = OfflineConfig()
+    winds: WindsConfig = WindsConfig()
+    score: ScoreConfig = ScoreConfig()
+    sim: SimConfig = SimConfig()
+    train: TrainConfig = TrainConfig()
+    tune: TuneConfig = TuneConfig()
+    eval: EvalConfig = EvalConfig()
+
+    def station(self, station_id: str) -> Station:
+        """The configured station with this ICAO id (ConfigError if unknown)."""
+        for s in self.stations:
+            if s.id == station_id:
+                return s
+        raise ConfigError(f"station {station_id!r} is not in the config's stations")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The config as plain JSON-compatible data."""
+        return _to_plain(self)
+
+    def hash(self, *sections: str) -> str:
+        """A short stable hash of the named sections (all when none), for provenance attrs."""
+        data = self.to_dict()
+        if sections:
+            data = {k: data[k] for k in sections}
+        blob = json.dumps(data, sort_keys=True, separators=(",", ":")).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def _to_plain(obj: Any) -> Any:
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [_to_plain(x) for x in obj]
+    if isinstance(obj, dict):
+        return {k: _to_plain(v) for k, v in obj.items()}
+    return obj
+
+
+def _build(tp: Any, value: Any, where: str) -> Any:
+    """Turn plain YAML data into the annotated type `tp`; errors name the key path."""
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(f"config {where}: expected a mapping, got {value!r}")
+        hints = typing.get_type_hints(tp)
+        names = {f.name for f in dataclasses.fields(tp)}
+        unknown = sorted(set(value) - names)
+        if unknown:
+            raise ConfigError(f"config {where}: unknown key(s) {unknown}; allowed: {sorted(names)}")
+        kwargs = {k: _build(hints[k], v, f"{where}.{k}" if where else k) for k, v in value.items()}
+        try:
+            return tp(**kwargs)
+        except TypeError as exc:
+            raise ConfigError(f"config {where or 'root'}: {exc}") from None
+    if origin is tuple:
+        (inner, *_rest) = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"config {where}: expected a list, got {value!r}")
+        return tuple(_build(inner, v, f"{where}[{i}]") for i, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"config {where}: expected a mapping, got {value!r}")
+        return dict(value)
+    if origin is Literal:
+        if value not in typing.get_args(tp):
+            raise ConfigError(f"config {where}: {value!r} is not one of {typing.get_args(tp)}")
+        return value
+    if origin in (typing.Union, types.UnionType):
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"config {where}: expected a number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"config {where}: expected an integer, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"config {where}: expected a string, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"config {where}: expected true or false, got {value!r}")
+        return value
+    return value
+
+
+def deep_merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
+    """`overlay` on top of `base`, nested mappings merged key by key (as Snakemake does)."""
+    out = dict(base)
+    for k, v in overlay.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def validate_dict(data: dict[str, Any]) -> None:
+    """Validate plain config data against config/schema.yaml (ConfigError naming the key)."""
+    import jsonschema
+
+    schema = yaml.safe_load(SCHEMA.read_text())
+    validator = jsonschema.Draft202012Validator(schema)
+    errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
+    if errors:
+        err = errors[0]
+        key = ".".join(str(p) for p in err.absolute_path) or "(root)"
+        raise ConfigError(f"config {key}: {err.message}")
+
+
+def from_dict(data: dict[str, Any], validate: bool = True) -> Config:
+    """Build the typed Config from plain (e.g. Snakemake's) config data."""
+    if validate:
+        validate_dict(data)
+    cfg = _build(Config, data, "")
+    check(cfg)
+    return cfg
+
+
+def check(cfg: Config) -> None:
+    """Consistency checks that a JSON schema cannot express."""
+    from hab.months import parse_month
+
+    for m in cfg.months:
+        parse_month(m)
+    r = cfg.region
+    if not (r.lat_min < r.lat_max and r.lon_min < r.lon_max):
+        raise ConfigError(f"config region: empty bounds {r}")
+    ids = [s.id for s in cfg.stations]
+    if len(set(ids)) != len(ids):
+        raise ConfigError(f"config stations: duplicated ids {sorted({i for i in ids if ids.count(i) > 1})}")
+    w = cfg.winds
+    if w.altitude_max_m <= w.altitude_min_m:
+        raise ConfigError("config winds: altitude_max_m must be above altitude_min_m")
+    s = cfg.sim
+    if s.altitude_max_m <= s.altitude_min_m:
+        raise ConfigError("config sim: altitude_max_m must be above altitude_min_m")
+
+
+def load_config(*paths: str | Path, overrides: dict[str, Any] | None = None) -> Config:
+    """Load and validate YAML config files, later ones merged over earlier ones.
+
+    With no path, the repository's `config/config.yaml` is used.
+    """
+    files = [Path(p) for p in paths] or [DEFAULT_CONFIG]
+    data: dict[str, Any] = {}
+    for p in files:
+        try:
+            loaded = yaml.safe_load(p.read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"config file {p} does not exist") from None
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"config file {p} is not valid YAML: {exc}") from None
+        if not isinstance(loaded, dict):
+            raise ConfigError(f"config file {p} must hold a mapping")
+        data = deep_merge(data, loaded)
+    if overrides:
+        data = deep_merge(data, overrides)
+    return from_dict(data)

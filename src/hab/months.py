@@ -1,0 +1,34 @@
+"""Months as `YYYY-MM` strings and the UTC times inside them."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pandas as pd
+
+_MONTH = re.compile(r"^(\d{4})-(0[1-9]|1[0-2])$")
+
+
+def parse_month(month: str) -> tuple[pd.Timestamp, pd.Timestamp]:
+    """First instant of `month` and of the month after it (UTC, tz-naive)."""
+    from hab.config import ConfigError
+
+    if not isinstance(month, str) or not _MONTH.match(month):
+        raise ConfigError(f"bad month {month!r}: expected YYYY-MM, e.g. 2023-07")
+    start = pd.Timestamp(f"{month}-01")
+    return start, start + pd.offsets.MonthBegin(1)
+
+
+def month_times(month: str, hours_utc: tuple[int, ...] | list[int]) -> pd.DatetimeIndex:
+    """Every nominal time of `month` at the given hours (UTC), sorted."""
+    start, end = parse_month(month)
+    days = pd.date_range(start, end, freq="D", inclusive="left")
+    times = [d + pd.Timedelta(hours=h) for d in days for h in sorted(hours_utc)]
+    return pd.DatetimeIndex(times)
+
+
+def days_in_month(month: str) -> int:
+    """Number of days of `month`."""
+    start, end = parse_month(month)
+    return int((end - start) / np.timedelta64(1, "D"))
