@@ -9,12 +9,16 @@ from hab.config import from_dict
 min_version("8.20")
 
 
-configfile: "config/config.yaml"
+# Resolved beside this Snakefile, so `--directory DIR` runs the workflow elsewhere (the CI test does).
+configfile: str(Path(workflow.basedir) / "config" / "config.yaml")
 
 
-validate(config, "config/schema.yaml")
+validate(config, str(Path(workflow.basedir) / "config" / "schema.yaml"))
 CFG = from_dict(config, validate=False)
 MONTHS = list(CFG.months)
+
+
+report: "workflow/report/workflow.rst"
 
 
 wildcard_constraints:
