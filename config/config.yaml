@@ -126,3 +126,20 @@ eval:
   episodes: 512
   policies: [dqn, stay, random, greedy, oracle]
   batch_size: 512
+  # greedy: stay once within this many metres of the chosen level's altitude.
+  greedy_tolerance_m: 150.0
+  # The oracle planner (knows the synthetic winds): `candidates` target altitudes evenly spread
+  # over sim.altitude_min_m..altitude_max_m, each flown `horizon_steps` ahead with mean vertical
+  # speeds, replanned every `replan_steps`; it picks the highest horizon reward minus
+  # terminal_weight_per_km * final distance (km). tolerance_m: hold band of its altitude controller.
+  oracle:
+    candidates: 9
+    horizon_steps: 120
+    replan_steps: 30
+    terminal_weight_per_km: 0.02
+    tolerance_m: 150.0
+  # Figures: DQN trajectories drawn per month (highest TWR50), heatmap bins per axis and the
+  # fewest episodes a heatmap bin needs to be shown.
+  trajectories: 4
+  heatmap_bins: 10
+  heatmap_min_count: 5

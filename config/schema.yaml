@@ -174,3 +174,16 @@ properties:
         type: array
         items: {enum: [dqn, stay, random, greedy, oracle]}
       batch_size: {type: integer, minimum: 1}
+      greedy_tolerance_m: {type: number, exclusiveMinimum: 0}
+      oracle:
+        type: object
+        additionalProperties: false
+        properties:
+          candidates: {type: integer, minimum: 2}
+          horizon_steps: {type: integer, minimum: 1}
+          replan_steps: {type: integer, minimum: 1}
+          terminal_weight_per_km: {type: number, minimum: 0}
+          tolerance_m: {type: number, exclusiveMinimum: 0}
+      trajectories: {type: integer, minimum: 1}
+      heatmap_bins: {type: integer, minimum: 2}
+      heatmap_min_count: {type: integer, minimum: 1}

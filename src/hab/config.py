@@ -144,10 +144,26 @@ class TuneConfig:
 
 
 @dataclass(frozen=True)
+class OracleConfig:
+    """The receding-horizon oracle: K target altitudes simulated H steps ahead, replanned every R."""
+
+    candidates: int = 9
+    horizon_steps: int = 120
+    replan_steps: int = 30
+    terminal_weight_per_km: float = 0.02
+    tolerance_m: float = 150.0
+
+
+@dataclass(frozen=True)
 class EvalConfig:
     episodes: int = 512
     policies: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle")
     batch_size: int = 512
+    greedy_tolerance_m: float = 150.0
+    oracle: OracleConfig = OracleConfig()
+    trajectories: int = 4
+    heatmap_bins: int = 10
+    heatmap_min_count: int = 5
 
 
 @dataclass(frozen=True)
