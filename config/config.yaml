@@ -101,6 +101,15 @@ train:
   checkpoint_every_steps: 500000
   device: cpu
   torch_threads: 1
+  # learning curve: a row every curve_every_steps env steps over the last curve_window_episodes episodes
+  curve_every_steps: 25000
+  curve_window_episodes: 256
+  # episode pool: candidates scored with the forecast score; those above score_threshold are trained on
+  pool_candidates: 4096
+  # curriculum: the threshold falls linearly to curriculum_final_threshold over curriculum_fraction
+  # of training (null: no curriculum)
+  curriculum_final_threshold: null
+  curriculum_fraction: 0.5
   dqn:
     learning_rate: 0.0005
     buffer_size: 500000
@@ -121,6 +130,8 @@ tune:
   trials: 20
   timesteps_per_trial: 300000
   validation_episodes: 128
+  reports_per_trial: 3
+  startup_trials: 4
 
 eval:
   episodes: 512

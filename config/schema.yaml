@@ -138,6 +138,11 @@ properties:
       checkpoint_every_steps: {type: integer, minimum: 1}
       device: {type: string}
       torch_threads: {type: integer, minimum: 1}
+      curve_every_steps: {type: integer, minimum: 1}
+      curve_window_episodes: {type: integer, minimum: 1}
+      pool_candidates: {type: integer, minimum: 1}
+      curriculum_final_threshold: {type: [number, "null"], minimum: 0, maximum: 1}
+      curriculum_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       dqn:
         type: object
         additionalProperties: false
@@ -164,6 +169,8 @@ properties:
       trials: {type: integer, minimum: 1}
       timesteps_per_trial: {type: integer, minimum: 1}
       validation_episodes: {type: integer, minimum: 1}
+      reports_per_trial: {type: integer, minimum: 1}
+      startup_trials: {type: integer, minimum: 0}
 
   eval:
     type: object

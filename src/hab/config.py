@@ -131,6 +131,11 @@ class TrainConfig:
     checkpoint_every_steps: int = 500_000
     device: str = "cpu"
     torch_threads: int = 1
+    curve_every_steps: int = 25_000
+    curve_window_episodes: int = 256
+    pool_candidates: int = 4096
+    curriculum_final_threshold: float | None = None
+    curriculum_fraction: float = 0.5
     # stable-baselines3 DQN keyword arguments (net_arch goes into policy_kwargs).
     dqn: dict[str, Any] = field(default_factory=dict)
 
@@ -141,6 +146,8 @@ class TuneConfig:
     trials: int = 20
     timesteps_per_trial: int = 300_000
     validation_episodes: int = 128
+    reports_per_trial: int = 3
+    startup_trials: int = 4
 
 
 @dataclass(frozen=True)
