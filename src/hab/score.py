@@ -35,6 +35,7 @@ from hab.config import Config, ScoreConfig
 from hab.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT, wrap_lon
 from hab.io import atomic_path
 from hab.rng import generator
+from hab.winds.cube import open_cube
 
 SCORE_COLUMNS = ("lat", "lon", "start_time", "fs_forecast", "fs_synthetic")
 VERTICAL_DIMS = ("level", "altitude")
@@ -392,18 +393,6 @@ def mean_table(scores: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------
 
 
-def open_wind_cube(path: str | Path) -> xr.Dataset:
-    """Open a wind cube (.zarr) lazily (via `hab.winds.cube.open_cube` when available)."""
-    p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"wind cube {p} does not exist")
-    try:
-        from hab.winds.cube import open_cube
-    except ImportError:
-        return xr.open_zarr(p)
-    return open_cube(p)
-
-
 def write_scores(df: pd.DataFrame, path: str | Path) -> None:
     """Write a month's samples to CSV (atomic); start_time as ISO 8601 UTC."""
     missing = [c for c in SCORE_COLUMNS if c not in df]
@@ -429,8 +418,8 @@ def run_score_month(
     forecast_path: str | Path, synthetic_path: str | Path, out_path: str | Path, cfg: Config, month: str
 ) -> pd.DataFrame:
     """Score `cfg.score.samples` windows of a month's two cubes and write `out_path` (CSV)."""
-    forecast = open_wind_cube(forecast_path).load()
-    synthetic = open_wind_cube(synthetic_path).load()
+    forecast = open_cube(forecast_path, kind="forecast")
+    synthetic = open_cube(synthetic_path, kind="synthetic")
     try:
         df = score_month(forecast, synthetic, cfg, generator_for(cfg, month))
     except ValueError as exc:
