@@ -1,0 +1,202 @@
+"""Evaluation policies over a batch of balloons: stay, random, greedy and the trained DQN.
+
+Every policy maps the batched simulator's observation (N, obs_dim) and the simulator itself to
+N discrete actions (0 descend, 1 stay, 2 ascend) in ONE call per step for the whole batch. The
+oracle planner, which also implements this protocol, lives in `hab.agents.oracle`.
+
+The pure pieces (which forecast level points home, the go-to-altitude controller) are functions
+over arrays so that they can be tested on hand-made columns.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hab import geo
+
+DESCEND, STAY, ASCEND = 0, 1, 2
+N_ACTIONS = 3
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """A batched policy: `reset` after each simulator reset, `act` once per step."""
+
+    name: str
+
+    def reset(self, sim: Any) -> None:
+        """Start a new batch of episodes on `sim` (already reset)."""
+
+    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+        """Actions (N,) in {0 descend, 1 stay, 2 ascend} for observations (N, obs_dim)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Pure pieces
+# ---------------------------------------------------------------------------------------------
+
+
+def altitude_actions(alt_m: ArrayLike, target_m: ArrayLike, tolerance_m: float) -> NDArray[np.int64]:
+    """Go-to-altitude controller: ascend below `target_m - tolerance_m`, descend above
+    `target_m + tolerance_m`, stay inside the band (all in m)."""
+    alt = np.asarray(alt_m, dtype=np.float64)
+    target = np.asarray(target_m, dtype=np.float64)
+    actions = np.full(np.broadcast(alt, target).shape, STAY, dtype=np.int64)
+    actions[alt < target - tolerance_m] = ASCEND
+    actions[alt > target + tolerance_m] = DESCEND
+    return actions
+
+
+def homeward_alignment(u: ArrayLike, v: ArrayLike, bearing_home_deg: ArrayLike) -> NDArray[np.float64]:
+    """Cosine of the angle between each level's wind (u east, v north; m/s; shape (N, L)) and
+    the direction home (deg clockwise from north, shape (N,)): 1 = blowing straight home.
+
+    A calm level (speed 0) points nowhere and scores 0; a missing (NaN) level scores -inf.
+    """
+    u = np.asarray(u, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    b = np.radians(np.asarray(bearing_home_deg, dtype=np.float64))[..., None]
+    speed = np.hypot(u, v)
+    along = u * np.sin(b) + v * np.cos(b)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos = np.where(speed > 0, along / np.where(speed > 0, speed, 1.0), 0.0)
+    missing = ~(np.isfinite(u) & np.isfinite(v))
+    return np.where(missing, -np.inf, cos)
+
+
+def greedy_target_altitude(
+    u: ArrayLike,
+    v: ArrayLike,
+    level_alt_m: ArrayLike,
+    bearing_home_deg: ArrayLike,
+    alt_min_m: float,
+    alt_max_m: float,
+) -> NDArray[np.float64]:
+    """Altitude (m) of the level whose wind points most nearly home, clipped to the flight range.
+
+    `u`, `v` (m/s) and `level_alt_m` (m) have shape (N, L); `bearing_home_deg` (N,). Ties go to
+    the lowest-index level.
+    """
+    score = homeward_alignment(u, v, bearing_home_deg)
+    best = np.argmax(score, axis=-1)
+    alt = np.take_along_axis(np.asarray(level_alt_m, dtype=np.float64), best[..., None], axis=-1)[..., 0]
+    return np.clip(alt, alt_min_m, alt_max_m)
+
+
+# ---------------------------------------------------------------------------------------------
+# Policies
+# ---------------------------------------------------------------------------------------------
+
+
+class StayPolicy:
+    """Always stay (action 1): the balloon drifts at its initial altitude."""
+
+    name = "stay"
+
+    def reset(self, sim: Any) -> None:
+        """Nothing to reset."""
+
+    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+        """All-stay actions (N,)."""
+        return np.full(len(obs), STAY, dtype=np.int64)
+
+
+class RandomPolicy:
+    """Uniformly random actions from a seeded `numpy.random.Generator`."""
+
+    name = "random"
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def reset(self, sim: Any) -> None:
+        """Nothing to reset (the generator's stream continues)."""
+
+    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+        """Actions (N,) drawn uniformly from {0, 1, 2}."""
+        return self.rng.integers(0, N_ACTIONS, size=len(obs), dtype=np.int64)
+
+
+class GreedyPolicy:
+    """Go toward the forecast level whose wind points most nearly home.
+
+    At every step, from the forecast column at the balloon's time and position (what the balloon
+    observes), pick the level whose wind direction is closest to the bearing home, and ascend or
+    descend toward that level's altitude (clipped to the flight range); stay within
+    `tolerance_m` of it.
+    """
+
+    name = "greedy"
+
+    def __init__(self, forecast: Any, alt_min_m: float, alt_max_m: float, tolerance_m: float) -> None:
+        self.forecast = forecast
+        self.alt_min_m = alt_min_m
+        self.alt_max_m = alt_max_m
+        self.tolerance_m = tolerance_m
+
+    def reset(self, sim: Any) -> None:
+        """Nothing to reset."""
+
+    def target_altitude(self, sim: Any) -> NDArray[np.float64]:
+        """The greedy level's altitude (m) for every balloon of `sim`."""
+        lat, lon = sim.lat, sim.lon
+        u, v, level_alt = self.forecast.column(sim.t, lat, lon)
+        home = geo.bearing_deg(lat, lon, sim.target_lat, sim.target_lon)
+        return greedy_target_altitude(u, v, level_alt, home, self.alt_min_m, self.alt_max_m)
+
+    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+        """Actions (N,) toward the greedy level."""
+        return altitude_actions(sim.alt, self.target_altitude(sim), self.tolerance_m)
+
+
+class DQNPolicy:
+    """A trained stable-baselines3 DQN, greedy (deterministic) on the whole batch at once.
+
+    `act` evaluates the Q-network once on the (N, obs_dim) batch and takes the argmax, exactly
+    what `model.predict(obs, deterministic=True)` returns, without its per-call overhead.
+    """
+
+    name = "dqn"
+
+    def __init__(self, model: Any, source: str = "<model>") -> None:
+        self.model = model
+        self.source = source
+        shape = model.observation_space.shape
+        self.obs_dim = int(shape[0]) if shape else None
+
+    @classmethod
+    def load(cls, path: str | Path, torch_threads: int = 1) -> DQNPolicy:
+        """Load `path` (an SB3 DQN zip) on the CPU."""
+        import torch
+        from stable_baselines3 import DQN
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"DQN model {path} does not exist (train it first: results/models/<month>/dqn.zip)")
+        torch.set_num_threads(max(1, int(torch_threads)))
+        try:
+            model = DQN.load(path, device="cpu")
+        except Exception as exc:  # noqa: BLE001 - name the file whatever SB3 raised
+            raise ValueError(f"cannot load DQN model {path}: {exc}") from exc
+        return cls(model, source=str(path))
+
+    def reset(self, sim: Any) -> None:
+        """Nothing to reset."""
+
+    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+        """Greedy actions (N,) of the Q-network."""
+        import torch
+
+        obs = np.asarray(obs, dtype=np.float32)
+        if obs.ndim != 2 or (self.obs_dim is not None and obs.shape[1] != self.obs_dim):
+            raise ValueError(
+                f"DQN model {self.source} expects observations of size {self.obs_dim}, "
+                f"the simulator gives {obs.shape[1:] if obs.ndim == 2 else obs.shape}"
+            )
+        with torch.no_grad():
+            q = self.model.q_net(torch.as_tensor(obs, device=self.model.device))
+        return q.argmax(dim=1).cpu().numpy().astype(np.int64)

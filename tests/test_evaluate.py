@@ -1,0 +1,113 @@
+"""Evaluation metrics against hand cases, the per-episode format, and the tables."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hab.evaluate import (
+    EVAL_COLUMNS,
+    EpisodeStats,
+    batch_slices,
+    policies_table,
+    read_eval,
+    real_start_times,
+    time_within,
+    twr50_table,
+    write_eval,
+)
+
+
+def test_time_within_hand_case():
+    # 10 steps: 4 within 25 km, 7 within 50 km (50 counts), 9 within 75 km
+    d = np.array([10, 20, 24.9, 25.0, 30, 49, 50.0, 60, 75.0, 80.0])
+    assert time_within(d, 25.0) == pytest.approx(0.4)
+    assert time_within(d, 50.0) == pytest.approx(0.7)
+    assert time_within(d, 75.0) == pytest.approx(0.9)
+
+
+def test_episode_stats_match_time_within_and_mask_ended_episodes():
+    rng = np.random.default_rng(0)
+    d = rng.uniform(0, 120, size=(30, 4))
+    r = rng.normal(size=(30, 4))
+    stats = EpisodeStats(4)
+    for k in range(30):
+        active = np.array([True, True, True, k < 20])  # the last episode ends after 20 steps
+        stats.update(r[k], d[k], active)
+    out = stats.result()
+    np.testing.assert_allclose(out["twr50"][:3], time_within(d[:, :3], 50.0))
+    assert out["twr50"][3] == pytest.approx(time_within(d[:20, 3], 50.0))
+    assert out["twr25"][3] == pytest.approx(time_within(d[:20, 3], 25.0))
+    np.testing.assert_allclose(out["total_reward"], [*r[:, :3].sum(0), r[:20, 3].sum()])
+    np.testing.assert_allclose(out["final_distance_km"], [*d[-1, :3], d[19, 3]])
+    np.testing.assert_allclose(out["max_distance_km"], [*d[:, :3].max(0), d[:20, 3].max()])
+
+
+def test_real_start_times_interpolate_between_snapshots():
+    cube_t = np.array([0.0, 3 * 3600.0, 6 * 3600.0])  # warped 3 h apart
+    real = np.array(["2023-07-01T00", "2023-07-01T12", "2023-07-02T00"], dtype="datetime64[ns]")
+    out = real_start_times([0.0, 1.5 * 3600.0, 6 * 3600.0], cube_t, real)
+    assert out.tolist() == list(np.array(["2023-07-01T00", "2023-07-01T06", "2023-07-02T00"], dtype="datetime64[ns]").tolist())
+
+
+def test_batch_slices_cover_once():
+    sl = batch_slices(10, 4)
+    assert [(s.start, s.stop) for s in sl] == [(0, 4), (4, 8), (8, 10)]
+    with pytest.raises(ValueError):
+        batch_slices(3, 0)
+
+
+def _frame(n: int, twr50, fs) -> pd.DataFrame:
+    return pd.DataFrame(
+        {
+            "seed": np.arange(n),
+            "lat": np.full(n, 35.0),
+            "lon": np.full(n, -110.0),
+            "start_time": pd.date_range("2023-07-01", periods=n, freq="h"),
+            "initial_altitude_m": np.full(n, 20000.0),
+            "fs_forecast": np.asarray(fs, float),
+            "fs_synthetic": np.asarray(fs, float),
+            "twr25": np.asarray(twr50, float) / 2,
+            "twr50": np.asarray(twr50, float),
+            "twr75": np.minimum(1.0, np.asarray(twr50, float) * 1.5),
+            "total_reward": np.arange(n, dtype=float),
+            "final_distance_km": np.full(n, 40.0),
+            "max_distance_km": np.full(n, 90.0),
+        }
+    )
+
+
+def test_eval_csv_round_trip(tmp_path):
+    df = _frame(5, [0.1, 0.2, 0.3, 0.4, 0.5], [0, 0.2, 0.4, 0.6, 0.8])
+    path = tmp_path / "2023-07" / "dqn.csv"
+    write_eval(df, path)
+    back = read_eval(path)
+    assert list(back.columns) == list(EVAL_COLUMNS)
+    pd.testing.assert_series_equal(back["start_time"], df["start_time"].astype("datetime64[ns]"), check_freq=False)
+    np.testing.assert_allclose(back["twr50"], df["twr50"])
+    with pytest.raises(ValueError, match="lacks columns"):
+        write_eval(df.drop(columns="twr50"), tmp_path / "bad.csv")
+
+
+def test_twr50_table_hand_values():
+    df = _frame(4, [0.0, 0.5, 0.5, 1.0], [0.0, 0.0, 0.4, 0.8])
+    t = twr50_table({"2023-07": df}).iloc[0]
+    assert t["episodes"] == 4
+    assert t["twr50_mean"] == pytest.approx(0.5)
+    assert t["twr50_sd"] == pytest.approx(np.std([0, 0.5, 0.5, 1.0], ddof=1))
+    assert t["fs_mean"] == pytest.approx(0.3)
+    assert t["episodes_fs_gt0"] == 2
+    assert t["fs_gt0_mean"] == pytest.approx(0.6)
+
+
+def test_policies_table_per_month_and_policy():
+    frames = {
+        ("2023-01", "stay"): _frame(3, [0.0, 0.3, 0.6], [0.1] * 3),
+        ("2023-01", "dqn"): _frame(2, [0.4, 0.8], [0.1] * 2),
+    }
+    t = policies_table(frames).set_index(["month", "policy"])
+    assert t.loc[("2023-01", "stay"), "twr50_mean"] == pytest.approx(0.3)
+    assert t.loc[("2023-01", "dqn"), "twr25_mean"] == pytest.approx(0.3)
+    assert t.loc[("2023-01", "dqn"), "episodes"] == 2
+    assert {f"twr{r}_{s}" for r in (25, 50, 75) for s in ("mean", "sd")} <= set(t.columns)

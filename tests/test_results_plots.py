@@ -1,0 +1,64 @@
+"""Result figures: heatmap binning (score 0 left out, small bins hidden), trajectory choice, PNGs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hab.plots.results import (
+    Trajectory,
+    choose_trajectories,
+    heatmap_counts,
+    local_xy_km,
+    plot_trajectories,
+    plot_twr50_vs_score,
+)
+
+
+def test_heatmap_excludes_score_zero_and_hides_small_bins():
+    # 6 episodes in bin (twr 0.9-1.0, fs 0.8-0.9), 4 in (0.0-0.1, 0.3-0.4), 20 with score 0
+    twr = np.r_[np.full(6, 0.95), np.full(4, 0.05), np.full(20, 1.0)]
+    fs = np.r_[np.full(6, 0.85), np.full(4, 0.35), np.zeros(20)]
+    hm = heatmap_counts(twr, fs, n_bins=10, min_count=5)
+    assert hm.n_scored == 10
+    assert hm.counts[9, 8] == 6
+    assert np.ma.is_masked(hm.counts[0, 3])  # 4 < 5: hidden
+    assert hm.counts.count() == 1 and hm.n_used == 6
+    assert hm.counts.data[:, 0].sum() == 0  # score-0 episodes are not in the first column
+
+
+def test_heatmap_closed_last_bin_and_nan():
+    twr = np.array([1.0] * 5 + [0.0] * 5 + [np.nan])
+    fs = np.array([1.0] * 5 + [0.5] * 5 + [0.5])
+    hm = heatmap_counts(twr, fs, n_bins=4, min_count=1)
+    assert hm.counts[3, 3] == 5 and hm.counts[0, 2] == 5 and hm.n_scored == 10
+
+
+def test_choose_trajectories_highest_twr50_first():
+    df = pd.DataFrame({"seed": [0, 1, 2, 3], "twr50": [0.2, 0.9, 0.9, 0.5], "twr25": [0.1, 0.3, 0.6, 0.2]})
+    assert choose_trajectories(df, 3).tolist() == [2, 1, 3]
+
+
+def test_local_xy_km():
+    x, y = local_xy_km(np.array([35.0, 35.0 + 50 / 111.195]), np.array([-110.0, -110.0]), 35.0, -110.0)
+    assert x == pytest.approx([0.0, 0.0], abs=1e-6)
+    assert y == pytest.approx([0.0, 50.0], rel=1e-3)
+
+
+def _frame(rng, n):
+    return pd.DataFrame({"twr50": rng.uniform(0, 1, n), "fs_forecast": rng.choice([0, 0.3, 0.6, 0.9], n)})
+
+
+def test_figures_are_written(tmp_path):
+    rng = np.random.default_rng(1)
+    frames = {m: _frame(rng, 200) for m in ("2023-01", "2023-07")}
+    out = tmp_path / "hm.png"
+    maps = plot_twr50_vs_score(frames, out)
+    assert out.stat().st_size > 10_000 and set(maps) == set(frames)
+    t = np.linspace(0, 2 * np.pi, 100)
+    tr = Trajectory(35 + 0.3 * np.sin(t), -110 + 0.3 * np.cos(t), 20000 + 1000 * np.sin(t), 35.0, -110.0, 0.8, 7)
+    out2 = tmp_path / "tr.png"
+    plot_trajectories({"2023-01": [tr], "2023-07": [tr, tr]}, out2)
+    assert out2.stat().st_size > 10_000
+    assert not list(tmp_path.glob(".*.tmp"))
