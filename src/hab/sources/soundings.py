@@ -1,0 +1,290 @@
+"""The canonical sounding: one ascent as a validated DataFrame and as a CSV file.
+
+Every source (UWyo download, the offline simulation, imported legacy pages and RadioWinds
+tables) ends in `canonical_frame`, so one set of rules decides what a valid ascent is:
+
+- rows without any measurement (no temperature, dewpoint, direction or speed: the service's
+  below-ground extrapolations such as ``1000.0  -7``) and rows without a height are dropped;
+- exact duplicate rows (a level reported twice) are dropped; so is a row that repeats the
+  previous level's *pressure* with a height at most `REPEAT_TOLERANCE_M` lower: the UWyo tables
+  list a fixed-height wind level (e.g. 27432 m = 90 kft) and a pressure level that coincide,
+  with heights from two computations a few metres apart (the September 2019 Tucson month has
+  87 such pairs, at most 30 m apart). Every other height that does not **strictly increase**
+  (a duplicated height at a new pressure, a decrease) is an error naming the source and rows,
+  since it cannot be an ascent; the canonical files' heights strictly increase;
+- winds are converted to m/s (1 knot = 0.514444 m/s); `u = -speed sin(dir)`,
+  `v = -speed cos(dir)` (meteorological direction, the wind blows FROM `dir`);
+- speeds plainly in the wrong unit are errors: above `MAX_SPEED_MS` (faster than any observed
+  upper-air wind: m/s values that were really knots or km/h), or, for sources labelled knots,
+  decimal fractions in most speeds (UWyo and RadioWinds tables give knots as whole numbers, so
+  fractional values are m/s mislabelled as knots).
+
+See docs/formats.md for the file layout.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from hab.io import atomic_path, write_text_atomic
+
+KNOT_MS = 0.514444  # m/s per knot (1852 m / 3600 s)
+MAX_SPEED_MS = 120.0  # faster than any upper-air wind on record (jet cores reach ~110 m/s)
+REPEAT_TOLERANCE_M = 50.0  # a same-pressure repeat this much lower is dropped, not an error
+TIME_FORMAT = "%Y-%m-%dT%H:%M:%S"  # ISO 8601, UTC (tz-naive)
+
+COLUMNS = [
+    "time", "launch_time", "station", "wmo", "latitude", "longitude", "pressure_hpa",
+    "height_m", "direction_deg", "speed_ms", "u_ms", "v_ms", "temperature_c", "dewpoint_c",
+]
+LEVEL_COLUMNS = ["pressure_hpa", "height_m", "temperature_c", "dewpoint_c", "direction_deg", "speed"]
+_MEASURED = ["temperature_c", "dewpoint_c", "direction_deg", "speed"]
+MANIFEST_COLUMNS = ["station", "wmo", "time", "status", "rows", "top_height_m", "file"]
+
+
+class SoundingError(ValueError):
+    """An ascent that is not valid (the message names the file or station and time)."""
+
+
+class NoSounding(Exception):
+    """The source has no ascent for this station and time; `reason` says why."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def wind_components(speed_ms: np.ndarray, direction_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v) in m/s, positive toward east and north, of a wind blowing FROM `direction_deg`."""
+    rad = np.deg2rad(direction_deg)
+    return -speed_ms * np.sin(rad), -speed_ms * np.cos(rad)
+
+
+def _numeric(levels: pd.DataFrame, source: str) -> pd.DataFrame:
+    """The level columns as float64; a non-numeric field is an error naming column and row."""
+    out = {}
+    for col in LEVEL_COLUMNS:
+        if col not in levels:
+            out[col] = np.full(len(levels), np.nan)
+            continue
+        values = pd.to_numeric(levels[col], errors="coerce").to_numpy(dtype=float)
+        raw = levels[col]
+        if raw.dtype.kind not in "fiu":
+            given = raw.notna() & (raw.astype(str).str.strip() != "")
+            bad = np.flatnonzero(given.to_numpy() & np.isnan(values))
+            if bad.size:
+                i = int(bad[0])
+                raise SoundingError(
+                    f"{source}: non-numeric {col} {str(raw.iloc[i])!r} in data row {i + 1}"
+                )
+        out[col] = values
+    return pd.DataFrame(out)
+
+
+def _drop_repeated_levels(lv: pd.DataFrame) -> pd.DataFrame:
+    """Drop rows at the previous row's pressure whose height is not above it (by <= tolerance)."""
+    h = lv["height_m"].to_numpy()
+    if h.size < 2 or (np.diff(h) > 0).all():
+        return lv
+    p = lv["pressure_hpa"].to_numpy()
+    keep = np.ones(h.size, dtype=bool)
+    last = 0
+    for i in range(1, h.size):
+        if h[i] > h[last]:
+            last = i
+        elif np.isclose(p[i], p[last], atol=0.05) and h[last] - h[i] <= REPEAT_TOLERANCE_M:
+            keep[i] = False
+    return lv[keep].reset_index(drop=True)
+
+
+def canonical_frame(
+    levels: pd.DataFrame,
+    *,
+    station: str,
+    wmo: int | None,
+    latitude: float,
+    longitude: float,
+    time: pd.Timestamp,
+    launch_time: pd.Timestamp | None,
+    speed_unit: str,
+    source: str,
+) -> pd.DataFrame:
+    """Build the validated canonical ascent from the levels of one sounding.
+
+    `levels` has the columns `LEVEL_COLUMNS` (hPa, m, deg C, deg C, deg, speed in
+    `speed_unit`: ``"m/s"`` or ``"knot"``), numbers or numeric strings (blank = missing).
+    `time` is the nominal UTC time; `source` names the file or request in errors.
+    """
+    if speed_unit not in ("m/s", "knot"):
+        raise SoundingError(f"{source}: unknown wind speed unit {speed_unit!r} (expected m/s or knot)")
+    lv = _numeric(levels, source)
+    lv = lv[lv["height_m"].notna() & lv[_MEASURED].notna().any(axis=1)]
+    lv = _drop_repeated_levels(lv.drop_duplicates(ignore_index=True))
+    if lv.empty:
+        raise SoundingError(f"{source}: no levels with data")
+    speed = lv["speed"].to_numpy()
+    if speed_unit == "knot":
+        given = speed[~np.isnan(speed)]
+        if given.size and np.mean(given != np.round(given)) > 0.5:
+            raise SoundingError(
+                f"{source}: wind speeds labelled knots have decimal fractions "
+                f"(e.g. {given[given != np.round(given)][0]}); UWyo knots are whole numbers, "
+                "so these look like m/s mislabelled as knots"
+            )
+        speed = speed * KNOT_MS
+    frame = pd.DataFrame({
+        "time": pd.Timestamp(time),
+        "launch_time": pd.Timestamp(launch_time) if launch_time is not None else pd.NaT,
+        "station": station,
+        "wmo": pd.array([wmo] * len(lv), dtype="Int64"),
+        "latitude": float(latitude),
+        "longitude": float(longitude),
+        "pressure_hpa": lv["pressure_hpa"].to_numpy(),
+        "height_m": lv["height_m"].to_numpy(),
+        "direction_deg": lv["direction_deg"].to_numpy(),
+        "speed_ms": speed,
+        "u_ms": np.nan,
+        "v_ms": np.nan,
+        "temperature_c": lv["temperature_c"].to_numpy(),
+        "dewpoint_c": lv["dewpoint_c"].to_numpy(),
+    })
+    u, v = wind_components(frame["speed_ms"].to_numpy(), frame["direction_deg"].to_numpy())
+    frame["u_ms"], frame["v_ms"] = u, v
+    validate(frame, source)
+    return frame
+
+
+def validate(df: pd.DataFrame, source: str) -> None:
+    """Check a canonical ascent; a `SoundingError` names `source` and the offending row or field."""
+    missing = [c for c in COLUMNS if c not in df.columns]
+    if missing:
+        raise SoundingError(f"{source}: missing column(s) {missing}")
+    if df.empty:
+        raise SoundingError(f"{source}: no data rows (empty or header-only)")
+    for col in ("pressure_hpa", "height_m"):
+        if df[col].isna().any():
+            raise SoundingError(f"{source}: {col} missing in data row {int(np.flatnonzero(df[col].isna())[0]) + 1}")
+    p = df["pressure_hpa"].to_numpy(dtype=float)
+    if (p <= 0).any() or (p > 1100).any():
+        raise SoundingError(f"{source}: pressure_hpa outside (0, 1100] hPa: {p[(p <= 0) | (p > 1100)][0]}")
+    h = df["height_m"].to_numpy(dtype=float)
+    steps = np.diff(h)
+    if (steps <= 0).any():
+        i = int(np.flatnonzero(steps <= 0)[0])
+        kind = "duplicated" if steps[i] == 0 else "decreasing"
+        raise SoundingError(
+            f"{source}: {kind} height_m at data rows {i + 1}-{i + 2} ({h[i]:g} m then {h[i + 1]:g} m); "
+            "heights of an ascent must strictly increase"
+        )
+    s = df["speed_ms"].to_numpy(dtype=float)
+    if (s < 0).any():
+        raise SoundingError(f"{source}: negative speed_ms {s[s < 0][0]:g}")
+    if (s > MAX_SPEED_MS).any():
+        i = int(np.nanargmax(s))
+        raise SoundingError(
+            f"{source}: speed_ms {s[i]:g} m/s at {h[i]:g} m is faster than any upper-air wind "
+            f"(> {MAX_SPEED_MS:g} m/s): wrong unit (knots or km/h read as m/s)?"
+        )
+    d = df["direction_deg"].to_numpy(dtype=float)
+    if ((d < 0) | (d > 360)).any():
+        raise SoundingError(f"{source}: direction_deg outside [0, 360]: {d[(d < 0) | (d > 360)][0]:g}")
+    u, v = wind_components(s, d)
+    bad = np.abs(u - df["u_ms"].to_numpy(dtype=float)) > 0.05
+    bad |= np.abs(v - df["v_ms"].to_numpy(dtype=float)) > 0.05
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise SoundingError(
+            f"{source}: u_ms/v_ms in data row {i + 1} disagree with speed_ms/direction_deg "
+            "(u = -speed sin(dir), v = -speed cos(dir)); mixed units?"
+        )
+
+
+def write_canonical(df: pd.DataFrame, path: str | Path) -> None:
+    """Validate and write a canonical ascent to `path` atomically (never a partial file)."""
+    validate(df, str(path))
+    out = df[COLUMNS].copy()
+    for col in ("time", "launch_time"):
+        out[col] = pd.to_datetime(out[col]).dt.strftime(TIME_FORMAT)
+    with atomic_path(path) as tmp:
+        out.to_csv(tmp, index=False, float_format="%.6g", lineterminator="\n")
+
+
+def read_canonical(path: str | Path) -> pd.DataFrame:
+    """Read and validate a canonical ascent CSV (times tz-naive UTC, numbers float64)."""
+    path = Path(path)
+    try:
+        df = pd.read_csv(path, dtype={"station": str, "wmo": "Int64"}, keep_default_na=True)
+    except pd.errors.EmptyDataError:
+        raise SoundingError(f"{path}: empty file") from None
+    except (ValueError, pd.errors.ParserError) as exc:
+        raise SoundingError(f"{path}: not a canonical sounding CSV ({exc})") from None
+    missing = [c for c in COLUMNS if c not in df.columns]
+    if missing:
+        raise SoundingError(f"{path}: missing column(s) {missing}")
+    for col in ("time", "launch_time"):
+        df[col] = pd.to_datetime(df[col], format=TIME_FORMAT, errors="coerce")
+    if df["time"].isna().any():
+        raise SoundingError(f"{path}: bad or missing time")
+    numeric = [c for c in COLUMNS if c not in ("time", "launch_time", "station", "wmo")]
+    for col in numeric:
+        if df[col].dtype.kind not in "fiu":
+            values = pd.to_numeric(df[col], errors="coerce")
+            bad = values.isna() & df[col].notna()
+            if bad.any():
+                i = int(np.flatnonzero(bad.to_numpy())[0])
+                raise SoundingError(f"{path}: non-numeric {col} {df[col].iloc[i]!r} in data row {i + 1}")
+            df[col] = values
+        df[col] = df[col].astype(float)
+    validate(df, str(path))
+    return df[COLUMNS]
+
+
+def ascent_stem(time: pd.Timestamp) -> str:
+    """File stem of an ascent: its nominal time as YYYYMMDDHH."""
+    return pd.Timestamp(time).strftime("%Y%m%d%H")
+
+
+def ascent_path(month_dir: str | Path, station: str, time: pd.Timestamp) -> Path:
+    """`{month_dir}/{station}/{YYYYMMDDHH}.csv`."""
+    return Path(month_dir) / station / f"{ascent_stem(time)}.csv"
+
+
+def missing_path(month_dir: str | Path, station: str, time: pd.Timestamp) -> Path:
+    """`{month_dir}/{station}/{YYYYMMDDHH}.missing` (a one-line reason)."""
+    return Path(month_dir) / station / f"{ascent_stem(time)}.missing"
+
+
+def write_missing(path: str | Path, reason: str) -> None:
+    """Record a missing ascent with its reason (one line, atomic)."""
+    write_text_atomic(path, " ".join(reason.split()) + "\n")
+
+
+def write_manifest(manifest: pd.DataFrame, path: str | Path) -> None:
+    """Write the month's manifest (columns `MANIFEST_COLUMNS`) atomically."""
+    out = manifest[MANIFEST_COLUMNS].copy()
+    out["time"] = pd.to_datetime(out["time"]).dt.strftime(TIME_FORMAT)
+    with atomic_path(path) as tmp:
+        out.to_csv(tmp, index=False, float_format="%.6g", lineterminator="\n")
+
+
+def read_manifest(path: str | Path) -> pd.DataFrame:
+    """Read a month's manifest: station, wmo, time, status (ok | missing), rows, top_height_m, file."""
+    path = Path(path)
+    df = pd.read_csv(path, dtype={"station": str, "wmo": "Int64", "status": str, "file": str})
+    missing = [c for c in MANIFEST_COLUMNS if c not in df.columns]
+    if missing:
+        raise SoundingError(f"{path}: missing column(s) {missing}")
+    df["time"] = pd.to_datetime(df["time"], format=TIME_FORMAT)
+    bad = ~df["status"].isin(["ok", "missing"])
+    if bad.any():
+        raise SoundingError(f"{path}: bad status {df['status'][bad].iloc[0]!r}")
+    return df
+
+
+def relpath(path: Path, start: Path) -> str:
+    """`path` relative to `start`, with forward slashes (for manifests)."""
+    return Path(os.path.relpath(path, start)).as_posix()
