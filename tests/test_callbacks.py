@@ -32,6 +32,7 @@ class LayerVecEnv(VecEnv):
 
     def __init__(self, n_envs: int = 8, length: int = 40, wind: float = 6.0, seed: int = 0) -> None:
         obs_space = spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32)
+        self.render_mode = None
         super().__init__(n_envs, obs_space, spaces.Discrete(3))
         self.length, self.wind = length, wind
         self.rng = np.random.default_rng(seed)

@@ -1,0 +1,220 @@
+"""DQN training of one month's station-keeping agent, with checkpoints that resume.
+
+`train_month` trains a stable-baselines3 DQN ("MlpPolicy") on the batched VecEnv of a month's
+cubes. The exploration schedule is SB3's linear one: epsilon goes from
+`exploration_initial_eps` to `exploration_final_eps` over the first `exploration_fraction` of
+`total_timesteps` (the paper: 0.25-0.5 down to 0.1-0.2 over about a third) and stays there.
+
+Every `checkpoint_every_steps` env steps the model, its replay buffer and the learning curve so
+far are written (each atomically; a `state.json` naming them is written last, so a checkpoint
+is either complete or ignored). Rerunning a killed run loads the last checkpoint and continues
+with `reset_num_timesteps=False`: the step counter, the exploration and learning-rate schedules
+and the learning curve carry on where they stopped. A checkpoint whose training configuration
+differs from the current one is ignored (training restarts). The final model is written
+atomically and the checkpoints are then removed.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import logging
+import shutil
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from stable_baselines3 import DQN
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv
+
+from hab.agents.callbacks import LearningCurve, LearningCurveCallback, PeriodicCallback, TqdmCallback
+from hab.config import Config, ConfigError
+from hab.io import atomic_path, write_text_atomic
+from hab.rng import generator
+
+log = logging.getLogger(__name__)
+
+# Train keys that may change between a checkpoint and its resumption.
+_RESUMABLE_KEYS = ("device", "torch_threads", "checkpoint_every_steps", "curve_every_steps")
+
+
+def run_seed(cfg: Config, month: str, *keys: object) -> int:
+    """A 31-bit seed for SB3/torch/the VecEnv, derived from `cfg.seed`, the month and `keys`."""
+    return int(generator(cfg.seed, "train", month, *keys).integers(0, 2**31 - 1))
+
+
+def dqn_kwargs(cfg: Config) -> dict[str, Any]:
+    """The keyword arguments of `stable_baselines3.DQN` from `cfg.train.dqn` (net_arch -> policy_kwargs)."""
+    kwargs = dict(cfg.train.dqn)
+    net_arch = kwargs.pop("net_arch", None)
+    allowed = set(inspect.signature(DQN.__init__).parameters) - {"self", "policy", "env"}
+    unknown = sorted(set(kwargs) - allowed)
+    if unknown:
+        raise ConfigError(f"config train.dqn: unknown DQN argument(s) {unknown}")
+    policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
+    if net_arch is not None:
+        policy_kwargs["net_arch"] = [int(n) for n in net_arch]
+    kwargs["policy_kwargs"] = policy_kwargs
+    return kwargs
+
+
+def training_fingerprint(cfg: Config, month: str) -> str:
+    """A hash of everything that makes a checkpoint of `month` resumable under `cfg`."""
+    data = cfg.to_dict()
+    train = {k: v for k, v in data["train"].items() if k not in _RESUMABLE_KEYS}
+    blob = {"month": month, "seed": data["seed"], "source": data["source"], "sim": data["sim"],
+            "score": data["score"], "train": train}
+    import hashlib
+
+    return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """A complete checkpoint: step count and its files."""
+
+    steps: int
+    model: Path
+    replay_buffer: Path
+    curve: Path
+
+
+class CheckpointStore:
+    """Checkpoints of one training run in a directory, tagged with the run's fingerprint."""
+
+    STATE = "state.json"
+
+    def __init__(self, directory: str | Path, fingerprint: str) -> None:
+        self.directory = Path(directory)
+        self.fingerprint = fingerprint
+
+    def save(self, model: DQN, curve: LearningCurve) -> Checkpoint:
+        """Write model, replay buffer and curve at `model.num_timesteps`, then the state naming them."""
+        steps = int(model.num_timesteps)
+        ckpt = Checkpoint(
+            steps=steps,
+            model=self.directory / f"model_{steps}.zip",
+            replay_buffer=self.directory / f"replay_buffer_{steps}.pkl",
+            curve=self.directory / f"learning_curve_{steps}.csv",
+        )
+        with atomic_path(ckpt.model) as tmp:
+            model.save(tmp)
+        with atomic_path(ckpt.replay_buffer) as tmp:
+            model.save_replay_buffer(tmp)
+        curve.write_csv(ckpt.curve)
+        state = {"fingerprint": self.fingerprint, "steps": steps, "model": ckpt.model.name,
+                 "replay_buffer": ckpt.replay_buffer.name, "curve": ckpt.curve.name}
+        write_text_atomic(self.directory / self.STATE, json.dumps(state, indent=1))
+        self._remove_except(ckpt)
+        log.info("checkpoint at %d steps in %s", steps, self.directory)
+        return ckpt
+
+    def latest(self) -> Checkpoint | None:
+        """The last complete checkpoint of this run, or None (none, or another configuration's)."""
+        path = self.directory / self.STATE
+        if not path.exists():
+            return None
+        try:
+            state = json.loads(path.read_text())
+            ckpt = Checkpoint(int(state["steps"]), self.directory / state["model"],
+                              self.directory / state["replay_buffer"], self.directory / state["curve"])
+        except (ValueError, KeyError, TypeError) as exc:
+            log.warning("ignoring unreadable checkpoint state %s: %s", path, exc)
+            return None
+        if state.get("fingerprint") != self.fingerprint:
+            log.warning("ignoring checkpoint %s: made with another training configuration", path)
+            return None
+        if not all(p.exists() for p in (ckpt.model, ckpt.replay_buffer, ckpt.curve)):
+            log.warning("ignoring incomplete checkpoint %s", path)
+            return None
+        return ckpt
+
+    def clear(self) -> None:
+        """Remove the checkpoint directory."""
+        shutil.rmtree(self.directory, ignore_errors=True)
+
+    def _remove_except(self, keep: Checkpoint) -> None:
+        keep_names = {keep.model.name, keep.replay_buffer.name, keep.curve.name, self.STATE}
+        for p in self.directory.iterdir():
+            if p.is_file() and p.name not in keep_names and not p.name.startswith("."):
+                p.unlink()
+
+
+def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) -> DQN:
+    """A fresh DQN with the configured hyperparameters on `env`."""
+    return DQN(
+        "MlpPolicy",
+        env,
+        seed=seed,
+        device=cfg.train.device,
+        tensorboard_log=None if tb_dir is None else str(tb_dir),
+        verbose=0,
+        **dqn_kwargs(cfg),
+    )
+
+
+def train(
+    cfg: Config,
+    make_env: Callable[[int], VecEnv],
+    out_model: str | Path,
+    curve_csv: str | Path,
+    checkpoint_dir: str | Path,
+    *,
+    run_key: str,
+    tb_dir: str | Path | None = None,
+    callbacks: Sequence[BaseCallback] = (),
+    progress: bool = True,
+) -> Path:
+    """Train (or resume) a DQN on the VecEnv `make_env(seed)` for cfg.train.total_timesteps env steps.
+
+    `run_key` names the run in seeds and checkpoints (the month). Returns `out_model`.
+    """
+    tc = cfg.train
+    torch.set_num_threads(tc.torch_threads)
+    out_model, curve_csv = Path(out_model), Path(curve_csv)
+    store = CheckpointStore(checkpoint_dir, training_fingerprint(cfg, run_key))
+    ckpt = store.latest()
+    if ckpt is None:
+        env = make_env(run_seed(cfg, run_key, "env", 0))
+        model = new_model(cfg, env, run_seed(cfg, run_key, "model"), tb_dir)
+        curve = LearningCurve()
+        start = 0
+    else:
+        start = ckpt.steps
+        log.info("resuming %s from the checkpoint at %d steps", run_key, start)
+        env = make_env(run_seed(cfg, run_key, "env", start))
+        model = DQN.load(ckpt.model, env=env, device=tc.device,
+                         tensorboard_log=None if tb_dir is None else str(tb_dir))
+        model.load_replay_buffer(ckpt.replay_buffer)
+        model.set_random_seed(run_seed(cfg, run_key, "model", start))
+        curve = LearningCurve.read_csv(ckpt.curve)
+        curve.truncate(start)
+        if model.num_timesteps != start:
+            raise RuntimeError(f"checkpoint {ckpt.model}: holds {model.num_timesteps} steps, state says {start}")
+    curve.write_csv(curve_csv)
+    curve_cb = LearningCurveCallback(curve, curve_csv, tc.curve_every_steps, tc.curve_window_episodes)
+    ckpt_cb = PeriodicCallback(tc.checkpoint_every_steps, lambda m, _steps: store.save(m, curve))
+    cbs: list[BaseCallback] = [curve_cb, ckpt_cb]
+    if progress:
+        cbs.append(TqdmCallback(tc.total_timesteps, desc=f"train {run_key}"))
+    cbs.extend(callbacks)
+    remaining = max(tc.total_timesteps - start, 0)
+    try:
+        model.learn(
+            total_timesteps=remaining,
+            callback=cbs,
+            reset_num_timesteps=start == 0,
+            log_interval=max(env.num_envs, 1),
+            tb_log_name="dqn",
+        )
+        curve_cb.add_row()
+    finally:
+        env.close()
+    with atomic_path(out_model) as tmp:
+        model.save(tmp)
+    curve.write_csv(curve_csv)
+    store.clear()
+    return out_model
