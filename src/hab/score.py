@@ -23,7 +23,7 @@ the end of the module are the thin file I/O of the Snakemake stage.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -439,3 +439,46 @@ def run_tables(score_paths: Mapping[str, str | Path], zero_path: str | Path, mea
     for table, path in ((zero_table(scores), zero_path), (mean_table(scores), mean_path)):
         with atomic_path(path) as tmp:
             table.to_csv(tmp, index=False, float_format="%.4f")
+
+
+def open_for_scoring(path: str | Path, cfg: Config, levels_hpa: Sequence[float] | None = None) -> xr.Dataset:
+    """A wind cube (`.zarr`) or a canonical ERA5 netCDF, holding only the levels to score, loaded.
+
+    For ERA5 (either CDS layout) the levels are `levels_hpa` (all must be present) or else the
+    configured `cfg.era5.pressure_levels_hpa` that the file holds. For a cube every level is
+    kept unless `levels_hpa` picks pressure levels of a forecast cube.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{p} does not exist")
+    if p.suffix == ".zarr" or p.is_dir():
+        ds = open_cube(p)
+        if levels_hpa is None:
+            return ds
+        if "level" not in ds.dims:
+            raise ValueError(f"{p}: levels in hPa apply to pressure-level data; this cube is on altitude")
+        return _select_levels(ds, levels_hpa, str(p))
+    from hab.sources.era5 import open_canonical
+
+    if levels_hpa is not None:
+        return _select_levels(open_canonical(p, levels_hpa=list(levels_hpa)), levels_hpa, str(p)).load()
+    ds = open_canonical(p)
+    present = [lv for lv in cfg.era5.pressure_levels_hpa if np.isclose(ds["level"].values, lv).any()]
+    if not present:
+        raise ValueError(
+            f"{p}: holds none of the configured pressure levels {list(cfg.era5.pressure_levels_hpa)} hPa "
+            f"(has {ds['level'].values.tolist()}); pick levels with levels_hpa"
+        )
+    return _select_levels(ds, present, str(p)).load()
+
+
+def _select_levels(ds: xr.Dataset, levels_hpa: Sequence[float], where: str) -> xr.Dataset:
+    have = ds["level"].values.astype(np.float64)
+    idx = []
+    for lv in levels_hpa:
+        hit = np.flatnonzero(np.isclose(have, float(lv)))
+        if hit.size == 0:
+            raise ValueError(f"{where}: no pressure level {lv} hPa (has {have.tolist()})")
+        idx.append(int(hit[0]))
+    # keep the file's order (decreasing pressure), each level once
+    return ds.isel(level=sorted(set(idx)))
