@@ -357,3 +357,114 @@ def run_policies_table(eval_paths: Sequence[str | Path], out_path: str | Path) -
     table = policies_table(frames)
     write_table(table, out_path)
     return table
+
+
+# ---------------------------------------------------------------------------------------------
+# Stage entry points (thin I/O around the above)
+# ---------------------------------------------------------------------------------------------
+
+
+def make_policy_factory(
+    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | None = None
+) -> PolicyFactory:
+    """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle)."""
+    from hab.agents import policies as P
+
+    if name == "dqn":
+        if model_path is None:
+            raise ValueError(f"policy dqn for {month} needs a model path (results/models/{month}/dqn.zip)")
+        dqn = P.DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads)
+        return lambda b: dqn
+    if name == "stay":
+        return lambda b: P.StayPolicy()
+    if name == "random":
+        return lambda b: P.RandomPolicy(generator(cfg.seed, "eval", month, "policy", "random", b))
+    if name == "greedy":
+        s = cfg.sim
+        return lambda b: P.GreedyPolicy(s.altitude_min_m, s.altitude_max_m, cfg.eval.greedy_tolerance_m)
+    if name == "oracle":
+        from hab.agents.oracle import OraclePolicy
+
+        oracle = OraclePolicy(synthetic, forecast, cfg.sim, cfg.eval.oracle)
+        return lambda b: oracle
+    raise ValueError(f"unknown policy {name!r}; choose one of dqn, stay, random, greedy, oracle")
+
+
+@dataclass
+class MonthData:
+    """A month's cubes, loaded once: fast readers for the simulator, datasets for the score."""
+
+    month: str
+    synthetic: Any
+    forecast: Any
+    synthetic_ds: Any
+    forecast_ds: Any
+
+    @classmethod
+    def load(cls, month: str, synthetic_path: str | Path, forecast_path: str | Path) -> MonthData:
+        """Read both cubes of `month` (FileNotFoundError / CubeLayoutError naming the file)."""
+        from hab.winds.cube import open_cube
+        from hab.winds.lookup import ForecastWinds, SyntheticWinds
+
+        syn_ds = open_cube(synthetic_path, kind="synthetic")
+        fc_ds = open_cube(forecast_path, kind="forecast")
+        return cls(
+            month,
+            SyntheticWinds.from_dataset(syn_ds, source=str(synthetic_path)),
+            ForecastWinds.from_dataset(fc_ds, source=str(forecast_path)),
+            syn_ds,
+            fc_ds,
+        )
+
+
+def evaluate_policy(
+    policy: str, data: MonthData, cfg: Config, model_path: str | Path | None = None, progress: bool = False
+) -> pd.DataFrame:
+    """The per-episode frame of `policy` on the month's fixed evaluation episodes."""
+    episodes = evaluation_episodes(data.month, cfg, data.synthetic)
+    factory = make_policy_factory(policy, data.month, cfg, data.synthetic, data.forecast, model_path)
+    metrics, _ = simulate_policy(factory, data.synthetic, data.forecast, episodes, cfg, data.month, progress=progress)
+    fs_f, fs_s = episode_scores(episodes, data.synthetic, data.forecast_ds, data.synthetic_ds, cfg)
+    return episode_frame(episodes, metrics, episode_start_times(episodes, data.synthetic), fs_f, fs_s)
+
+
+def run_evaluate(
+    month: str,
+    policy: str,
+    cfg: Config,
+    synthetic_path: str | Path,
+    forecast_path: str | Path,
+    out_path: str | Path,
+    model_path: str | Path | None = None,
+    progress: bool = True,
+) -> pd.DataFrame:
+    """Evaluate `policy` on `month` and write `results/eval/{month}/{policy}.csv`."""
+    data = MonthData.load(month, synthetic_path, forecast_path)
+    df = evaluate_policy(policy, data, cfg, model_path, progress=progress)
+    write_eval(df, out_path)
+    return df
+
+
+def record_flights(
+    policy: str, data: MonthData, cfg: Config, rows: Sequence[int], model_path: str | Path | None = None
+) -> tuple[list[Tracks], dict[str, NDArray]]:
+    """Rerun the batches holding evaluation episodes `rows` (positions in the month's episode
+    list) with `policy`, recording positions; return one single-episode `Tracks` per row (in
+    order) and the rerun's metrics of those rows (equal to the evaluation's)."""
+    episodes = evaluation_episodes(data.month, cfg, data.synthetic)
+    factory = make_policy_factory(policy, data.month, cfg, data.synthetic, data.forecast, model_path)
+    bs = cfg.eval.batch_size
+    rows = [int(r) for r in rows]
+    batches = sorted({r // bs for r in rows})
+    metrics, tracks = simulate_policy(
+        factory, data.synthetic, data.forecast, episodes, cfg, data.month, batches=batches, record=True
+    )
+    # metrics are concatenated over the batches run, in order
+    offset = {b: k * bs for k, b in enumerate(batches)}
+    out, pos = [], []
+    for r in rows:
+        b, j = divmod(r, bs)
+        tr = tracks[b]
+        out.append(Tracks(tr.lat[:, j], tr.lon[:, j], tr.alt[:, j], tr.t[:, j]))
+        pos.append(offset[b] + j)
+    return out, {k: v[pos] for k, v in metrics.items()}

@@ -122,18 +122,18 @@ class RandomPolicy:
 
 
 class GreedyPolicy:
-    """Go toward the forecast level whose wind points most nearly home.
+    """Go toward the observed forecast level whose wind points most nearly home.
 
-    At every step, from the forecast column at the balloon's time and position (what the balloon
-    observes), pick the level whose wind direction is closest to the bearing home, and ascend or
-    descend toward that level's altitude (clipped to the flight range); stay within
-    `tolerance_m` of it.
+    At every step, from the wind column the balloon observes (`sim.column()`: the forecast's
+    levels at its time and position, or the synthetic winds at those levels' altitudes with
+    `sim.observe: synthetic`), pick the level whose wind direction is closest to the bearing
+    home, and ascend or descend toward that level's altitude (clipped to the flight range);
+    stay within `tolerance_m` of it.
     """
 
     name = "greedy"
 
-    def __init__(self, forecast: Any, alt_min_m: float, alt_max_m: float, tolerance_m: float) -> None:
-        self.forecast = forecast
+    def __init__(self, alt_min_m: float, alt_max_m: float, tolerance_m: float) -> None:
         self.alt_min_m = alt_min_m
         self.alt_max_m = alt_max_m
         self.tolerance_m = tolerance_m
@@ -143,9 +143,8 @@ class GreedyPolicy:
 
     def target_altitude(self, sim: Any) -> NDArray[np.float64]:
         """The greedy level's altitude (m) for every balloon of `sim`."""
-        lat, lon = sim.lat, sim.lon
-        u, v, level_alt = self.forecast.column(sim.t, lat, lon)
-        home = geo.bearing_deg(lat, lon, sim.target_lat, sim.target_lon)
+        u, v, level_alt = sim.column()
+        home = geo.bearing_deg(sim.lat, sim.lon, sim.target_lat, sim.target_lon)
         return greedy_target_altitude(u, v, level_alt, home, self.alt_min_m, self.alt_max_m)
 
     def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:

@@ -1,0 +1,122 @@
+"""The oracle planner: it knows the synthetic winds (the truth) and plans ahead with them.
+
+An upper bound on what a policy can reach from the same starts (none of the published systems
+report one). Receding horizon over altitude targets:
+
+- every `replan_steps` (R) steps, for every balloon, the candidates are its current altitude
+  (hold) and `candidates` (K) altitudes evenly spread over [altitude_min_m, altitude_max_m];
+- each candidate is flown `horizon_steps` (H) ahead (or to the end of the episode) by the
+  go-to-altitude controller (`hab.agents.policies.altitude_actions`) in the batched simulator
+  with the synthetic winds and *mean* vertical speeds (no noise): all balloons x candidates in
+  ONE batched rollout, branched from the real simulator's state (`get_state`);
+- the candidate with the highest horizon reward minus `terminal_weight_per_km` times its final
+  distance (km) wins, and the controller flies toward it in the real (noisy) simulator until the
+  next replan.
+
+Cost per episode: about (K + 1) * H * steps / R planner balloon-steps (default 10 * 120 * 40 =
+48 000, i.e. 40 times an episode).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hab.agents.policies import altitude_actions
+from hab.config import OracleConfig, SimConfig
+
+
+def candidate_altitudes(alt_m: ArrayLike, k: int, alt_min_m: float, alt_max_m: float) -> NDArray[np.float64]:
+    """(N, k + 1) target altitudes (m): column 0 each balloon's current altitude (hold), then
+    `k` altitudes evenly spaced over [alt_min_m, alt_max_m] (ends included)."""
+    alt = np.asarray(alt_m, dtype=np.float64).reshape(-1)
+    grid = np.linspace(alt_min_m, alt_max_m, k)
+    return np.concatenate([alt[:, None], np.broadcast_to(grid, (alt.size, k))], axis=1)
+
+
+def plan_scores(
+    horizon_reward: ArrayLike, final_distance_km: ArrayLike, terminal_weight_per_km: float
+) -> NDArray[np.float64]:
+    """Score of each candidate (N, C): horizon reward minus the weighted final distance (km)."""
+    return np.asarray(horizon_reward, dtype=np.float64) - terminal_weight_per_km * np.asarray(
+        final_distance_km, dtype=np.float64
+    )
+
+
+def best_candidate(scores: ArrayLike) -> NDArray[np.int64]:
+    """Index of the best candidate per balloon (N, C) -> (N,); ties go to the lowest index
+    (column 0, holding the current altitude)."""
+    return np.argmax(np.asarray(scores, dtype=np.float64), axis=1).astype(np.int64)
+
+
+class OraclePolicy:
+    """Receding-horizon altitude planner with the true (synthetic) winds; see the module doc."""
+
+    name = "oracle"
+
+    def __init__(self, synthetic: Any, forecast: Any, sim_cfg: SimConfig, cfg: OracleConfig) -> None:
+        self.synthetic = synthetic
+        self.forecast = forecast
+        self.sim_cfg = sim_cfg
+        self.cfg = cfg
+        self.target_m: NDArray[np.float64] | None = None
+        self._planner: Any = None
+        self._steps_taken = 0
+
+    def reset(self, sim: Any) -> None:
+        """New batch: plan afresh at the first step."""
+        self.target_m = None
+        self._steps_taken = 0
+
+    def _planner_for(self, n: int) -> Any:
+        from hab.sim import BatchSimulator
+
+        if self._planner is None or self._planner.n != n:
+            # deterministic: mean vertical speeds, no draws (the generator is never used)
+            self._planner = BatchSimulator(
+                self.synthetic, self.forecast, self.sim_cfg, n, np.random.default_rng(0), deterministic=True
+            )
+        return self._planner
+
+    def plan(self, sim: Any) -> NDArray[np.float64]:
+        """Best target altitude (m) of every balloon of `sim` over the coming horizon."""
+        n = sim.n
+        cand = candidate_altitudes(sim.alt, self.cfg.candidates, self.sim_cfg.altitude_min_m, self.sim_cfg.altitude_max_m)
+        c = cand.shape[1]
+        planner = self._planner_for(n * c)
+        planner.set_state(branch_state(sim.get_state(), c), restore_rng=False)
+        targets = cand.reshape(-1)  # balloon-major: row i * c + j is balloon i, candidate j
+        remaining = int(self.sim_cfg.steps - np.max(sim.steps))
+        horizon = max(1, min(self.cfg.horizon_steps, remaining))
+        total = np.zeros(n * c)
+        dist = np.zeros(n * c)
+        for _ in range(horizon):
+            actions = altitude_actions(planner.alt, targets, self.cfg.tolerance_m)
+            _, reward, _, info = planner.step(actions)
+            total += reward
+            dist = info["distance_km"]
+        scores = plan_scores(total.reshape(n, c), np.asarray(dist).reshape(n, c), self.cfg.terminal_weight_per_km)
+        return cand[np.arange(n), best_candidate(scores)]
+
+    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+        """Actions (N,) of the altitude controller toward the planned target, replanning every
+        `replan_steps` steps."""
+        if self.target_m is None or self._steps_taken % self.cfg.replan_steps == 0:
+            self.target_m = self.plan(sim)
+        self._steps_taken += 1
+        return altitude_actions(sim.alt, self.target_m, self.cfg.tolerance_m)
+
+
+def branch_state(state: Any, copies: int) -> Any:
+    """The simulator state (`hab.sim.core.SimState`) of N balloons repeated `copies` times each
+    (balloon-major: copy j of balloon i at i * copies + j), for one batched rollout of all
+    candidates. The generator state is kept as is (the planner is deterministic)."""
+    return dataclasses.replace(
+        state,
+        X=np.repeat(state.X, copies, axis=1),
+        obs=np.repeat(state.obs, copies, axis=0),
+        started=np.repeat(state.started, copies, axis=0),
+    )
