@@ -365,3 +365,20 @@ def test_files_round_trip_and_stage(cfg, tmp_path):
     with pytest.raises(ValueError, match="lack columns"):
         write_scores(df.drop(columns="fs_synthetic"), tmp_path / "bad.csv")
     assert not (tmp_path / "bad.csv").exists()
+
+
+def test_filtered_histogram_and_figure(tmp_path):
+    from hab.plots.score import filtered_histogram, plot_distributions
+
+    pct, edges = filtered_histogram([0.0, 0.0, 0.02, 0.5, 1.0, np.nan], n_bins=10)
+    assert edges[0] == 0.0 and edges[-1] == 1.0 and len(pct) == 10
+    assert pct.sum() == pytest.approx(100.0)
+    np.testing.assert_allclose(pct[[0, 5, 9]], [100 / 3] * 3)  # 1.0 lies in the last (closed) bin
+    assert filtered_histogram([0.0, 0.0])[0].sum() == 0.0
+    rng = np.random.default_rng(15)
+    scores = {
+        m: pd.DataFrame({"fs_forecast": rng.choice([0, 2 / 7, 4 / 7], 50), "fs_synthetic": rng.random(50)})
+        for m in ("2023-01", "2023-07")
+    }
+    plot_distributions(scores, tmp_path / "fig.png")
+    assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,40 @@
+# Forecast Score (paper section 4.1): random windows scored in both cubes -> Tables 3, 4 and Fig. 5.
+
+
+rule score:
+    input:
+        forecast="results/winds/forecast/{month}.zarr",
+        synthetic="results/winds/synthetic/{month}.zarr",
+    output:
+        "results/score/{month}.csv",
+    log:
+        month_logs("score"),
+    script:
+        "../scripts/score_month.py"
+
+
+rule forecast_score_tables:
+    input:
+        expand("results/score/{month}.csv", month=MONTHS),
+    output:
+        zero="results/tables/forecast_score_zero.csv",
+        mean="results/tables/forecast_score_mean.csv",
+    params:
+        months=MONTHS,
+    log:
+        "logs/score/tables.log",
+    script:
+        "../scripts/score_tables.py"
+
+
+rule forecast_score_figure:
+    input:
+        expand("results/score/{month}.csv", month=MONTHS),
+    output:
+        "results/figures/forecast_score_distribution.png",
+    params:
+        months=MONTHS,
+    log:
+        "logs/score/figure.log",
+    script:
+        "../scripts/score_figure.py"
