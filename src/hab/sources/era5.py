@@ -17,7 +17,7 @@ from typing import Any, Protocol
 import numpy as np
 import xarray as xr
 
-from hab.config import Config
+from hab.config import Config, ConfigError
 from hab.io import atomic_path
 from hab.months import days_in_month, parse_month
 from hab.sources.retry import with_retries
@@ -39,8 +39,8 @@ class Era5Error(ValueError):
     """An ERA5 file that cannot be used (the message names the file)."""
 
 
-class CdsCredentialsError(RuntimeError):
-    """No CDS API key is configured."""
+class CdsCredentialsError(ConfigError):
+    """No CDS API key is configured (a configuration problem: the message says how to get one)."""
 
 
 class CdsClient(Protocol):

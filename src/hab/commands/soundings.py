@@ -1,0 +1,78 @@
+"""`hab soundings ...`: import soundings that users already hold; fetch one month."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from hab.commands.common import add_config_arg, config_from_args
+
+
+def _import(args: argparse.Namespace) -> int:
+    from hab.sources import soundings, uwyo
+    from hab.sources.stations import resolve_station
+
+    cfg = config_from_args(args)
+    station = resolve_station(cfg.stations, station_id=args.station) if args.station else None
+    time = pd.Timestamp(args.time) if args.time else None
+    out = Path(args.out)
+    parsed = [(path, df) for path in args.paths for df in uwyo.parse_file(path, cfg.stations, station, time)]
+    # parse everything first: a bad file stops the import before anything is written
+    for path, df in parsed:
+        target = soundings.ascent_path(out, df["station"].iloc[0], df["time"].iloc[0])
+        soundings.write_canonical(df, target)
+        print(f"{path} -> {target} ({len(df)} levels, top {df['height_m'].iloc[-1]:.0f} m)")
+    print(f"imported {len(parsed)} ascent(s) from {len(args.paths)} file(s) into {out}")
+    return 0
+
+
+def _fetch(args: argparse.Namespace) -> int:
+    from hab.sources.raw import SoundingFetchError, build_soundings_month, fetcher_for
+
+    cfg = config_from_args(args)
+    out = Path(args.out or f"data/raw/soundings/{args.month}")
+    try:
+        build_soundings_month(cfg, args.month, out, fetcher_for(cfg),
+                              refetch_missing=args.refetch_missing or None)
+    except SoundingFetchError as exc:
+        print(f"hab soundings fetch: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `hab soundings import` and `hab soundings fetch`."""
+    p = subparsers.add_parser("soundings", help="radiosonde soundings: import files, fetch a month",
+                              description="Radiosonde soundings in the canonical CSV form (docs/formats.md).")
+    sub = p.add_subparsers(dest="soundings_command", metavar="ACTION", required=True)
+
+    imp = sub.add_parser(
+        "import", help="convert sounding files to canonical CSVs",
+        description="Convert sounding files to canonical CSVs OUT/{station}/{YYYYMMDDHH}.csv (wind in m/s). "
+        "Formats, detected from the content: legacy UWyo TEXT:LIST pages (HTML or tags stripped, one or "
+        "many ascents; knots), current UWyo CSV responses (m/s), RadioWinds PRES,HGHT,...,SKNT tables "
+        "(knots). All files are parsed and checked before any is written.")
+    imp.add_argument("paths", nargs="+", metavar="PATH", help="sounding file(s)")
+    imp.add_argument("--out", required=True, metavar="DIR", help="output folder, e.g. data/raw/soundings/2023-07")
+    imp.add_argument("--station", metavar="ID",
+                     help="ICAO id (or WMO number) of the station; required for CSV files, which name none; "
+                     "a config station supplies WMO number and coordinates")
+    imp.add_argument("--time", metavar="YYYY-MM-DDTHH",
+                     help="nominal UTC time (single-ascent files; default: from the page, the file name, "
+                     "or the launch time rounded to the nearest synoptic hour)")
+    add_config_arg(imp)
+    imp.set_defaults(func=_import)
+
+    fetch = sub.add_parser(
+        "fetch", help="fetch every station and sounding hour of a month (config's source)",
+        description="Fetch every configured station at every sounding hour of MONTH from the configured "
+        "source (real: University of Wyoming through siphon's session; offline: the nature run), resuming "
+        "what is on disk, then write manifest.csv. Snakemake's `soundings` rule does the same.")
+    fetch.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    fetch.add_argument("--out", metavar="DIR", help="default data/raw/soundings/MONTH")
+    fetch.add_argument("--refetch-missing", action="store_true", help="ask again for ascents recorded as missing")
+    add_config_arg(fetch)
+    fetch.set_defaults(func=_fetch)
