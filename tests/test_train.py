@@ -3,15 +3,74 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
+import xarray as xr
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from test_callbacks import LayerVecEnv
 
-from hab.agents.train import CheckpointStore, dqn_kwargs, train, training_fingerprint
+from hab.agents.pool import EpisodePool, build_pool, lowest_threshold, threshold_at
+from hab.agents.train import CheckpointStore, dqn_kwargs, load_month, train, training_fingerprint
 from hab.config import ConfigError
+
+MONTH = "2023-07"
+SPLIT_LON = -109.5  # west of it both layers blow east (score 0); east of it they oppose (score 1)
+
+
+def write_toy_cubes(results: Path, month: str = MONTH, speed_ms: float = 8.0) -> None:
+    """Synthetic and forecast cubes of `month` under `results/winds/` (docs/formats.md layout).
+
+    East of SPLIT_LON the wind blows east below 20 km and west above (a balloon can come back);
+    west of it, east at every height (it cannot).
+    """
+    from hab.winds.cube import write_cube
+
+    time = pd.date_range("2023-07-01", periods=13, freq="3h").to_numpy().astype("datetime64[ns]")
+    real = pd.date_range("2023-07-01", periods=13, freq="12h").to_numpy().astype("datetime64[ns]")
+    lat = np.arange(33.0, 39.01, 0.25)
+    lon = np.arange(-114.0, -104.99, 0.25)
+    alt = np.arange(14000.0, 26001.0, 250.0)
+    east = lon >= SPLIT_LON
+
+    def field(heights: np.ndarray) -> np.ndarray:
+        col = np.where(heights < 20000.0, speed_ms, -speed_ms)
+        u = np.where(east[None, :], col[:, None], speed_ms)  # (height, lon)
+        return np.broadcast_to(u[None, :, None, :], (time.size, heights.size, lat.size, lon.size)).astype(np.float32)
+
+    coords = {"time": time, "latitude": ("latitude", lat, {"units": "degrees_north"}),
+              "longitude": ("longitude", lon, {"units": "degrees_east"}), "real_time": ("time", real)}
+    attrs = {"source": "offline", "stations_used": "{}", "filled_from_previous": "[]", "timewarp_hours": 3.0,
+             "config_hash": "test"}
+    dims = ("time", "altitude", "latitude", "longitude")
+    u = field(alt)
+    syn = xr.Dataset({"u": (dims, u, {"units": "m s-1"}), "v": (dims, np.zeros_like(u), {"units": "m s-1"})},
+                     coords={**coords, "altitude": ("altitude", alt, {"units": "m"})}, attrs=attrs)
+    level = np.array([150.0, 125.0, 100.0, 70.0, 50.0, 30.0, 20.0])
+    level_alt = np.linspace(15500.0, 24500.0, level.size)
+    fdims = ("time", "level", "latitude", "longitude")
+    fu = field(level_alt)
+    fa = np.broadcast_to(level_alt[None, :, None, None], fu.shape).astype(np.float32)
+    fc = xr.Dataset({"u": (fdims, fu, {"units": "m s-1"}), "v": (fdims, np.zeros_like(fu), {"units": "m s-1"}),
+                     "altitude": (fdims, fa, {"units": "m"})},
+                    coords={**coords, "level": ("level", level, {"units": "hPa"})}, attrs=attrs)
+    write_cube(syn, results / "winds" / "synthetic" / f"{month}.zarr")
+    write_cube(fc, results / "winds" / "forecast" / f"{month}.zarr")
+
+
+@pytest.fixture(scope="module")
+def toy_results(tmp_path_factory) -> Path:
+    results = tmp_path_factory.mktemp("results")
+    write_toy_cubes(results)
+    return results
+
+
+def short_sim(cfg, steps: int = 60):
+    """`cfg` with short episodes (steps of 60 s)."""
+    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=steps))
 
 
 def tiny(cfg, **train_overrides):
@@ -148,3 +207,40 @@ def test_toy_training_learns(cfg, tmp_path):
           tmp_path / "curve.csv", tmp_path / "ck", run_key="toy", progress=False)
     curve = pd.read_csv(tmp_path / "curve.csv")
     assert curve["twr50"].iloc[-2:].mean() > curve["twr50"].iloc[:2].mean() + 0.1
+
+
+def test_pool_respects_the_threshold(cfg, toy_results):
+    cfg = short_sim(tiny(cfg, pool_candidates=400))
+    data = load_month(MONTH, toy_results)
+    pool = build_pool(cfg, MONTH, (data.synthetic, data.forecast), data.forecast_ds)
+    assert len(pool) == 400
+    frame = pool.to_frame()
+    # the score is a property of where the target is: 1 east of the split, 0 west
+    east = frame["target_lon"] >= SPLIT_LON + 0.125
+    west = frame["target_lon"] < SPLIT_LON - 0.125
+    assert (frame.loc[east, "fs_forecast"] == 1.0).all() and (frame.loc[west, "fs_forecast"] == 0.0).all()
+    kept = pool.above(0.5)
+    assert 0 < len(kept) < len(pool)
+    assert np.all(kept.target_lon >= SPLIT_LON - 0.125)
+    assert len(pool.above(0.0)) == int((pool.scores > 0).sum())
+    with pytest.raises(ValueError, match="2023-07 train pool.*threshold 1.0"):
+        pool.above(1.0)
+    again = build_pool(cfg, MONTH, (data.synthetic, data.forecast), data.forecast_ds)
+    np.testing.assert_array_equal(again.episodes.t0_s, pool.episodes.t0_s)  # seeded
+
+
+def test_curriculum_threshold(cfg):
+    plain = cfg.train
+    assert threshold_at(plain, 0.0) == threshold_at(plain, 1.0) == plain.score_threshold
+    cur = dataclasses.replace(plain, score_threshold=0.6, curriculum_final_threshold=0.2, curriculum_fraction=0.5)
+    assert threshold_at(cur, 0.0) == 0.6
+    assert threshold_at(cur, 0.25) == pytest.approx(0.4)
+    assert threshold_at(cur, 0.5) == threshold_at(cur, 0.9) == pytest.approx(0.2)
+    assert lowest_threshold(cur) == 0.2
+
+
+def test_pool_rejects_mismatched_scores(cfg, toy_results):
+    data = load_month(MONTH, toy_results)
+    pool = build_pool(short_sim(cfg), MONTH, (data.synthetic, data.forecast), data.forecast_ds, n=5)
+    with pytest.raises(ValueError, match="3 scores for 5 episodes"):
+        EpisodePool(pool.episodes, pool.scores[:3])

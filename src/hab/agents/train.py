@@ -218,3 +218,109 @@ def train(
     curve.write_csv(curve_csv)
     store.clear()
     return out_model
+
+
+# ---------------------------------------------------------------------------------------------
+# A month's training on its cubes
+# ---------------------------------------------------------------------------------------------
+
+
+def load_month(month: str, results_dir: str | Path = "results") -> Any:
+    """The month's cubes (`hab.evaluate.MonthData`: fast readers and datasets), read once."""
+    from hab.evaluate import MonthData
+    from hab.sim.loading import cube_paths
+
+    return MonthData.load(month, *cube_paths(month, results_dir))
+
+
+def month_env_factory(
+    cfg: Config,
+    month: str,
+    winds: tuple[Any, Any],
+    episodes: Any,
+    results_dir: str | Path = "results",
+) -> Callable[[int], VecEnv]:
+    """`seed -> HabVecEnv` of `cfg.train.n_envs` balloons whose resets draw from `episodes`."""
+    from hab.sim import make_vec_env
+
+    def make(seed: int) -> VecEnv:
+        return make_vec_env(month, cfg.train.n_envs, config=cfg, seed=seed, results_dir=results_dir,
+                            episodes=episodes, winds=winds)
+
+    return make
+
+
+def set_env_episodes(env: VecEnv, episodes: Any) -> None:
+    """Make `env`'s future resets draw from `episodes` (a `hab.sim.Episodes` pool)."""
+    setter = getattr(env, "set_episodes", None)
+    if setter is not None:
+        setter(episodes)
+    else:
+        env.sim.pool = episodes
+
+
+class CurriculumCallback(BaseCallback):
+    """Lower the pool's score threshold during training (`hab.agents.pool.threshold_at`)."""
+
+    def __init__(self, pool: Any, cfg: Config, every_steps: int) -> None:
+        super().__init__()
+        self.pool = pool
+        self.train_cfg = cfg.train
+        self.every_steps = max(int(every_steps), 1)
+        self.threshold: float | None = None
+        self._next = 0
+
+    def _on_training_start(self) -> None:
+        self._next = self.num_timesteps
+        self._on_step()
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next:
+            return True
+        self._next = self.num_timesteps + self.every_steps
+        from hab.agents.pool import threshold_at
+
+        threshold = threshold_at(self.train_cfg, self.num_timesteps / self.train_cfg.total_timesteps)
+        if threshold != self.threshold:
+            self.threshold = threshold
+            set_env_episodes(self.training_env, self.pool.above(threshold))
+            self.logger.record("train/score_threshold", threshold)
+        return True
+
+
+def train_month(
+    cfg: Config,
+    month: str,
+    out_model: str | Path,
+    curve_csv: str | Path,
+    checkpoint_dir: str | Path,
+    results_dir: str | Path = "results",
+    tb_dir: str | Path | None = None,
+    *,
+    callbacks: Sequence[BaseCallback] = (),
+    progress: bool = True,
+) -> Path:
+    """Train (or resume) the DQN of `month` on its cubes in `results_dir`; returns `out_model`.
+
+    Resets draw from the month's episode pool above `train.score_threshold` (lowered by the
+    curriculum when configured); the pool, with each episode's forecast score, is written
+    beside the learning curve as `episode_pool.csv`.
+    """
+    from hab.agents.pool import build_pool, lowest_threshold, threshold_at
+
+    data = load_month(month, results_dir)
+    winds = (data.synthetic, data.forecast)
+    pool = build_pool(cfg, month, winds, data.forecast_ds)
+    pool.above(lowest_threshold(cfg.train))  # fail early, naming the month, if nothing qualifies
+    frame = pool.to_frame()
+    with atomic_path(Path(curve_csv).parent / "episode_pool.csv") as tmp:
+        frame.to_csv(tmp, index=False)
+    first = pool.above(threshold_at(cfg.train, 0.0))
+    log.info("%s: %d of %d candidate episodes score above %.3f", month, len(first), len(pool),
+             threshold_at(cfg.train, 0.0))
+    cbs = list(callbacks)
+    if cfg.train.curriculum_final_threshold is not None:
+        cbs.append(CurriculumCallback(pool, cfg, every_steps=cfg.train.curve_every_steps))
+    make_env = month_env_factory(cfg, month, winds, first, results_dir)
+    return train(cfg, make_env, out_model, curve_csv, checkpoint_dir, run_key=month, tb_dir=tb_dir,
+                 callbacks=cbs, progress=progress)
