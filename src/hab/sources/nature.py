@@ -1,0 +1,423 @@
+"""The nature run of the offline source: seeded, continuous winds over the region, 0-30 km.
+
+The "truth" from which the offline ERA5 product and the offline soundings are both sampled
+(an observing-system simulation). It is never stored: every product evaluates it where it
+samples it, vectorised over numpy arrays of points.
+
+Vertical coordinate. `zeta` (m) is the log-pressure height of the month's reference
+atmosphere: the geopotential height that pressure p has in the reference temperature
+profile at 35 N (`Climatology.zeta_of_pressure`). The winds are functions of
+(zeta, lat, lon, t). The true geopotential height of a pressure surface is
+`zeta + height_offset(zeta, lat, lon, t)`, where the offset (tens to hundreds of metres)
+is in geostrophic balance with the winds: the climatological part integrates
+f u_clim across latitude, the anomaly part is f psi / g of the anomaly streamfunction psi.
+The temperature follows hydrostatically: T = T_ref(zeta) (1 + d offset / d zeta).
+
+Winds = a monthly climatological profile (tables below, documented with their sources in
+docs/offline-source.md) + anomalies: a sum of random non-divergent plane waves (horizontal
+wavelengths 300-4000 km, vertical wavelengths 1.5-12 km, drifting with the flow and
+oscillating with periods of 1-10 days), drawn per month from `hab.rng`.
+
+Units: m, m/s, hPa, K, s (time is seconds since the first instant of the month, UTC).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike, NDArray
+
+from hab.config import OfflineConfig, Region
+from hab.geo import G0, KM_PER_DEG_LAT
+from hab.months import parse_month
+from hab.rng import generator
+
+R_DRY = 287.05  # J kg-1 K-1
+OMEGA = 7.292115e-5  # s-1, Earth's rotation rate
+REF_LAT = 35.0  # deg N: latitude of the climatological profiles
+SEA_LEVEL_HPA = 1015.0
+F0 = 2.0 * OMEGA * np.sin(np.radians(REF_LAT))  # Coriolis parameter at REF_LAT (s-1)
+M_PER_DEG = KM_PER_DEG_LAT * 1000.0
+BUOYANCY_FREQUENCY = 0.02  # s-1, typical of the lower stratosphere
+
+# --- Climatology (see docs/offline-source.md for sources) ----------------------------------
+# Anchor months; other months are interpolated periodically between them.
+ANCHOR_MONTHS = (1, 4, 7, 10)
+# Heights (km) of the wind-table knots.
+WIND_KNOTS_KM = np.array([0, 3, 6, 9, 11, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30], dtype=float)
+# Zonal wind u (m/s) at 35 N, one row per anchor month.
+U35_MS = np.array(
+    [
+        [3, 10, 20, 31, 37, 38, 30, 20, 13, 10, 9, 10, 12, 15, 19],  # January
+        [3, 8, 15, 24, 28, 28, 22, 16, 11, 8, 6, 4, 2, 0, -2],  # April
+        [1, 3, 6, 10, 13, 14, 12, 7, 2, -3, -7, -11, -14, -17, -20],  # July
+        [2, 6, 13, 21, 25, 26, 21, 15, 12, 11, 10, 10, 11, 12, 13],  # October
+    ],
+    dtype=float,
+)
+# Meridional gradient du/dlat (m/s per deg, positive: more westerly to the north).
+DUDLAT_MS_PER_DEG = np.array(
+    [
+        [0, 0, 0, -0.5, -1.0, -1.0, -0.5, 0, 0.3, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
+        [0, 0, 0.2, 0.3, 0.3, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+        [0, 0.2, 0.5, 0.8, 1.0, 1.0, 0.8, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
+        [0, 0.1, 0.3, 0.4, 0.4, 0.4, 0.3, 0.2, 0.2, 0.2, 0.2, 0.3, 0.3, 0.3, 0.3],
+    ]
+)
+# Reference temperature at 35 N: sea level, tropopause (height km, K), 20, 25, 30 km (K).
+# Above 30 km the profile warms towards the stratopause (265 K at 50 km).
+TEMPERATURE_KNOTS = np.array(
+    # T0,  z_trop_km, T_trop, T20,  T25,  T30
+    [
+        [284.0, 12.5, 214.0, 214.0, 218.0, 224.0],  # January
+        [291.0, 14.5, 208.0, 213.0, 219.0, 226.0],  # April
+        [302.0, 16.2, 201.0, 211.0, 220.0, 228.0],  # July
+        [294.0, 15.0, 205.0, 212.0, 219.0, 226.0],  # October
+    ]
+)
+# Relative amplitude of the anomalies with height (times anomaly_scale_ms = RMS per component).
+ENVELOPE_KNOTS_KM = WIND_KNOTS_KM
+ENVELOPE = np.array([0.5, 0.8, 1.1, 1.5, 1.7, 1.7, 1.4, 1.1, 1.0, 1.0, 1.0, 1.05, 1.1, 1.2, 1.3])
+# Seasonal factor of the anomaly amplitude (winter stratosphere most disturbed).
+SEASON_FACTOR = np.array([1.2, 0.9, 0.8, 0.7])
+
+# Spectrum of the anomaly modes.
+HORIZONTAL_WAVELENGTH_KM = (300.0, 4000.0)  # log-uniform
+VERTICAL_WAVELENGTH_M = (1500.0, 12000.0)  # log-uniform
+PERIOD_DAYS = (1.0, 10.0)  # log-uniform, either sign
+DRIFT_FRACTION = 0.7  # modes drift at this fraction of the mean wind of a random steering level
+
+_Z_GRID_M = np.arange(0.0, 60000.0 + 1.0, 20.0)
+
+
+def _season_weights(month_of_year: int) -> tuple[int, int, float]:
+    """Indices of the two anchor months around `month_of_year` and the weight of the second."""
+    pos = (month_of_year - ANCHOR_MONTHS[0]) / 3.0
+    i = int(np.floor(pos)) % len(ANCHOR_MONTHS)
+    return i, (i + 1) % len(ANCHOR_MONTHS), float(pos - np.floor(pos))
+
+
+def _blend(table: NDArray, month_of_year: int) -> NDArray:
+    i, j, w = _season_weights(month_of_year)
+    return (1.0 - w) * table[i] + w * table[j]
+
+
+@dataclass(frozen=True, eq=False)
+class Climatology:
+    """The monthly climatological state: u(zeta, lat), the reference temperature and pressure."""
+
+    month_of_year: int
+    u35_ms: NDArray[np.float64]  # at WIND_KNOTS_KM
+    dudlat: NDArray[np.float64]  # m/s per deg at WIND_KNOTS_KM
+    temperature_km: NDArray[np.float64]  # knots of the reference temperature profile
+    temperature_k: NDArray[np.float64]
+    anomaly_factor: float
+    lnp_grid: NDArray[np.float64]  # ln(p/hPa) on _Z_GRID_M (reference atmosphere)
+
+    @classmethod
+    def for_month(cls, month_of_year: int) -> Climatology:
+        """The climatology of a calendar month (1-12), interpolated between the anchor months."""
+        if not 1 <= month_of_year <= 12:
+            raise ValueError(f"month of year {month_of_year} is not in 1..12")
+        t0, zt, tt, t20, t25, t30 = _blend(TEMPERATURE_KNOTS, month_of_year)
+        tkm = np.array([0.0, zt, 20.0, 25.0, 30.0, 50.0, 60.0])
+        tk = np.array([t0, tt, t20, t25, t30, 265.0, 250.0])
+        if zt >= 20.0:
+            raise ValueError("tropopause must be below 20 km")
+        temp = np.interp(_Z_GRID_M / 1000.0, tkm, tk)
+        inv_t = 1.0 / temp
+        integral = np.concatenate([[0.0], np.cumsum(0.5 * (inv_t[1:] + inv_t[:-1]) * np.diff(_Z_GRID_M))])
+        lnp = np.log(SEA_LEVEL_HPA) - G0 / R_DRY * integral
+        return cls(
+            month_of_year=month_of_year,
+            u35_ms=_blend(U35_MS, month_of_year),
+            dudlat=_blend(DUDLAT_MS_PER_DEG, month_of_year),
+            temperature_km=tkm,
+            temperature_k=tk,
+            anomaly_factor=float(_blend(SEASON_FACTOR, month_of_year)),
+            lnp_grid=lnp,
+        )
+
+    @property
+    def tropopause_m(self) -> float:
+        """Height of the reference tropopause (m)."""
+        return float(self.temperature_km[1] * 1000.0)
+
+    def zeta_of_pressure(self, p_hpa: ArrayLike) -> NDArray[np.float64]:
+        """Log-pressure height (m): the height of pressure `p_hpa` in the reference atmosphere."""
+        lnp = np.log(np.asarray(p_hpa, dtype=float))
+        return np.interp(-lnp, -self.lnp_grid, _Z_GRID_M)
+
+    def pressure_of_zeta(self, zeta_m: ArrayLike) -> NDArray[np.float64]:
+        """Pressure (hPa) at log-pressure height `zeta_m` (m)."""
+        return np.exp(np.interp(np.asarray(zeta_m, dtype=float), _Z_GRID_M, self.lnp_grid))
+
+    def temperature(self, zeta_m: ArrayLike) -> NDArray[np.float64]:
+        """Reference temperature (K) at log-pressure height `zeta_m` (m)."""
+        return np.interp(np.asarray(zeta_m, dtype=float) / 1000.0, self.temperature_km, self.temperature_k)
+
+    def u(self, zeta_m: ArrayLike, lat: ArrayLike) -> NDArray[np.float64]:
+        """Climatological zonal wind (m/s)."""
+        zk = np.asarray(zeta_m, dtype=float) / 1000.0
+        u0 = np.interp(zk, WIND_KNOTS_KM, self.u35_ms)
+        u1 = np.interp(zk, WIND_KNOTS_KM, self.dudlat)
+        return u0 + u1 * (np.asarray(lat, dtype=float) - REF_LAT)
+
+    def height_offset(self, zeta_m: ArrayLike, lat: ArrayLike) -> NDArray[np.float64]:
+        """Climatological height of pressure surfaces minus zeta (m), geostrophic with `u`."""
+        zk = np.asarray(zeta_m, dtype=float) / 1000.0
+        u0 = np.interp(zk, WIND_KNOTS_KM, self.u35_ms)
+        u1 = np.interp(zk, WIND_KNOTS_KM, self.dudlat)
+        dlat = np.asarray(lat, dtype=float) - REF_LAT
+        return -(F0 / G0) * M_PER_DEG * (u0 * dlat + 0.5 * u1 * dlat**2)
+
+    def envelope(self, zeta_m: ArrayLike) -> NDArray[np.float64]:
+        """Relative anomaly amplitude with height (dimensionless, times the season factor)."""
+        return self.anomaly_factor * np.interp(np.asarray(zeta_m, dtype=float) / 1000.0, ENVELOPE_KNOTS_KM, ENVELOPE)
+
+
+@dataclass(frozen=True, eq=False)
+class Modes:
+    """Plane-wave anomaly modes: phase = kx x + ky y + m zeta - omega t + phase0.
+
+    Each mode is a streamfunction wave psi = a cos(phase); its wind is non-divergent,
+    u = -dpsi/dy, v = dpsi/dx, so `amp_u`, `amp_v` (m/s) and `amp_psi` (m2/s) are tied
+    by the wave vector. x, y (m) are east/north distances from the region's centre on a
+    local plane (x uses cos(REF_LAT)).
+    """
+
+    kx: NDArray[np.float64]  # rad/m
+    ky: NDArray[np.float64]
+    m: NDArray[np.float64]  # rad/m (vertical, in zeta)
+    omega: NDArray[np.float64]  # rad/s
+    phase0: NDArray[np.float64]
+    amp_u: NDArray[np.float64]  # m/s: u = amp_u sin(phase)
+    amp_v: NDArray[np.float64]  # m/s: v = amp_v sin(phase)
+    amp_psi: NDArray[np.float64]  # m2/s: psi = amp_psi cos(phase)
+
+    def __len__(self) -> int:
+        return len(self.kx)
+
+    @property
+    def horizontal_wavelength_m(self) -> NDArray[np.float64]:
+        return 2 * np.pi / np.hypot(self.kx, self.ky)
+
+    @property
+    def vertical_wavelength_m(self) -> NDArray[np.float64]:
+        return 2 * np.pi / np.abs(self.m)
+
+    def scaled(self, weights: ArrayLike) -> Modes:
+        """The same modes with their amplitudes multiplied by `weights` (one per mode)."""
+        w = np.asarray(weights, dtype=float)
+        return replace(self, amp_u=self.amp_u * w, amp_v=self.amp_v * w, amp_psi=self.amp_psi * w)
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, n: int, rms_ms: float, clim: Climatology,
+             horizontal_km: tuple[float, float] = HORIZONTAL_WAVELENGTH_KM,
+             vertical_m: tuple[float, float] = VERTICAL_WAVELENGTH_M) -> Modes:
+        """`n` random modes whose sum has RMS `rms_ms` (m/s) per wind component."""
+        lh = 1000.0 * np.exp(rng.uniform(*np.log(horizontal_km), n))
+        alpha = rng.uniform(0.0, 2 * np.pi, n)
+        lz = np.exp(rng.uniform(*np.log(vertical_m), n)) * rng.choice([-1.0, 1.0], n)
+        period = 86400.0 * np.exp(rng.uniform(*np.log(PERIOD_DAYS), n)) * rng.choice([-1.0, 1.0], n)
+        steering_m = rng.uniform(3000.0, 28000.0, n)
+        cx = DRIFT_FRACTION * clim.u(steering_m, REF_LAT) + rng.normal(0.0, 3.0, n)
+        cy = rng.normal(0.0, 2.0, n)
+        phase0 = rng.uniform(0.0, 2 * np.pi, n)
+        k = 2 * np.pi / lh
+        kx, ky = k * np.cos(alpha), k * np.sin(alpha)
+        # sum of n waves of speed amplitude s: var(u) + var(v) = n s^2 / 2 = 2 rms^2
+        s = 2.0 * rms_ms / np.sqrt(n)
+        m = 2 * np.pi / lz
+        return cls(
+            kx=kx,
+            ky=ky,
+            m=m,
+            omega=kx * cx + ky * cy + 2 * np.pi / period,
+            phase0=phase0,
+            amp_u=s * np.sin(alpha),
+            amp_v=-s * np.cos(alpha),
+            # geostrophic (f psi) for balanced modes, capped by the gravity-wave polarisation
+            # |phi'| = N |u'| / |m| so that temperature anomalies stay |T'|/T <= N |u'| / g.
+            amp_psi=s * np.minimum(1.0 / k, BUOYANCY_FREQUENCY / (F0 * np.abs(m))),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Anomalies:
+    """A set of modes with an amplitude profile in zeta: anomaly = envelope(zeta) * sum of modes."""
+
+    modes: Modes
+    envelope_km: NDArray[np.float64]
+    envelope: NDArray[np.float64]
+
+    def _env(self, zeta_m: NDArray) -> NDArray:
+        return np.interp(zeta_m / 1000.0, self.envelope_km, self.envelope)
+
+    def at_points(self, x_m: NDArray, y_m: NDArray, zeta_m: NDArray, t_s: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """(u, v, height offset) anomalies (m/s, m/s, m) at broadcastable points."""
+        x, y, z, t = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x_m, y_m, zeta_m, t_s)))
+        md = self.modes
+        ph = (x[..., None] * md.kx + y[..., None] * md.ky + z[..., None] * md.m - t[..., None] * md.omega
+              + md.phase0)
+        s, c = np.sin(ph), np.cos(ph)
+        env = self._env(z)
+        return env * (s @ md.amp_u), env * (s @ md.amp_v), env * (F0 / G0) * (c @ md.amp_psi)
+
+    def on_grid(self, x_m: NDArray, y_m: NDArray, zeta_m: NDArray, t_s: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """(u, v, height offset) anomalies on the grid (t, zeta, y, x), separably (fast)."""
+        md = self.modes
+        ex = np.exp(1j * np.outer(md.kx, x_m))  # (k, x)
+        ey = np.exp(1j * np.outer(md.ky, y_m))  # (k, y)
+        ct = np.exp(1j * (np.asarray(zeta_m)[None, :, None] * md.m - np.asarray(t_s)[:, None, None] * md.omega
+                          + md.phase0))  # (t, l, k)
+        env = self._env(np.asarray(zeta_m, dtype=float))[None, :, None, None]
+        out = []
+        for amp, part in ((md.amp_u, np.imag), (md.amp_v, np.imag), (md.amp_psi * F0 / G0, np.real)):
+            a = (ct * amp)[..., None] * ey[None, None]  # (t, l, k, y)
+            out.append(env * part(np.swapaxes(a, -1, -2) @ ex))  # (t, l, y, x)
+        return out[0], out[1], out[2]
+
+
+@dataclass(frozen=True, eq=False)
+class NatureRun:
+    """Winds, heights and temperature of one month: climatology + anomalies (+ a bias).
+
+    The same class serves the truth and the reanalysis-like view of it (`reanalysis`).
+    """
+
+    month: str
+    start: pd.Timestamp
+    climate: Climatology
+    anomalies: tuple[Anomalies, ...]
+    lat0: float
+    lon0: float
+    bias_ms: tuple[float, float] = (0.0, 0.0)
+
+    @classmethod
+    def for_month(cls, seed: int, month: str, region: Region, offline: OfflineConfig) -> NatureRun:
+        """The nature run of `month` (YYYY-MM), deterministic from `seed`."""
+        start, _ = parse_month(month)
+        clim = Climatology.for_month(start.month)
+        rng = generator(seed, "nature", month)
+        modes = Modes.draw(rng, offline.n_modes, offline.anomaly_scale_ms, clim)
+        env = Anomalies(modes, ENVELOPE_KNOTS_KM, clim.anomaly_factor * ENVELOPE)
+        return cls(
+            month=month,
+            start=start,
+            climate=clim,
+            anomalies=(env,),
+            lat0=0.5 * (region.lat_min + region.lat_max),
+            lon0=0.5 * (region.lon_min + region.lon_max),
+        )
+
+    def reanalysis(self, seed: int, offline: OfflineConfig) -> NatureRun:
+        """The ERA5-like view: modes of small vertical/horizontal scale damped, own errors, a bias.
+
+        A mode of vertical wavelength Lz keeps 1 / (1 + (era5_vertical_cutoff_m / Lz)^4) of its
+        amplitude (likewise horizontally); independent large-scale error modes of RMS
+        `era5_error_ms` and a constant bias of `era5_bias_ms` in a random direction are added.
+        """
+        rng = generator(seed, "era5-error", self.month)
+        kept = []
+        for an in self.anomalies:
+            md = an.modes
+            w = 1.0 / (1.0 + (offline.era5_vertical_cutoff_m / md.vertical_wavelength_m) ** 4)
+            w = w / (1.0 + (1000.0 * offline.era5_horizontal_cutoff_km / md.horizontal_wavelength_m) ** 4)
+            kept.append(replace(an, modes=md.scaled(w)))
+        n_err = max(1, offline.n_modes // 4)
+        err_modes = Modes.draw(rng, n_err, offline.era5_error_ms, self.climate,
+                               horizontal_km=(1000.0, 4000.0), vertical_m=(6000.0, 15000.0))
+        err = Anomalies(err_modes, np.array([0.0, 60.0]), np.array([1.0, 1.0]))
+        direction = rng.uniform(0.0, 2 * np.pi)
+        bias = (offline.era5_bias_ms * np.cos(direction), offline.era5_bias_ms * np.sin(direction))
+        return replace(self, anomalies=(*kept, err), bias_ms=(float(bias[0]), float(bias[1])))
+
+    # --- coordinates ---
+    def xy_m(self, lat: ArrayLike, lon: ArrayLike) -> tuple[NDArray, NDArray]:
+        """East/north distances (m) of (lat, lon) (deg) from the region's centre on the local plane."""
+        x = (np.asarray(lon, dtype=float) - self.lon0) * M_PER_DEG * np.cos(np.radians(REF_LAT))
+        y = (np.asarray(lat, dtype=float) - self.lat0) * M_PER_DEG
+        return x, y
+
+    def seconds(self, time: pd.Timestamp | ArrayLike) -> NDArray[np.float64]:
+        """Seconds since the start of the month of (UTC, tz-naive) times."""
+        return np.asarray((pd.DatetimeIndex(np.atleast_1d(time)) - self.start).total_seconds(), dtype=float)
+
+    # --- fields at points ---
+    def _anom(self, zeta: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike):
+        x, y = self.xy_m(lat, lon)
+        u = v = dz = 0.0
+        for an in self.anomalies:
+            du, dv, ddz = an.at_points(x, y, np.asarray(zeta, dtype=float), t_s)
+            u, v, dz = u + du, v + dv, dz + ddz
+        return u, v, dz
+
+    def wind(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> tuple[NDArray, NDArray]:
+        """(u, v) in m/s at log-pressure height `zeta_m` (m), lat/lon (deg), time `t_s` (s)."""
+        du, dv, _ = self._anom(zeta_m, lat, lon, t_s)
+        u = self.climate.u(zeta_m, lat) + du + self.bias_ms[0]
+        v = np.zeros_like(u) + dv + self.bias_ms[1]
+        return u, v
+
+    def height_offset(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> NDArray:
+        """Geopotential height of the pressure surface at `zeta_m` minus zeta (m)."""
+        _, _, dz = self._anom(zeta_m, lat, lon, t_s)
+        return self.climate.height_offset(zeta_m, lat) + dz
+
+    def geopotential_height(self, p_hpa: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> NDArray:
+        """Geopotential height (m) of pressure `p_hpa` (hPa)."""
+        zeta = self.climate.zeta_of_pressure(p_hpa)
+        return zeta + self.height_offset(zeta, lat, lon, t_s)
+
+    def zeta_at_height(self, z_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike,
+                       iterations: int = 3) -> NDArray:
+        """Log-pressure height (m) of the pressure found at geopotential height `z_m` (m)."""
+        z = np.asarray(z_m, dtype=float)
+        zeta = z
+        for _ in range(iterations):  # converges fast: |d offset / d zeta| ~ 0.03
+            zeta = z - self.height_offset(zeta, lat, lon, t_s)
+        return zeta
+
+    def temperature(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> NDArray:
+        """Temperature (K) at `zeta_m`, hydrostatic with the heights: T_ref (1 + d offset/d zeta)."""
+        zeta = np.asarray(zeta_m, dtype=float)
+        h = 50.0
+        slope = (self.height_offset(zeta + h, lat, lon, t_s) - self.height_offset(zeta - h, lat, lon, t_s)) / (2 * h)
+        return self.climate.temperature(zeta) * (1.0 + slope)
+
+    # --- fields on a grid ---
+    def on_pressure_grid(self, levels_hpa: ArrayLike, lats: ArrayLike, lons: ArrayLike,
+                         t_s: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """u, v (m/s) and geopotential height `height_m` (m) on the grid (time, level, lat, lon)."""
+        lats = np.asarray(lats, dtype=float)
+        lons = np.asarray(lons, dtype=float)
+        zeta = self.climate.zeta_of_pressure(levels_hpa)
+        x, _ = self.xy_m(self.lat0, lons)
+        _, y = self.xy_m(lats, self.lon0)
+        t = np.asarray(t_s, dtype=float)
+        shape = (len(t), len(zeta), len(lats), len(lons))
+        u = np.broadcast_to(self.climate.u(zeta[:, None], lats[None, :])[None, :, :, None], shape) + self.bias_ms[0]
+        v = np.full(shape, self.bias_ms[1])
+        dz = np.broadcast_to(self.climate.height_offset(zeta[:, None], lats[None, :])[None, :, :, None], shape)
+        for an in self.anomalies:
+            du, dv, ddz = an.on_grid(x, y, zeta, t)
+            u, v, dz = u + du, v + dv, dz + ddz
+        return {"u": u, "v": v, "height_m": zeta[None, :, None, None] + dz}
+
+
+def wind_bins(u: ArrayLike, v: ArrayLike, n_bins: int = 8) -> NDArray[np.int64]:
+    """Direction bin (0..n_bins-1, bin 0 centred on north) of the wind vector (u, v)."""
+    width = 360.0 / n_bins
+    to_deg = np.degrees(np.arctan2(np.asarray(u), np.asarray(v))) % 360.0  # direction blown towards
+    return (((to_deg + width / 2) % 360.0) // width).astype(np.int64)
+
+
+def has_opposing_winds(u: ArrayLike, v: ArrayLike, n_bins: int = 8) -> NDArray[np.bool_]:
+    """Whether each column (levels on the last axis) holds winds in two opposite direction bins."""
+    b = wind_bins(u, v, n_bins)
+    occupied = np.stack([(b == i).any(axis=-1) for i in range(n_bins)], axis=-1)
+    half = n_bins // 2
+    return (occupied[..., :half] & occupied[..., half:]).any(axis=-1)
