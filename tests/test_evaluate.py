@@ -111,3 +111,85 @@ def test_policies_table_per_month_and_policy():
     assert t.loc[("2023-01", "dqn"), "twr25_mean"] == pytest.approx(0.3)
     assert t.loc[("2023-01", "dqn"), "episodes"] == 2
     assert {f"twr{r}_{s}" for r in (25, 50, 75) for s in ("mean", "sd")} <= set(t.columns)
+
+
+# ---------------------------------------------------------------------------------------------
+# Through the simulator (the two-layer cube of test_oracle)
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def two_layer():
+    from test_oracle import two_layer_cubes
+
+    from hab.evaluate import MonthData
+    from hab.winds.lookup import ForecastWinds, SyntheticWinds
+
+    syn, fc = two_layer_cubes()
+    return MonthData("2023-07", SyntheticWinds.from_dataset(syn), ForecastWinds.from_dataset(fc), syn, fc)
+
+
+@pytest.fixture(scope="module")
+def small(cfg):
+    from test_oracle import small_cfg
+
+    return small_cfg(cfg, steps=200)  # > 3 h: every window holds a snapshot
+
+
+def test_every_policy_gets_the_same_episodes(two_layer, small):
+    from hab.evaluate import evaluate_policy
+
+    frames = {p: evaluate_policy(p, two_layer, small) for p in ("stay", "random", "greedy")}
+    cols = ["seed", "lat", "lon", "start_time", "initial_altitude_m", "fs_forecast", "fs_synthetic"]
+    ref = frames["stay"][cols]
+    assert len(ref) == small.eval.episodes and ref["seed"].tolist() == list(range(small.eval.episodes))
+    for df in frames.values():
+        pd.testing.assert_frame_equal(df[cols], ref)
+    # real UTC start: the cube's 3 h warped steps are 12 h of real time, so starts spread over days
+    assert ref["start_time"].min() >= pd.Timestamp("2023-07-01")
+    # two opposite layers in every column: each level has an opposite one
+    np.testing.assert_allclose(ref["fs_forecast"], 1.0)
+    # the evaluation is reproducible and stay differs from random
+    again = evaluate_policy("random", two_layer, small)
+    pd.testing.assert_frame_equal(again, frames["random"])
+    assert not np.allclose(frames["stay"]["total_reward"], frames["random"]["total_reward"])
+
+
+def test_recorded_flights_reproduce_the_evaluation(two_layer, small):
+    from hab.evaluate import evaluate_policy, record_flights
+
+    df = evaluate_policy("random", two_layer, small)
+    rows = [20, 3]  # batches 1 and 0 of 16
+    tracks, metrics = record_flights("random", two_layer, small, rows)
+    np.testing.assert_allclose(metrics["twr50"], df["twr50"].to_numpy()[rows])
+    np.testing.assert_allclose(metrics["total_reward"], df["total_reward"].to_numpy()[rows])
+    assert tracks[0].lat.shape == (small.sim.steps + 1,)
+    assert tracks[1].lat[0] == pytest.approx(df["lat"].iloc[3])
+
+
+def test_dqn_policy_matches_sb3_predict(tmp_path):
+    import gymnasium as gym
+    from stable_baselines3 import DQN
+
+    from hab.agents.policies import DQNPolicy
+
+    class Dummy(gym.Env):
+        observation_space = gym.spaces.Box(-1, 1, (6,), np.float32)
+        action_space = gym.spaces.Discrete(3)
+
+        def reset(self, seed=None, options=None):
+            return np.zeros(6, np.float32), {}
+
+        def step(self, action):
+            return np.zeros(6, np.float32), 0.0, True, False, {}
+
+    model = DQN("MlpPolicy", Dummy(), seed=0, policy_kwargs={"net_arch": [16]})
+    model.save(tmp_path / "dqn.zip")
+    pol = DQNPolicy.load(tmp_path / "dqn.zip")
+    obs = np.random.default_rng(0).uniform(-1, 1, (500, 6)).astype(np.float32)
+    expected, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(pol.act(obs, None), expected)
+    with pytest.raises(ValueError, match="expects observations of size 6"):
+        pol.act(obs[:, :5], None)
+    with pytest.raises(FileNotFoundError, match="nope.zip"):
+        DQNPolicy.load(tmp_path / "nope.zip")
