@@ -1,0 +1,123 @@
+"""Zarr I/O of the wind cubes (layout in docs/formats.md): atomic writes, validated reads."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from hab.io import atomic_path
+
+CubeKind = Literal["synthetic", "forecast"]
+
+DIMS: dict[str, tuple[str, ...]] = {
+    "synthetic": ("time", "altitude", "latitude", "longitude"),
+    "forecast": ("time", "level", "latitude", "longitude"),
+}
+VARIABLES: dict[str, tuple[str, ...]] = {"synthetic": ("u", "v"), "forecast": ("u", "v", "altitude")}
+REQUIRED_ATTRS = ("source", "stations_used", "filled_from_previous", "timewarp_hours", "config_hash")
+_TIME_ENCODING = {"units": "seconds since 1970-01-01T00:00:00", "dtype": "int64"}
+
+
+class CubeLayoutError(ValueError):
+    """A wind cube that does not have the documented layout."""
+
+
+def cube_kind(ds: xr.Dataset, where: str = "cube") -> CubeKind:
+    """`synthetic` or `forecast`, from the dims of `u` (CubeLayoutError if neither)."""
+    if "u" not in ds.data_vars:
+        raise CubeLayoutError(f"{where}: missing variable 'u'")
+    dims = tuple(ds["u"].dims)
+    for kind, want in DIMS.items():
+        if dims == want:
+            return kind  # type: ignore[return-value]
+    raise CubeLayoutError(f"{where}: variable 'u' has dims {dims}; expected {DIMS['synthetic']} or {DIMS['forecast']}")
+
+
+def validate_cube(ds: xr.Dataset, where: str = "cube", kind: CubeKind | None = None) -> CubeKind:
+    """Check the documented layout; CubeLayoutError naming `where` and what is missing or wrong."""
+    found = cube_kind(ds, where)
+    if kind is not None and found != kind:
+        raise CubeLayoutError(f"{where}: is a {found} cube, expected a {kind} cube")
+    dims = DIMS[found]
+    for name in VARIABLES[found]:
+        if name not in ds.data_vars:
+            raise CubeLayoutError(f"{where}: missing variable {name!r}")
+        if tuple(ds[name].dims) != dims:
+            raise CubeLayoutError(f"{where}: variable {name!r} has dims {tuple(ds[name].dims)}, expected {dims}")
+        if ds[name].dtype != np.float32:
+            raise CubeLayoutError(f"{where}: variable {name!r} is {ds[name].dtype}, expected float32")
+        if "units" not in ds[name].attrs:
+            raise CubeLayoutError(f"{where}: variable {name!r} has no 'units' attribute")
+    for name in (*dims, "real_time"):
+        if name not in ds.coords:
+            raise CubeLayoutError(f"{where}: missing coordinate {name!r}")
+    if tuple(ds["real_time"].dims) != ("time",):
+        raise CubeLayoutError(f"{where}: coordinate 'real_time' must be on dim 'time'")
+    for name in dims[1:]:
+        if "units" not in ds[name].attrs:
+            raise CubeLayoutError(f"{where}: coordinate {name!r} has no 'units' attribute")
+    for name in ("time", "latitude", "longitude"):
+        index = pd.Index(ds[name].values)
+        if not (index.is_monotonic_increasing and index.is_unique):
+            raise CubeLayoutError(f"{where}: coordinate {name!r} is not strictly ascending")
+    vertical = ds["altitude"].values if found == "synthetic" else -ds["level"].values.astype(float)
+    if vertical.size > 1 and not np.all(np.diff(vertical) > 0):
+        what = "altitude ascending" if found == "synthetic" else "level by decreasing pressure"
+        raise CubeLayoutError(f"{where}: vertical coordinate must be {what}")
+    missing = [a for a in REQUIRED_ATTRS if a not in ds.attrs]
+    if missing:
+        raise CubeLayoutError(f"{where}: missing attribute(s) {missing}")
+    return found
+
+
+def write_cube(ds: xr.Dataset, path: str | Path) -> None:
+    """Write a validated, NaN-free cube to a Zarr store at `path` atomically.
+
+    One chunk per time step (all levels and the whole grid), consolidated metadata. The store
+    appears under `path` only once complete; an existing store there is replaced.
+    """
+    path = Path(path)
+    kind = validate_cube(ds, str(path))
+    for name in VARIABLES[kind]:
+        bad = int(np.count_nonzero(~np.isfinite(ds[name].values)))
+        if bad:
+            raise ValueError(f"{path}: refusing to write a {kind} cube with {bad} non-finite value(s) in {name!r}")
+    out = ds.copy()
+    encoding: dict[str, dict] = {}
+    for name in out.variables:
+        out[name].encoding = {}
+    for name in VARIABLES[kind]:
+        encoding[name] = {"chunks": (1, *out[name].shape[1:])}
+    encoding["time"] = dict(_TIME_ENCODING)
+    encoding["real_time"] = dict(_TIME_ENCODING)
+    with atomic_path(path) as tmp, warnings.catch_warnings():
+        # Zarr 3 stores consolidated metadata as an extension and says so; that is what we want.
+        warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+        out.to_zarr(tmp, mode="w", consolidated=True, encoding=encoding)
+
+
+def open_cube(path: str | Path, kind: CubeKind | None = None, load: bool = True) -> xr.Dataset:
+    """Open a cube written by `write_cube`, validating its layout (and its kind, when given).
+
+    With `load` (default) the arrays are read into memory and the store is closed.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"wind cube {path} does not exist")
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+        try:
+            ds = xr.open_zarr(path, consolidated=None, chunks=None)
+        except Exception as exc:  # zarr raises several types for a store that is not one
+            raise CubeLayoutError(f"{path}: not a readable Zarr store ({exc})") from exc
+    validate_cube(ds, str(path), kind)
+    if load:
+        loaded = ds.load()
+        ds.close()
+        return loaded
+    return ds
