@@ -7,6 +7,9 @@ rule score:
         synthetic="results/winds/synthetic/{month}.zarr",
     output:
         "results/score/{month}.csv",
+    params:
+        # a change of the sampling or score settings reruns the month (Snakemake tracks params)
+        provenance=CFG.hash("seed", "region", "score"),
     log:
         month_logs("score"),
     script:
