@@ -1,0 +1,67 @@
+"""`hab train MONTH` and `hab learning-curve`: train (or resume) a month's DQN, draw its curve."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+from pathlib import Path
+
+from hab.commands.common import add_config_arg, config_from_args
+
+
+def _train(args: argparse.Namespace) -> int:
+    from hab.agents.train import train_month
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    cfg = config_from_args(args)
+    overrides = {k: v for k, v in (("total_timesteps", args.steps), ("device", args.device)) if v is not None}
+    if overrides:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
+    results = Path(args.results)
+    month = args.month
+    out = train_month(
+        cfg,
+        month,
+        Path(args.out or results / "models" / month / "dqn.zip"),
+        results / "training" / month / "learning_curve.csv",
+        results / "training" / month / "checkpoints",
+        results_dir=results,
+        tb_dir=None if args.no_tensorboard else results / "training" / month / "tb",
+    )
+    print(out)
+    return 0
+
+
+def _curve(args: argparse.Namespace) -> int:
+    from hab.plots.training import plot_learning_curve_file
+
+    plot_learning_curve_file(args.curve, args.out, args.month)
+    print(args.out)
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `hab train` and `hab learning-curve`."""
+    p = subparsers.add_parser(
+        "train", help="train (or resume) the DQN of a month on its wind cubes",
+        description="Train a stable-baselines3 DQN on MONTH's cubes (RESULTS/winds/{synthetic,forecast}/MONTH.zarr) "
+        "with the config's train section. Checkpoints go to RESULTS/training/MONTH/checkpoints; rerunning a "
+        "killed run resumes from the last one. Writes RESULTS/models/MONTH/dqn.zip and "
+        "RESULTS/training/MONTH/learning_curve.csv.")
+    p.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    p.add_argument("--results", default="results", metavar="DIR", help="results folder (default: results)")
+    p.add_argument("--out", metavar="FILE", help="model path (default RESULTS/models/MONTH/dqn.zip)")
+    p.add_argument("--steps", type=int, metavar="N", help="override train.total_timesteps (env steps)")
+    p.add_argument("--device", metavar="DEV", help="override train.device (cpu, cuda, auto)")
+    p.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
+    add_config_arg(p)
+    p.set_defaults(func=_train)
+
+    c = subparsers.add_parser(
+        "learning-curve", help="draw a learning curve CSV as the paper's Fig. 3",
+        description="Plot mean episode reward and TWR25/50/75 against training steps from a learning_curve.csv.")
+    c.add_argument("curve", metavar="CSV", help="results/training/MONTH/learning_curve.csv")
+    c.add_argument("out", metavar="PNG", help="output figure")
+    c.add_argument("--month", default="", help="month for the title")
+    c.set_defaults(func=_curve)

@@ -1,0 +1,44 @@
+"""`hab tune MONTH`: an Optuna study of a month's DQN hyperparameters."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+from pathlib import Path
+
+from hab.commands.common import add_config_arg, config_from_args
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from hab.agents.tune import tune_month
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    cfg = config_from_args(args)
+    if args.steps is not None:
+        cfg = dataclasses.replace(cfg, tune=dataclasses.replace(cfg.tune, timesteps_per_trial=args.steps))
+    results = Path(args.results)
+    out = Path(args.out or results / "tuning" / args.month / "best.yaml")
+    study = tune_month(cfg, args.month, args.storage or cfg.tune.storage, args.study or f"hab-dqn-{args.month}",
+                       args.trials or cfg.tune.trials, results_dir=results, out_yaml=out)
+    print(f"best TWR50 {study.best_value:.4f} (trial {study.best_trial.number}); parameters in {out}")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `hab tune`."""
+    p = subparsers.add_parser(
+        "tune", help="Optuna search of a month's DQN hyperparameters",
+        description="TPE + median pruning over learning rate, exploration schedule, network, batch size, train "
+        "frequency, gamma and target update interval; objective: mean TWR50 on fixed validation episodes. "
+        "Several workers may run against one storage (an RDB URL) at once; a rerun continues the study. "
+        "Writes the best parameters as a `train:` overlay YAML for --configfile.")
+    p.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    p.add_argument("--results", default="results", metavar="DIR", help="results folder (default: results)")
+    p.add_argument("--storage", metavar="URL", help="Optuna storage URL (default: tune.storage)")
+    p.add_argument("--study", metavar="NAME", help="study name (default hab-dqn-MONTH)")
+    p.add_argument("--trials", type=int, metavar="N", help="finished trials the study should hold (default tune.trials)")
+    p.add_argument("--steps", type=int, metavar="N", help="override tune.timesteps_per_trial (env steps)")
+    p.add_argument("--out", metavar="FILE", help="default RESULTS/tuning/MONTH/best.yaml")
+    add_config_arg(p)
+    p.set_defaults(func=_tune)
