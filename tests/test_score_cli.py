@@ -96,3 +96,19 @@ def test_cube_through_the_command_line(tmp_path, cfg, capsys):
 def test_missing_file(tmp_path, capsys):
     rc, _, err = run_cli(capsys, str(tmp_path / "none.nc"), "--lat", "0", "--lon", "0")
     assert rc == 2 and "none.nc" in err
+
+
+def test_era5_without_configured_levels(era5_dir, tmp_path, capsys):
+    from hab.config import DEFAULT_CONFIG
+
+    override = tmp_path / "levels.yaml"
+    override.write_text("era5:\n  pressure_levels_hpa: [15, 12]\n")
+    path = era5_dir / "euroc_2022_all_windows.nc"
+    argv = [str(path), "--lat", "39.5", "--lon", "-8.5", "--config", str(DEFAULT_CONFIG), "--config", str(override)]
+    rc, _, err = run_cli(capsys, *argv)
+    assert rc == 2 and "none of the configured pressure levels" in err and str(path) in err
+    rc, _, err = run_cli(capsys, *argv, "--levels", "15")
+    assert rc == 2 and "15" in err
+    rc, out, err = run_cli(capsys, *argv, "--levels", "100", "50", "--hours", "3")
+    assert rc == 0, err
+    assert out["levels"].startswith("2 (100, 50 hPa)")
