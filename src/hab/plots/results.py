@@ -15,6 +15,7 @@ import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
 from hab import geo
+from hab.config import Config
 from hab.io import atomic_path
 
 
@@ -179,3 +180,59 @@ def plot_trajectories(
         fig.colorbar(lc, ax=list(axes), shrink=0.8, label="altitude (km)")
     fig.suptitle(f"DQN flights with high TWR50 (start o, end \u25a1; {source} data)")
     _save(fig, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# Stage entry points
+# ---------------------------------------------------------------------------------------------
+
+
+def run_heatmaps(eval_paths: Sequence[str | Path], out_path: str | Path, cfg: Config) -> dict[str, Heatmap]:
+    """Fig. 6 from the DQN's `results/eval/{month}/dqn.csv` files."""
+    from hab.evaluate import read_eval
+
+    frames = {Path(p).parent.name: read_eval(p) for p in eval_paths}
+    return plot_twr50_vs_score(frames, out_path, cfg.eval.heatmap_bins, cfg.eval.heatmap_min_count, cfg.source)
+
+
+def month_trajectories(
+    month: str, df: pd.DataFrame, cfg: Config, synthetic_path: str | Path, forecast_path: str | Path,
+    model_path: str | Path, k: int,
+) -> list[Trajectory]:
+    """Rerun the month's `k` highest-TWR50 DQN episodes (rows of its eval frame `df`) recording
+    positions; the rerun reproduces the evaluated flights (a mismatch is an error)."""
+    from hab.evaluate import MonthData, record_flights
+
+    rows = choose_trajectories(df, k)
+    data = MonthData.load(month, synthetic_path, forecast_path)
+    tracks, metrics = record_flights("dqn", data, cfg, rows, model_path)
+    want = df["twr50"].to_numpy()[rows]
+    if not np.allclose(metrics["twr50"], want, atol=1e-6):
+        raise ValueError(f"{month}: rerun TWR50 {metrics['twr50']} differs from the evaluation's {want}; "
+                         "was the eval CSV made with another model or config?")
+    return [
+        Trajectory(tr.lat, tr.lon, tr.alt, float(df["lat"].iloc[r]), float(df["lon"].iloc[r]),
+                   float(df["twr50"].iloc[r]), int(df["seed"].iloc[r]))
+        for tr, r in zip(tracks, rows, strict=True)
+    ]
+
+
+def run_trajectories(
+    months: Sequence[str],
+    eval_paths: Sequence[str | Path],
+    model_paths: Sequence[str | Path],
+    synthetic_paths: Sequence[str | Path],
+    forecast_paths: Sequence[str | Path],
+    out_path: str | Path,
+    cfg: Config,
+) -> dict[str, list[Trajectory]]:
+    """Fig. 7: per month the DQN flights with the highest TWR50, drawn around their targets."""
+    from hab.evaluate import read_eval
+
+    flights = {
+        m: month_trajectories(m, read_eval(e), cfg, s, f, mp, cfg.eval.trajectories)
+        for m, e, mp, s, f in zip(months, eval_paths, model_paths, synthetic_paths, forecast_paths, strict=True)
+    }
+    s = cfg.sim
+    plot_trajectories(flights, out_path, s.radius_km, s.arena_km, (s.altitude_min_m, s.altitude_max_m), cfg.source)
+    return flights

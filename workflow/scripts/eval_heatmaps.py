@@ -1,0 +1,11 @@
+"""Snakemake: TWR50 against forecast score heatmaps of the DQN episodes (paper Fig. 6)."""
+
+import contextlib
+
+from hab.config import from_dict
+from hab.plots.results import run_heatmaps
+
+with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+    maps = run_heatmaps(list(snakemake.input), snakemake.output[0], from_dict(snakemake.config))
+    for month, hm in maps.items():
+        print(f"{month}: {hm.n_scored} episodes with score > 0, {hm.n_used} in shown bins")
