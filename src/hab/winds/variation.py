@@ -167,3 +167,13 @@ def model_variation_table(
         except ValueError as exc:
             raise ValueError(f"{sp} vs {fp}: {exc}") from None
     return pd.concat(frames, ignore_index=True)
+
+
+def write_table(table: pd.DataFrame, path: str) -> None:
+    """Write the model-variation table to CSV atomically (no NaN allowed)."""
+    from hab.io import atomic_path
+
+    if table.isna().any().any():
+        raise ValueError(f"{path}: refusing to write a model-variation table with NaN")
+    with atomic_path(path) as tmp:
+        table.to_csv(tmp, index=False, float_format="%.4f", lineterminator="\n")

@@ -1,0 +1,16 @@
+"""Snakemake (rule winds_maps_figure): ERA5, synthetic and difference maps at one level and date."""
+
+import contextlib
+
+from hab.plots.winds import plot_level_maps
+from hab.winds.cube import open_cube
+
+with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+    stats = plot_level_maps(
+        open_cube(snakemake.input.synthetic, kind="synthetic"),
+        open_cube(snakemake.input.forecast, kind="forecast"),
+        snakemake.params.real_time,
+        snakemake.params.level_hpa,
+        snakemake.output[0],
+    )
+    print(stats)
