@@ -111,12 +111,12 @@ def build_soundings_month(
         if not csv.exists() and not (miss.exists() and not refetch):
             try:
                 df = fetch(station, time)
+                soundings.write_canonical(df, csv)
             except NoSounding as exc:
                 soundings.write_missing(miss, exc.reason)
             except Exception as exc:
                 raise SoundingFetchError(f"sounding {station.id} ({station.wmo}) {time:%Y-%m-%d %HZ}: {exc}") from exc
             else:
-                soundings.write_canonical(df, csv)
                 miss.unlink(missing_ok=True)
         elif csv.exists():
             df = soundings.read_canonical(csv)

@@ -64,45 +64,65 @@ def wind_components(speed_ms: np.ndarray, direction_deg: np.ndarray) -> tuple[np
     return -speed_ms * np.sin(rad), -speed_ms * np.cos(rad)
 
 
-def _numeric(levels: pd.DataFrame, source: str) -> pd.DataFrame:
-    """The level columns as float64; a non-numeric field is an error naming column and row."""
+def _numeric(levels: pd.DataFrame | dict, source: str) -> dict[str, np.ndarray]:
+    """The level columns as float64 arrays; a non-numeric field is an error naming column and row."""
+    n = len(next(iter(levels.values()))) if isinstance(levels, dict) else len(levels)
     out = {}
     for col in LEVEL_COLUMNS:
         if col not in levels:
-            out[col] = np.full(len(levels), np.nan)
+            out[col] = np.full(n, np.nan)
             continue
-        values = pd.to_numeric(levels[col], errors="coerce").to_numpy(dtype=float)
-        raw = levels[col]
-        if raw.dtype.kind not in "fiu":
-            given = raw.notna() & (raw.astype(str).str.strip() != "")
-            bad = np.flatnonzero(given.to_numpy() & np.isnan(values))
-            if bad.size:
-                i = int(bad[0])
-                raise SoundingError(
-                    f"{source}: non-numeric {col} {str(raw.iloc[i])!r} in data row {i + 1}"
-                )
+        raw = np.asarray(levels[col])
+        if raw.dtype.kind in "fiu":
+            out[col] = raw.astype(float)
+            continue
+        values = np.full(n, np.nan)
+        for i, x in enumerate(raw):
+            if x is None or (isinstance(x, float) and np.isnan(x)):
+                continue
+            text = str(x).strip()
+            if text:
+                try:
+                    values[i] = float(text)
+                except ValueError:
+                    raise SoundingError(f"{source}: non-numeric {col} {text!r} in data row {i + 1}") from None
         out[col] = values
-    return pd.DataFrame(out)
+    return out
 
 
-def _drop_repeated_levels(lv: pd.DataFrame) -> pd.DataFrame:
+def _select(lv: dict[str, np.ndarray], keep: np.ndarray) -> dict[str, np.ndarray]:
+    return {k: v[keep] for k, v in lv.items()}
+
+
+def _drop_exact_duplicates(lv: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Drop rows identical (NaN equal to NaN) to an earlier row."""
+    table = np.column_stack([np.nan_to_num(lv[c], nan=np.inf) for c in LEVEL_COLUMNS])
+    if table.shape[0] < 2:
+        return lv
+    _, first = np.unique(table, axis=0, return_index=True)
+    if first.size == table.shape[0]:
+        return lv
+    return _select(lv, np.sort(first))
+
+
+def _drop_repeated_levels(lv: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Drop rows at the previous row's pressure whose height is not above it (by <= tolerance)."""
-    h = lv["height_m"].to_numpy()
+    h = lv["height_m"]
     if h.size < 2 or (np.diff(h) > 0).all():
         return lv
-    p = lv["pressure_hpa"].to_numpy()
+    p = lv["pressure_hpa"]
     keep = np.ones(h.size, dtype=bool)
     last = 0
     for i in range(1, h.size):
         if h[i] > h[last]:
             last = i
-        elif np.isclose(p[i], p[last], atol=0.05) and h[last] - h[i] <= REPEAT_TOLERANCE_M:
+        elif abs(p[i] - p[last]) <= 0.05 and h[last] - h[i] <= REPEAT_TOLERANCE_M:
             keep[i] = False
-    return lv[keep].reset_index(drop=True)
+    return _select(lv, keep)
 
 
 def canonical_frame(
-    levels: pd.DataFrame,
+    levels: pd.DataFrame | dict,
     *,
     station: str,
     wmo: int | None,
@@ -115,18 +135,23 @@ def canonical_frame(
 ) -> pd.DataFrame:
     """Build the validated canonical ascent from the levels of one sounding.
 
-    `levels` has the columns `LEVEL_COLUMNS` (hPa, m, deg C, deg C, deg, speed in
-    `speed_unit`: ``"m/s"`` or ``"knot"``), numbers or numeric strings (blank = missing).
+    `levels` (a DataFrame or a mapping of equal-length arrays) has the columns
+    `LEVEL_COLUMNS` (hPa, m, deg C, deg C, deg, speed in `speed_unit`: ``"m/s"`` or
+    ``"knot"``), numbers or numeric strings (blank = missing); absent columns are missing.
     `time` is the nominal UTC time; `source` names the file or request in errors.
     """
     if speed_unit not in ("m/s", "knot"):
         raise SoundingError(f"{source}: unknown wind speed unit {speed_unit!r} (expected m/s or knot)")
     lv = _numeric(levels, source)
-    lv = lv[lv["height_m"].notna() & lv[_MEASURED].notna().any(axis=1)]
-    lv = _drop_repeated_levels(lv.drop_duplicates(ignore_index=True))
-    if lv.empty:
+    measured = np.zeros(lv["height_m"].size, dtype=bool)
+    for col in _MEASURED:
+        measured |= ~np.isnan(lv[col])
+    lv = _select(lv, measured & ~np.isnan(lv["height_m"]))
+    lv = _drop_repeated_levels(_drop_exact_duplicates(lv))
+    n = lv["height_m"].size
+    if n == 0:
         raise SoundingError(f"{source}: no levels with data")
-    speed = lv["speed"].to_numpy()
+    speed = lv["speed"]
     if speed_unit == "knot":
         given = speed[~np.isnan(speed)]
         if given.size and np.mean(given != np.round(given)) > 0.5:
@@ -136,24 +161,23 @@ def canonical_frame(
                 "so these look like m/s mislabelled as knots"
             )
         speed = speed * KNOT_MS
+    u, v = wind_components(speed, lv["direction_deg"])
     frame = pd.DataFrame({
-        "time": pd.Timestamp(time),
-        "launch_time": pd.Timestamp(launch_time) if launch_time is not None else pd.NaT,
-        "station": station,
-        "wmo": pd.array([wmo] * len(lv), dtype="Int64"),
-        "latitude": float(latitude),
-        "longitude": float(longitude),
-        "pressure_hpa": lv["pressure_hpa"].to_numpy(),
-        "height_m": lv["height_m"].to_numpy(),
-        "direction_deg": lv["direction_deg"].to_numpy(),
+        "time": np.full(n, np.datetime64(pd.Timestamp(time), "ns")),
+        "launch_time": np.full(n, np.datetime64(pd.Timestamp(launch_time) if launch_time is not None else "NaT", "ns")),
+        "station": pd.array([station] * n, dtype="str"),
+        "wmo": pd.array([wmo] * n, dtype="Int64"),
+        "latitude": np.full(n, float(latitude)),
+        "longitude": np.full(n, float(longitude)),
+        "pressure_hpa": lv["pressure_hpa"],
+        "height_m": lv["height_m"],
+        "direction_deg": lv["direction_deg"],
         "speed_ms": speed,
-        "u_ms": np.nan,
-        "v_ms": np.nan,
-        "temperature_c": lv["temperature_c"].to_numpy(),
-        "dewpoint_c": lv["dewpoint_c"].to_numpy(),
+        "u_ms": u,
+        "v_ms": v,
+        "temperature_c": lv["temperature_c"],
+        "dewpoint_c": lv["dewpoint_c"],
     })
-    u, v = wind_components(frame["speed_ms"].to_numpy(), frame["direction_deg"].to_numpy())
-    frame["u_ms"], frame["v_ms"] = u, v
     validate(frame, source)
     return frame
 
@@ -163,15 +187,15 @@ def validate(df: pd.DataFrame, source: str) -> None:
     missing = [c for c in COLUMNS if c not in df.columns]
     if missing:
         raise SoundingError(f"{source}: missing column(s) {missing}")
-    if df.empty:
+    if len(df) == 0:
         raise SoundingError(f"{source}: no data rows (empty or header-only)")
-    for col in ("pressure_hpa", "height_m"):
-        if df[col].isna().any():
-            raise SoundingError(f"{source}: {col} missing in data row {int(np.flatnonzero(df[col].isna())[0]) + 1}")
     p = df["pressure_hpa"].to_numpy(dtype=float)
+    h = df["height_m"].to_numpy(dtype=float)
+    for col, x in (("pressure_hpa", p), ("height_m", h)):
+        if np.isnan(x).any():
+            raise SoundingError(f"{source}: {col} missing in data row {int(np.flatnonzero(np.isnan(x))[0]) + 1}")
     if (p <= 0).any() or (p > 1100).any():
         raise SoundingError(f"{source}: pressure_hpa outside (0, 1100] hPa: {p[(p <= 0) | (p > 1100)][0]}")
-    h = df["height_m"].to_numpy(dtype=float)
     steps = np.diff(h)
     if (steps <= 0).any():
         i = int(np.flatnonzero(steps <= 0)[0])
@@ -181,20 +205,21 @@ def validate(df: pd.DataFrame, source: str) -> None:
             "heights of an ascent must strictly increase"
         )
     s = df["speed_ms"].to_numpy(dtype=float)
-    if (s < 0).any():
-        raise SoundingError(f"{source}: negative speed_ms {s[s < 0][0]:g}")
-    if (s > MAX_SPEED_MS).any():
-        i = int(np.nanargmax(s))
-        raise SoundingError(
-            f"{source}: speed_ms {s[i]:g} m/s at {h[i]:g} m is faster than any upper-air wind "
-            f"(> {MAX_SPEED_MS:g} m/s): wrong unit (knots or km/h read as m/s)?"
-        )
-    d = df["direction_deg"].to_numpy(dtype=float)
-    if ((d < 0) | (d > 360)).any():
-        raise SoundingError(f"{source}: direction_deg outside [0, 360]: {d[(d < 0) | (d > 360)][0]:g}")
-    u, v = wind_components(s, d)
-    bad = np.abs(u - df["u_ms"].to_numpy(dtype=float)) > 0.05
-    bad |= np.abs(v - df["v_ms"].to_numpy(dtype=float)) > 0.05
+    with np.errstate(invalid="ignore"):
+        if (s < 0).any():
+            raise SoundingError(f"{source}: negative speed_ms {s[s < 0][0]:g}")
+        if (s > MAX_SPEED_MS).any():
+            i = int(np.nanargmax(s))
+            raise SoundingError(
+                f"{source}: speed_ms {s[i]:g} m/s at {h[i]:g} m is faster than any upper-air wind "
+                f"(> {MAX_SPEED_MS:g} m/s): wrong unit (knots or km/h read as m/s)?"
+            )
+        d = df["direction_deg"].to_numpy(dtype=float)
+        if ((d < 0) | (d > 360)).any():
+            raise SoundingError(f"{source}: direction_deg outside [0, 360]: {d[(d < 0) | (d > 360)][0]:g}")
+        u, v = wind_components(s, d)
+        bad = np.abs(u - df["u_ms"].to_numpy(dtype=float)) > 0.05
+        bad |= np.abs(v - df["v_ms"].to_numpy(dtype=float)) > 0.05
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise SoundingError(
@@ -203,14 +228,31 @@ def validate(df: pd.DataFrame, source: str) -> None:
         )
 
 
+def _format_column(values: pd.Series) -> list[str]:
+    """CSV fields of one column: numbers with 7 significant digits, times ISO 8601, missing empty."""
+    kind = values.dtype.kind
+    if kind == "M":  # numpy's ISO form at second resolution is TIME_FORMAT
+        text = np.datetime_as_string(values.to_numpy().astype("datetime64[s]"), unit="s")
+        return ["" if t == "NaT" else t for t in text.tolist()]
+    if kind == "f":
+        return ["" if x != x else f"{x:.7g}" for x in values.to_numpy().tolist()]
+    return ["" if pd.isna(x) else str(x) for x in values]
+
+
+def format_csv(df: pd.DataFrame, columns: list[str]) -> str:
+    """`df[columns]` as CSV text (header, "\n" line ends). Faster than `to_csv` for many small files."""
+    cols = [_format_column(df[c]) for c in columns]
+    lines = [",".join(columns)]
+    lines.extend(",".join(row) for row in zip(*cols))
+    return "\n".join(lines) + "\n"
+
+
 def write_canonical(df: pd.DataFrame, path: str | Path) -> None:
     """Validate and write a canonical ascent to `path` atomically (never a partial file)."""
     validate(df, str(path))
-    out = df[COLUMNS].copy()
-    for col in ("time", "launch_time"):
-        out[col] = pd.to_datetime(out[col]).dt.strftime(TIME_FORMAT)
+    text = format_csv(df, COLUMNS)
     with atomic_path(path) as tmp:
-        out.to_csv(tmp, index=False, float_format="%.6g", lineterminator="\n")
+        tmp.write_text(text)
 
 
 def read_canonical(path: str | Path) -> pd.DataFrame:
@@ -265,10 +307,9 @@ def write_missing(path: str | Path, reason: str) -> None:
 
 def write_manifest(manifest: pd.DataFrame, path: str | Path) -> None:
     """Write the month's manifest (columns `MANIFEST_COLUMNS`) atomically."""
-    out = manifest[MANIFEST_COLUMNS].copy()
-    out["time"] = pd.to_datetime(out["time"]).dt.strftime(TIME_FORMAT)
+    text = format_csv(manifest.assign(time=pd.to_datetime(manifest["time"])), MANIFEST_COLUMNS)
     with atomic_path(path) as tmp:
-        out.to_csv(tmp, index=False, float_format="%.6g", lineterminator="\n")
+        tmp.write_text(text)
 
 
 def read_manifest(path: str | Path) -> pd.DataFrame:

@@ -108,20 +108,19 @@ def parse_csv_text(
     if unit is None:
         raise SoundingError(f"{where}: unknown wind speed unit in column {speed_cols[0]!r}")
     try:
-        raw = pd.read_csv(io.StringIO(text.lstrip()), dtype=str, skipinitialspace=True,
-                          keep_default_na=False, na_values=[""])
+        raw = pd.read_csv(io.StringIO(text.lstrip()), skipinitialspace=True,
+                          keep_default_na=False, na_values=[""], dtype={"time": str})
     except (pd.errors.ParserError, ValueError) as exc:
         raise SoundingError(f"{where}: malformed CSV ({exc})") from None
     if raw.empty:
         raise SoundingError(f"{where}: header only, no data rows")
     raw.columns = [c.strip() for c in raw.columns]
     levels = raw.rename(columns={**_CSV_LEVELS, speed_cols[0]: "speed"})
-    launch = pd.to_datetime(raw["time"], format="%Y-%m-%d %H:%M:%S", errors="coerce")
-    if launch.isna().all():
-        raise SoundingError(f"{where}: no valid launch time in column 'time' (e.g. {raw['time'].iloc[0]!r})")
-    launch_time = launch.dropna().iloc[0]
-    lat = pd.to_numeric(raw["latitude"], errors="coerce").iloc[0]
-    lon = pd.to_numeric(raw["longitude"], errors="coerce").iloc[0]
+    launch_time = pd.to_datetime(raw["time"].iloc[0], format="%Y-%m-%d %H:%M:%S", errors="coerce")
+    if pd.isna(launch_time):
+        raise SoundingError(f"{where}: bad launch time {raw['time'].iloc[0]!r} in column 'time'")
+    lat = pd.to_numeric(raw["latitude"].iloc[0], errors="coerce")
+    lon = pd.to_numeric(raw["longitude"].iloc[0], errors="coerce")
     if not np.isfinite(lat) or not np.isfinite(lon) or np.isclose(lat, MISSING_COORD) or np.isclose(lon, MISSING_COORD):
         lat, lon = station.lat, station.lon
     return canonical_frame(
@@ -263,8 +262,7 @@ def parse_radiowinds_csv(text: str, station: Station, time: pd.Timestamp, source
     if _looks_like_html(text):
         raise SoundingError(f"{source}: an HTML page where CSV was expected: {_html_summary(text)!r}")
     try:
-        raw = pd.read_csv(io.StringIO(text), dtype=str, skipinitialspace=True,
-                          keep_default_na=False, na_values=[""])
+        raw = pd.read_csv(io.StringIO(text), skipinitialspace=True, keep_default_na=False, na_values=[""])
     except (pd.errors.ParserError, ValueError) as exc:
         raise SoundingError(f"{source}: malformed CSV ({exc})") from None
     raw.columns = [c.strip() for c in raw.columns]

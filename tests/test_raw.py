@@ -1,0 +1,160 @@
+"""Building a month of raw data: resumable soundings with manifest, atomic ERA5, offline wiring."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import sys
+import types
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+from hab.sources import raw, soundings
+from hab.sources.era5 import Era5Error
+from hab.sources.soundings import NoSounding, canonical_frame
+
+MONTH = "2023-02"  # 28 days x 2 hours = 56 ascents per station
+
+
+@pytest.fixture
+def small(cfg):
+    return dataclasses.replace(cfg, stations=cfg.stations[:3], months=(MONTH,))
+
+
+def _ascent(station, time) -> pd.DataFrame:
+    """A plain westerly ascent whose top depends on station and time (to tell files apart)."""
+    n = 40 + (time.day % 5)
+    h = np.linspace(800.0, 25000.0 + 100 * time.day, n)
+    levels = pd.DataFrame({
+        "pressure_hpa": 1013.25 * np.exp(-h / 7000.0), "height_m": h,
+        "temperature_c": 15 - 0.0065 * np.minimum(h, 11000), "dewpoint_c": np.nan,
+        "direction_deg": 270.0, "speed": 5 + h / 1000.0,
+    })
+    return canonical_frame(levels, station=station.id, wmo=station.wmo, latitude=station.lat,
+                           longitude=station.lon, time=time, launch_time=time - pd.Timedelta("1h"),
+                           speed_unit="m/s", source=f"test {station.id} {time}")
+
+
+class Fetch:
+    """A source whose ascents at 12Z on the 3rd are missing; `fail_at` makes call k break."""
+
+    def __init__(self, fail_at: int | None = None):
+        self.calls: list[tuple[str, pd.Timestamp]] = []
+        self.fail_at = fail_at
+
+    def __call__(self, station, time):
+        self.calls.append((station.id, time))
+        if self.fail_at is not None and len(self.calls) == self.fail_at:
+            raise ConnectionError("network unreachable")
+        if time.day == 3 and time.hour == 12:
+            raise NoSounding(f"no ascent for {station.id} at {time}")
+        return _ascent(station, time)
+
+
+def test_a_month_of_soundings_with_manifest_and_summary(small, tmp_path, capsys):
+    out = tmp_path / MONTH
+    fetch = Fetch()
+    manifest = raw.build_soundings_month(small, MONTH, out, fetch, progress=False)
+    assert len(fetch.calls) == 3 * 56
+    assert len(manifest) == 3 * 56 and list(manifest.columns) == soundings.MANIFEST_COLUMNS
+    assert (manifest["status"] == "missing").sum() == 3
+    tus = small.stations[0]
+    miss = out / tus.id / "2023020312.missing"
+    assert miss.read_text().startswith("no ascent for TUS")
+    df = soundings.read_canonical(out / tus.id / "2023020100.csv")
+    row = manifest[(manifest["station"] == tus.id) & (manifest["time"] == pd.Timestamp("2023-02-01"))].iloc[0]
+    assert row["status"] == "ok" and row["rows"] == len(df) and row["top_height_m"] == df["height_m"].iloc[-1]
+    assert row["file"] == f"{tus.id}/2023020100.csv" and row["wmo"] == tus.wmo
+    back = soundings.read_manifest(out / "manifest.csv")
+    assert len(back) == len(manifest) and list(back["status"]) == list(manifest["status"])
+    text = capsys.readouterr().out
+    assert "soundings 2023-02: 165 ok, 3 missing of 168" in text and f"{tus.id} 55/56" in text
+
+
+def test_an_interrupted_month_resumes_without_asking_again(small, tmp_path):
+    out = tmp_path / MONTH
+    broken = Fetch(fail_at=70)
+    with pytest.raises(raw.SoundingFetchError, match=r"sounding FGZ \(72376\) 2023-02-07 12Z: network unreachable"):
+        raw.build_soundings_month(small, MONTH, out, broken, progress=False)
+    assert not (out / "manifest.csv").exists()  # the month is not marked done
+    done = list(out.glob("*/*.csv")) + list(out.glob("*/*.missing"))
+    assert len(done) == 69
+    assert not [p for p in out.rglob(".*") if p.name != "provenance.txt" and p.name.startswith(".")]
+    again = Fetch()
+    manifest = raw.build_soundings_month(small, MONTH, out, again, progress=False)
+    assert len(again.calls) == 3 * 56 - 69 and again.calls[0] == ("FGZ", pd.Timestamp("2023-02-07 12:00"))
+    assert len(manifest) == 168 and (manifest["status"] == "ok").sum() == 165
+    third = Fetch()
+    raw.build_soundings_month(small, MONTH, out, third, progress=False)
+    assert third.calls == []  # everything on disk, the .missing ones included
+    fourth = Fetch()
+    raw.build_soundings_month(small, MONTH, out, fourth, refetch_missing=True, progress=False)
+    assert len(fourth.calls) == 3 and all(t.day == 3 and t.hour == 12 for _, t in fourth.calls)
+
+
+def test_an_invalid_ascent_from_the_source_stops_the_month_naming_it(small, tmp_path):
+    def fetch(station, time):
+        df = _ascent(station, time)
+        if station.id == "ABQ":
+            df.loc[3, "height_m"] = 10.0
+        return df
+
+    with pytest.raises(raw.SoundingFetchError, match="sounding ABQ .* 2023-02-01 00Z"):
+        raw.build_soundings_month(small, MONTH, tmp_path, fetch, progress=False)
+    assert not (tmp_path / "ABQ").exists()
+
+
+def test_offline_ascents_made_with_another_seed_are_rebuilt(small, tmp_path):
+    raw.build_soundings_month(small, MONTH, tmp_path, Fetch(), progress=False)
+    other = dataclasses.replace(small, seed=small.seed + 1)
+    fetch = Fetch()
+    raw.build_soundings_month(other, MONTH, tmp_path, fetch, progress=False)
+    assert len(fetch.calls) == 168
+    real = dataclasses.replace(small, source="real")
+    with pytest.raises(raw.SoundingFetchError, match="move it away"):
+        raw.build_soundings_month(real, MONTH, tmp_path, Fetch(), progress=False)
+
+
+def test_offline_fetcher_parses_the_offline_text_with_the_csv_parser(small, fixtures_dir, monkeypatch):
+    body = (fixtures_dir / "uwyo-csv/extracted/wyoming_high_alt_sounding.csv").read_text()
+    fake = types.ModuleType("hab.sources.offline")
+    fake.sounding_csv_text = lambda cfg, station, time: None if time.hour == 12 else body
+    monkeypatch.setitem(sys.modules, "hab.sources.offline", fake)
+    monkeypatch.setattr("hab.sources.offline", fake, raising=False)
+    fetch = raw.fetcher_for(small)
+    tus = small.stations[0]
+    df = fetch(tus, pd.Timestamp("2023-02-01 00:00"))
+    assert df["station"].iloc[0] == "TUS" and df["time"].iloc[0] == pd.Timestamp("2023-02-01")
+    assert df["height_m"].iloc[-1] > 32000
+    with pytest.raises(NoSounding, match="offline"):
+        fetch(tus, pd.Timestamp("2023-02-01 12:00"))
+
+
+# --------------------------------------------------------------------------- ERA5
+
+
+def _fake_offline_era5(monkeypatch, writer):
+    fake = types.ModuleType("hab.sources.offline")
+    fake.write_era5_month = writer
+    monkeypatch.setitem(sys.modules, "hab.sources.offline", fake)
+
+
+def test_offline_era5_month_is_checked_before_it_gets_its_name(small, fixtures_dir, tmp_path, monkeypatch):
+    euroc = fixtures_dir / "era5/euroc_2022_all_windows.nc"
+    _fake_offline_era5(monkeypatch, lambda cfg, month, path: shutil.copy(euroc, path))
+    out = tmp_path / "era5" / f"{MONTH}.nc"
+    raw.build_era5_month(small, MONTH, out)
+    assert out.exists()
+
+    def too_few_levels(cfg, month, path):
+        with xr.open_dataset(euroc) as ds:
+            ds.sel(pressure_level=[1000.0]).to_netcdf(path)
+
+    _fake_offline_era5(monkeypatch, too_few_levels)
+    out2 = tmp_path / "era5" / "2023-03.nc"
+    with pytest.raises(Era5Error, match="offline ERA5 .*2023-03.nc: missing pressure level"):
+        raw.build_era5_month(small, "2023-03", out2)
+    assert not out2.exists() and sorted(p.name for p in out2.parent.iterdir()) == [f"{MONTH}.nc"]
