@@ -143,12 +143,14 @@ eval:
   # over sim.altitude_min_m..altitude_max_m, each flown `horizon_steps` ahead with mean vertical
   # speeds, replanned every `replan_steps`; it picks the highest horizon reward minus
   # terminal_weight_per_km * final distance (km). tolerance_m: hold band of its altitude controller.
+  # plan_dt_s: time step of the look-ahead rollouts (a multiple of sim.dt_s; coarser = cheaper).
   oracle:
     candidates: 9
     horizon_steps: 120
     replan_steps: 30
     terminal_weight_per_km: 0.02
     tolerance_m: 150.0
+    plan_dt_s: 300.0
   # Figures: DQN trajectories drawn per month (highest TWR50), heatmap bins per axis and the
   # fewest episodes a heatmap bin needs to be shown.
   trajectories: 4

@@ -191,6 +191,7 @@ properties:
           replan_steps: {type: integer, minimum: 1}
           terminal_weight_per_km: {type: number, minimum: 0}
           tolerance_m: {type: number, exclusiveMinimum: 0}
+          plan_dt_s: {type: number, exclusiveMinimum: 0}
       trajectories: {type: integer, minimum: 1}
       heatmap_bins: {type: integer, minimum: 2}
       heatmap_min_count: {type: integer, minimum: 1}

@@ -159,6 +159,7 @@ class OracleConfig:
     replan_steps: int = 30
     terminal_weight_per_km: float = 0.02
     tolerance_m: float = 150.0
+    plan_dt_s: float = 300.0
 
 
 @dataclass(frozen=True)

@@ -5,16 +5,19 @@ report one). Receding horizon over altitude targets:
 
 - every `replan_steps` (R) steps, for every balloon, the candidates are its current altitude
   (hold) and `candidates` (K) altitudes evenly spread over [altitude_min_m, altitude_max_m];
-- each candidate is flown `horizon_steps` (H) ahead (or to the end of the episode) by the
-  go-to-altitude controller (`hab.agents.policies.altitude_actions`) in the batched simulator
-  with the synthetic winds and *mean* vertical speeds (no noise): all balloons x candidates in
-  ONE batched rollout, branched from the real simulator's state (`get_state`);
+- each candidate is flown `horizon_steps` (H) simulator steps ahead (or to the end of the
+  episode) by the go-to-altitude controller (`hab.agents.policies.altitude_actions`) in the
+  batched simulator with the synthetic winds and *mean* vertical speeds (`deterministic=True`):
+  all balloons x candidates in ONE batched rollout, branched from the real simulator's state
+  (`get_state`). The rollout steps `plan_dt_s` (default 300 s, five simulator steps) at a time,
+  with a hold band wide enough (half the largest vertical move of a planner step) that the
+  controller does not overshoot;
 - the candidate with the highest horizon reward minus `terminal_weight_per_km` times its final
   distance (km) wins, and the controller flies toward it in the real (noisy) simulator until the
   next replan.
 
-Cost per episode: about (K + 1) * H * steps / R planner balloon-steps (default 10 * 120 * 40 =
-48 000, i.e. 40 times an episode).
+Cost: about (K + 1) * H / (R * plan_dt_s / dt_s) times the episode's own balloon-steps
+(default 10 * 120 / (30 * 5) = 8).
 """
 
 from __future__ import annotations
@@ -27,6 +30,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from hab.agents.policies import altitude_actions
 from hab.config import OracleConfig, SimConfig
+
+
+def planner_sim_config(cfg: SimConfig, plan_dt_s: float) -> tuple[SimConfig, int]:
+    """The look-ahead simulator's config (time step `plan_dt_s` rounded to a whole number of
+    `cfg.dt_s` steps, s) and that number of simulator steps per planner step."""
+    ratio = max(1, round(plan_dt_s / cfg.dt_s))
+    return dataclasses.replace(cfg, dt_s=cfg.dt_s * ratio), int(ratio)
 
 
 def candidate_altitudes(alt_m: ArrayLike, k: int, alt_min_m: float, alt_max_m: float) -> NDArray[np.float64]:
@@ -62,6 +72,9 @@ class OraclePolicy:
         self.forecast = forecast
         self.sim_cfg = sim_cfg
         self.cfg = cfg
+        self.plan_cfg, self.plan_ratio = planner_sim_config(sim_cfg, cfg.plan_dt_s)
+        max_move_m = max(sim_cfg.ascend_ms.mean, sim_cfg.descend_ms.mean) * self.plan_cfg.dt_s
+        self.plan_tolerance_m = max(cfg.tolerance_m, 0.5 * max_move_m)
         self.target_m: NDArray[np.float64] | None = None
         self._planner: Any = None
         self._steps_taken = 0
@@ -77,7 +90,7 @@ class OraclePolicy:
         if self._planner is None or self._planner.n != n:
             # deterministic: mean vertical speeds, no draws (the generator is never used)
             self._planner = BatchSimulator(
-                self.synthetic, self.forecast, self.sim_cfg, n, np.random.default_rng(0), deterministic=True
+                self.synthetic, self.forecast, self.plan_cfg, n, np.random.default_rng(0), deterministic=True
             )
         return self._planner
 
@@ -90,13 +103,13 @@ class OraclePolicy:
         planner.set_state(branch_state(sim.get_state(), c), restore_rng=False)
         targets = cand.reshape(-1)  # balloon-major: row i * c + j is balloon i, candidate j
         remaining = int(self.sim_cfg.steps - np.max(sim.steps))
-        horizon = max(1, min(self.cfg.horizon_steps, remaining))
+        horizon = max(1, -(-min(self.cfg.horizon_steps, remaining) // self.plan_ratio))  # planner steps
         total = np.zeros(n * c)
         dist = np.zeros(n * c)
         for _ in range(horizon):
-            actions = altitude_actions(planner.alt, targets, self.cfg.tolerance_m)
+            actions = altitude_actions(planner.alt, targets, self.plan_tolerance_m)
             _, reward, _, info = planner.step(actions)
-            total += reward
+            total += reward * self.plan_ratio  # in simulator-step units
             dist = info["distance_km"]
         scores = plan_scores(total.reshape(n, c), np.asarray(dist).reshape(n, c), self.cfg.terminal_weight_per_km)
         return cand[np.arange(n), best_candidate(scores)]
