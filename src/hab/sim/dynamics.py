@@ -1,0 +1,124 @@
+"""The fused numba kernels of the batched simulator: move, look up, reward and observe N balloons.
+
+All per-balloon state lives in one float64 matrix `X` of shape (N_STATE, N), one row per
+quantity (row indices below), so that a copy of the state is one array copy and numpy views of
+a row are contiguous. Scalar settings travel in the float64 vector `par` (indices `P_*`).
+
+One step of balloon i (explicit Euler over `dt`):
+1. vertical speed w (m/s, drawn by the caller: mean[a] + sd[a] * z, z ~ N(0, 1), z = 0 when
+   deterministic), altitude += w * dt, clamped to [altitude_min_m, altitude_max_m];
+2. horizontal move with the synthetic wind (WU, WV) looked up at the balloon's position and time at
+   the START of the step (the wind it moves with for the whole step);
+3. time += dt; the synthetic wind at the new position and time is looked up and kept (it is the
+   balloon's velocity for the observation and the wind of the next step);
+4. distance to the target, reward, the within-25/50/75 km counters, the observation.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from hab.sim.geometry import move, range_home
+from hab.sim.observation import write_obs
+from hab.sim.reward import reward_at
+from hab.winds.lookup import forecast_column_at, synthetic_uv_at
+
+# Rows of the state matrix X.
+LAT, LON, ALT, T, WU, WV, TLAT, TLON, T0, ALT0, STEPS, N25, N50, N75, TOTAL, DIST = range(16)
+N_STATE = 16
+STATE_ROWS = ("lat", "lon", "alt", "t", "wind_u", "wind_v", "target_lat", "target_lon", "t0_s", "alt0_m",
+              "steps", "n25", "n50", "n75", "total_reward", "distance_km")
+
+# Entries of the parameter vector par.
+(P_DT, P_ALT_LO, P_ALT_HI, P_MAX_STEPS, P_HALF_ARENA, P_C_CLIFF, P_TAU, P_R_IN, P_R_OUT, P_REWARD,
+ P_OBSERVE, P_ALT_MID, P_ALT_HALF) = range(13)
+N_PAR = 13
+OBSERVE_FORECAST, OBSERVE_SYNTHETIC = 0, 1
+TWR_RADII_KM = (25.0, 50.0, 75.0)
+
+
+@numba.njit(cache=True, inline="always")
+def _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col):  # noqa: ANN001, ANN202
+    lat = X[LAT, i]
+    lon = X[LON, i]
+    t = X[T, i]
+    d, he, hn = range_home(lat, lon, X[TLAT, i], X[TLON, i])
+    X[DIST, i] = d
+    forecast_column_at(packed, fax, fprm, t, lat, lon, col, i)
+    if par[P_OBSERVE] == OBSERVE_SYNTHETIC:
+        for k in range(col.shape[2]):
+            col[0, i, k], col[1, i, k] = synthetic_uv_at(uv, sax, sprm, t, col[2, i, k], lat, lon)
+    write_obs(obs, i, X[ALT, i], d, he, hn, X[WU, i], X[WV, i], col, par[P_ALT_MID], par[P_ALT_HALF],
+              par[P_HALF_ARENA])
+
+
+@numba.njit(cache=True)
+def observe_kernel(ids, par, X, uv, sax, sprm, packed, fax, fprm, obs, col):  # noqa: ANN001, ANN201
+    """Observation (and distance row) of balloons `ids` from the current state."""
+    for j in range(ids.shape[0]):
+        _observe_one(ids[j], par, X, uv, sax, sprm, packed, fax, fprm, obs, col)
+
+
+@numba.njit(cache=True)
+def reset_kernel(idx, tlat, tlon, t0, alt0, X, uv, sax, sprm):  # noqa: ANN001, ANN201
+    """Start balloons `idx` on their targets at time t0 (s) and altitude alt0 (m); zero the counters."""
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        X[LAT, i] = tlat[j]
+        X[LON, i] = tlon[j]
+        X[ALT, i] = alt0[j]
+        X[T, i] = t0[j]
+        X[TLAT, i] = tlat[j]
+        X[TLON, i] = tlon[j]
+        X[T0, i] = t0[j]
+        X[ALT0, i] = alt0[j]
+        for r in (STEPS, N25, N50, N75, TOTAL, DIST):
+            X[r, i] = 0.0
+        X[WU, i], X[WV, i] = synthetic_uv_at(uv, sax, sprm, t0[j], alt0[j], tlat[j], tlon[j])
+
+
+# Rows of the step kernel's (5, N) output.
+O_REWARD, O_DONE, O_W25, O_W50, O_W75 = range(5)
+
+
+@numba.njit(cache=True)
+def step_kernel(w, par, X, uv, sax, sprm, packed, fax, fprm, obs, out, col):  # noqa: ANN001, ANN201
+    """Advance every balloon by one step of `par[P_DT]` s at vertical speeds `w` (m/s).
+
+    Fills obs (N, D) and out (5, N): reward, done, within 25, 50, 75 km (as 0/1).
+    """
+    dt = par[P_DT]
+    lo = par[P_ALT_LO]
+    hi = par[P_ALT_HI]
+    kind = int(par[P_REWARD])
+    for i in range(X.shape[1]):
+        alt = min(max(X[ALT, i] + w[i] * dt, lo), hi)
+        lat, lon = move(X[LAT, i], X[LON, i], X[WU, i], X[WV, i], dt)
+        t = X[T, i] + dt
+        X[LAT, i] = lat
+        X[LON, i] = lon
+        X[ALT, i] = alt
+        X[T, i] = t
+        X[WU, i], X[WV, i] = synthetic_uv_at(uv, sax, sprm, t, alt, lat, lon)
+        _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col)
+        d = X[DIST, i]
+        r = reward_at(d, kind, par[P_C_CLIFF], par[P_TAU], par[P_R_IN], par[P_R_OUT])
+        w25 = 1.0 if d <= TWR_RADII_KM[0] else 0.0
+        w50 = 1.0 if d <= TWR_RADII_KM[1] else 0.0
+        w75 = 1.0 if d <= TWR_RADII_KM[2] else 0.0
+        X[TOTAL, i] += r
+        X[STEPS, i] += 1.0
+        X[N25, i] += w25
+        X[N50, i] += w50
+        X[N75, i] += w75
+        out[O_REWARD, i] = r
+        out[O_DONE, i] = 1.0 if X[STEPS, i] >= par[P_MAX_STEPS] else 0.0
+        out[O_W25, i] = w25
+        out[O_W50, i] = w50
+        out[O_W75, i] = w75
+
+
+def speed_table(ascend: tuple[float, float], descend: tuple[float, float], stay: tuple[float, float]) -> np.ndarray:
+    """(2, 3) float64: signed mean and SD (m/s) of the vertical speed per action 0 descend, 1 stay, 2 ascend."""
+    return np.array([[-descend[0], stay[0], ascend[0]], [descend[1], stay[1], ascend[1]]], dtype=np.float64)
