@@ -93,6 +93,9 @@ sim:
   reward: piecewise
   c_cliff: 0.4
   tau_km: 100.0
+  # Reward radii (paper Eqs. 1-3): rho = radius_km, the inner 2.0 zone of the piecewise reward.
+  radius_km: 50.0
+  inner_radius_km: 25.0
 
 train:
   total_timesteps: 3000000

@@ -127,6 +127,8 @@ properties:
       reward: {enum: [piecewise, google, euclidean]}
       c_cliff: {$ref: "#/$defs/nonneg"}
       tau_km: {$ref: "#/$defs/positive"}
+      radius_km: {$ref: "#/$defs/positive"}
+      inner_radius_km: {$ref: "#/$defs/positive"}
 
   train:
     type: object

@@ -121,6 +121,8 @@ class SimConfig:
     reward: Literal["piecewise", "google", "euclidean"] = "piecewise"
     c_cliff: float = 0.4
     tau_km: float = 100.0
+    radius_km: float = 50.0
+    inner_radius_km: float = 25.0
 
 
 @dataclass(frozen=True)
