@@ -57,8 +57,39 @@ def test_figures_are_written(tmp_path):
     maps = plot_twr50_vs_score(frames, out)
     assert out.stat().st_size > 10_000 and set(maps) == set(frames)
     t = np.linspace(0, 2 * np.pi, 100)
-    tr = Trajectory(35 + 0.3 * np.sin(t), -110 + 0.3 * np.cos(t), 20000 + 1000 * np.sin(t), 35.0, -110.0, 0.8, 7)
+    tr = Trajectory(t * 3600, 35 + 0.3 * np.sin(t), -110 + 0.3 * np.cos(t), 20000 + 1000 * np.sin(t), 35.0, -110.0, 0.8, 7)
     out2 = tmp_path / "tr.png"
     plot_trajectories({"2023-01": [tr], "2023-07": [tr, tr]}, out2)
     assert out2.stat().st_size > 10_000
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_dqn_flights_rerun_and_snapshot(tmp_path, cfg):
+    """Recorded DQN flights reproduce the evaluation; the Figure-1 snapshot is drawn from one."""
+    import gymnasium as gym
+    from stable_baselines3 import DQN
+    from test_oracle import small_cfg, two_layer_cubes
+
+    from hab.evaluate import MonthData, evaluate_policy
+    from hab.plots.results import draw_snapshot, month_trajectories
+    from hab.winds.lookup import ForecastWinds, SyntheticWinds
+
+    syn, fc = two_layer_cubes()
+    data = MonthData("2023-07", SyntheticWinds.from_dataset(syn), ForecastWinds.from_dataset(fc), syn, fc)
+    c = small_cfg(cfg, steps=200)
+    dim = 3 + 3 * data.forecast.n_levels
+
+    class Spaces(gym.Env):
+        observation_space = gym.spaces.Box(-4, 4, (dim,), np.float32)
+        action_space = gym.spaces.Discrete(3)
+
+    model = DQN("MlpPolicy", Spaces(), seed=3, policy_kwargs={"net_arch": [8]})
+    model.save(tmp_path / "dqn.zip")
+    df = evaluate_policy("dqn", data, c, tmp_path / "dqn.zip")
+    rows = choose_trajectories(df, 2)
+    flights = month_trajectories(data, df, c, tmp_path / "dqn.zip", rows)
+    assert [f.seed for f in flights] == df["seed"].to_numpy()[rows].tolist()
+    assert flights[0].lat.shape == (c.sim.steps + 1,) and flights[0].twr50 == df["twr50"].max()
+    out = tmp_path / "snap.png"
+    draw_snapshot(data, flights[0], c, out, "test")
+    assert out.stat().st_size > 20_000

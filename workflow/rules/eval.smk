@@ -105,10 +105,32 @@ rule trajectories:
         "../scripts/eval_trajectories.py"
 
 
+rule simulator_snapshot:
+    input:
+        evals=expand("results/eval/{month}/dqn.csv", month=MONTHS),
+        models=expand("results/models/{month}/dqn.zip", month=MONTHS),
+        synthetic=expand("results/winds/synthetic/{month}.zarr", month=MONTHS),
+        forecast=expand("results/winds/forecast/{month}.zarr", month=MONTHS),
+    output:
+        report(
+            "results/figures/simulator_snapshot.png",
+            caption="../report/simulator_snapshot.rst",
+            category="Evaluation",
+            subcategory="Figures",
+        ),
+    params:
+        months=MONTHS,
+    log:
+        "logs/eval/simulator_snapshot.log",
+    script:
+        "../scripts/eval_snapshot.py"
+
+
+# Every table and figure of the evaluation stage.
 rule evaluation:
-    default_target: False
     input:
         "results/tables/twr50.csv",
         "results/tables/policies.csv",
         "results/figures/twr50_vs_forecast_score.png",
         "results/figures/trajectories.png",
+        "results/figures/simulator_snapshot.png",

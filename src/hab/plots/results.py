@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -16,6 +17,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from hab import geo
 from hab.config import Config
+
+if TYPE_CHECKING:
+    from hab.evaluate import MonthData
 from hab.io import atomic_path
 
 
@@ -125,8 +129,10 @@ def local_xy_km(lat: ArrayLike, lon: ArrayLike, lat0: ArrayLike, lon0: ArrayLike
 
 @dataclass(frozen=True)
 class Trajectory:
-    """One recorded flight: positions (deg, deg, m) per step and its target and TWR50."""
+    """One recorded flight: time (s since cube start) and position (deg, deg, m) per step, row 0
+    the start, and its target and TWR50."""
 
+    t_s: NDArray[np.float64]
     lat: NDArray[np.float64]
     lon: NDArray[np.float64]
     alt_m: NDArray[np.float64]
@@ -196,22 +202,21 @@ def run_heatmaps(eval_paths: Sequence[str | Path], out_path: str | Path, cfg: Co
 
 
 def month_trajectories(
-    month: str, df: pd.DataFrame, cfg: Config, synthetic_path: str | Path, forecast_path: str | Path,
-    model_path: str | Path, k: int,
+    data: MonthData, df: pd.DataFrame, cfg: Config, model_path: str | Path, rows: Sequence[int]
 ) -> list[Trajectory]:
-    """Rerun the month's `k` highest-TWR50 DQN episodes (rows of its eval frame `df`) recording
+    """Rerun the DQN on episodes `rows` (positions in the month's eval frame `df`) recording
     positions; the rerun reproduces the evaluated flights (a mismatch is an error)."""
-    from hab.evaluate import MonthData, record_flights
+    from hab.evaluate import record_flights
 
-    rows = choose_trajectories(df, k)
-    data = MonthData.load(month, synthetic_path, forecast_path)
+    month = data.month
+    rows = np.asarray(rows, dtype=np.int64)
     tracks, metrics = record_flights("dqn", data, cfg, rows, model_path)
     want = df["twr50"].to_numpy()[rows]
     if not np.allclose(metrics["twr50"], want, atol=1e-6):
         raise ValueError(f"{month}: rerun TWR50 {metrics['twr50']} differs from the evaluation's {want}; "
                          "was the eval CSV made with another model or config?")
     return [
-        Trajectory(tr.lat, tr.lon, tr.alt, float(df["lat"].iloc[r]), float(df["lon"].iloc[r]),
+        Trajectory(tr.t, tr.lat, tr.lon, tr.alt, float(df["lat"].iloc[r]), float(df["lon"].iloc[r]),
                    float(df["twr50"].iloc[r]), int(df["seed"].iloc[r]))
         for tr, r in zip(tracks, rows, strict=True)
     ]
@@ -227,12 +232,50 @@ def run_trajectories(
     cfg: Config,
 ) -> dict[str, list[Trajectory]]:
     """Fig. 7: per month the DQN flights with the highest TWR50, drawn around their targets."""
-    from hab.evaluate import read_eval
+    from hab.evaluate import MonthData, read_eval
 
-    flights = {
-        m: month_trajectories(m, read_eval(e), cfg, s, f, mp, cfg.eval.trajectories)
-        for m, e, mp, s, f in zip(months, eval_paths, model_paths, synthetic_paths, forecast_paths, strict=True)
-    }
+    flights = {}
+    for m, e, mp, s, f in zip(months, eval_paths, model_paths, synthetic_paths, forecast_paths, strict=True):
+        df = read_eval(e)
+        data = MonthData.load(m, s, f)
+        flights[m] = month_trajectories(data, df, cfg, mp, choose_trajectories(df, cfg.eval.trajectories))
     s = cfg.sim
     plot_trajectories(flights, out_path, s.radius_km, s.arena_km, (s.altitude_min_m, s.altitude_max_m), cfg.source)
     return flights
+
+
+def run_snapshot(
+    months: Sequence[str],
+    eval_paths: Sequence[str | Path],
+    model_paths: Sequence[str | Path],
+    synthetic_paths: Sequence[str | Path],
+    forecast_paths: Sequence[str | Path],
+    out_path: str | Path,
+    cfg: Config,
+) -> Trajectory:
+    """Fig. 1: the simulator's renderer (`hab.sim.render.draw_episode`) on the DQN episode with
+    the highest TWR50 over all months (rerun with its seed)."""
+    from hab.evaluate import MonthData, read_eval
+
+    frames = [read_eval(e) for e in eval_paths]
+    best = max(
+        ((m, int(choose_trajectories(df, 1)[0]), df) for m, df in zip(months, frames, strict=True)),
+        key=lambda x: (x[2]["twr50"].iloc[x[1]], x[2]["twr25"].iloc[x[1]]),
+    )
+    month, row, df = best
+    k = list(months).index(month)
+    data = MonthData.load(month, synthetic_paths[k], forecast_paths[k])
+    (tr,) = month_trajectories(data, df, cfg, model_paths[k], [row])
+    draw_snapshot(data, tr, cfg, out_path, f"DQN, {month}, episode {tr.seed} ({cfg.source} data)")
+    return tr
+
+
+def draw_snapshot(data: MonthData, tr: Trajectory, cfg: Config, out_path: str | Path, title: str = "") -> None:
+    """Draw one recorded flight with the simulator's Figure-1 renderer and write a PNG."""
+    from hab.sim.render import draw_episode, new_figure
+
+    fig = new_figure(size=(13.0, 6.0), dpi=110)
+    traj = np.stack([tr.t_s, tr.lat, tr.lon, tr.alt_m], axis=1)
+    draw_episode(fig, traj, (tr.target_lat, tr.target_lon), data.synthetic, data.forecast, cfg.sim, title=title)
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, format="png")
