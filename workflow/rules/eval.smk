@@ -6,20 +6,12 @@
 EVAL_POLICIES = sorted(set(CFG.eval.policies) | {"dqn"})
 
 
-def eval_inputs(wildcards):
-    """Cubes of the month, plus its model for the dqn policy only."""
-    inputs = {
-        "synthetic": f"results/winds/synthetic/{wildcards.month}.zarr",
-        "forecast": f"results/winds/forecast/{wildcards.month}.zarr",
-    }
-    if wildcards.policy == "dqn":
-        inputs["model"] = f"results/models/{wildcards.month}/dqn.zip"
-    return inputs
-
-
 rule evaluate:
     input:
-        unpack(eval_inputs),
+        synthetic="results/winds/synthetic/{month}.zarr",
+        forecast="results/winds/forecast/{month}.zarr",
+        # only the dqn job needs (and waits for) the month's model
+        model=lambda wc: [f"results/models/{wc.month}/dqn.zip"] if wc.policy == "dqn" else [],
     output:
         "results/eval/{month}/{policy}.csv",
     wildcard_constraints:

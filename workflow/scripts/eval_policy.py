@@ -13,6 +13,6 @@ with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contex
         snakemake.input.synthetic,
         snakemake.input.forecast,
         snakemake.output[0],
-        model_path=snakemake.input.get("model"),
+        model_path=snakemake.input.get("model") or None,
     )
     print(f"{len(df)} episodes, mean TWR50 {df['twr50'].mean():.3f} -> {snakemake.output[0]}")
