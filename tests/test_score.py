@@ -380,5 +380,6 @@ def test_filtered_histogram_and_figure(tmp_path):
         m: pd.DataFrame({"fs_forecast": rng.choice([0, 2 / 7, 4 / 7], 50), "fs_synthetic": rng.random(50)})
         for m in ("2023-01", "2023-07")
     }
+    scores["2023-10"] = pd.DataFrame({"fs_forecast": np.zeros(20), "fs_synthetic": np.zeros(20)})
     plot_distributions(scores, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

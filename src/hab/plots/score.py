@@ -55,10 +55,13 @@ def plot_distributions(scores: Mapping[str, pd.DataFrame], path: str | Path, n_b
             kept = df[column][df[column] > 0]
             zero = 100.0 * float((df[column] == 0).mean()) if len(df) else float("nan")
             ax.set_title(f"{pd.Timestamp(month + '-01'):%B %Y}", fontsize=10)
+            summary = f"{kept.mean():.3f} ± {kept.std(ddof=1):.3f}" if len(kept) > 1 else "no spread"
+            if kept.empty:
+                summary = "no score > 0"
             ax.text(
                 0.03,
                 0.97,
-                f"{kept.mean():.3f} ± {kept.std(ddof=1):.3f}\nn = {len(kept)} ({zero:.1f}% zero)",
+                f"{summary}\nn = {len(kept)} ({zero:.1f}% zero)",
                 transform=ax.transAxes,
                 va="top",
                 fontsize=8,
