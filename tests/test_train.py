@@ -14,7 +14,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from test_callbacks import LayerVecEnv
 
 from hab.agents.pool import EpisodePool, build_pool, lowest_threshold, threshold_at
-from hab.agents.train import CheckpointStore, dqn_kwargs, load_month, train, training_fingerprint
+from hab.agents.train import CheckpointStore, dqn_kwargs, load_month, train, train_month, training_fingerprint
 from hab.config import ConfigError
 
 MONTH = "2023-07"
@@ -131,38 +131,59 @@ def test_fingerprint_ignores_device_but_not_hyperparameters(cfg):
     assert training_fingerprint(other, "2023-07") != base
 
 
-def test_killed_run_resumes_and_finishes(cfg, tmp_path):
-    cfg = tiny(cfg)
+def test_killed_run_resumes_and_finishes(cfg, toy_results, tmp_path):
+    """train_month on a month's cubes: killed after a checkpoint, rerun, it resumes and finishes."""
+    cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=300, total_timesteps=4000, checkpoint_every_steps=1000,
+                         curve_every_steps=480), steps=30)
     paths = dict(out_model=tmp_path / "models" / "dqn.zip", curve_csv=tmp_path / "training" / "curve.csv",
                  checkpoint_dir=tmp_path / "training" / "checkpoints")
-    envs: list[int] = []
-
-    def make_env(seed: int) -> LayerVecEnv:
-        envs.append(seed)
-        return LayerVecEnv(n_envs=8, length=40, seed=seed)
-
     with pytest.raises(KeyboardInterrupt):
-        train(cfg, make_env, **paths, run_key="toy", callbacks=[Kill(2500)], progress=False)
+        train_month(cfg, MONTH, **paths, results_dir=toy_results, callbacks=[Kill(2500)], progress=False)
     assert not paths["out_model"].exists()
-    ckpt = CheckpointStore(paths["checkpoint_dir"], training_fingerprint(cfg, "toy")).latest()
+    ckpt = CheckpointStore(paths["checkpoint_dir"], training_fingerprint(cfg, MONTH)).latest()
     assert ckpt is not None and ckpt.steps == 2000
-    killed_curve = pd.read_csv(paths["curve_csv"])
-    assert killed_curve["steps"].max() >= 2400  # rows written after the checkpoint ...
+    assert pd.read_csv(paths["curve_csv"])["steps"].max() == 2400  # a row written after the checkpoint ...
 
     rec = Record()
-    train(cfg, make_env, **paths, run_key="toy", callbacks=[rec], tb_dir=tmp_path / "tb", progress=False)
+    train_month(cfg, MONTH, **paths, results_dir=toy_results, callbacks=[rec], tb_dir=tmp_path / "tb",
+                progress=False)
     assert rec.start_steps == 2000  # resumed, not restarted
-    assert len(envs) == 2 and envs[0] != envs[1]  # the resumed env draws fresh episodes
-    # exploration continues on the schedule over the whole 4000 steps: 0.5 -> 0.1 over the first third
+    # exploration continues on the schedule of the whole run: 0.5 -> 0.1 over its first third
     assert all(eps == pytest.approx(0.1) for _, eps in rec.eps)
     model = DQN.load(paths["out_model"])
     assert model.num_timesteps == 4000
+    assert model.observation_space.shape == (24,)
     curve = pd.read_csv(paths["curve_csv"])
     steps = curve["steps"].tolist()
-    assert steps == sorted(set(steps))  # ... were dropped on resume: appended, not duplicated
-    assert steps[0] == 400 and steps[-1] == 4000 and len(steps) == 10
+    assert steps == sorted(set(steps))  # ... was dropped on resume: appended, not duplicated
+    # rows every 480 steps; the first after the resume waits for its first finished episodes (2480)
+    assert steps == [480, 960, 1440, 1920, 2880, 3360, 3840, 4000]
+    assert curve[["twr25", "twr50", "twr75"]].notna().all().all()
     assert not paths["checkpoint_dir"].exists()  # cleared once the final model is written
     assert list((tmp_path / "tb").iterdir())
+    pool = pd.read_csv(tmp_path / "training" / "episode_pool.csv")
+    assert len(pool) == 300 and "fs_forecast" in pool
+
+
+def test_curriculum_swaps_the_pool(cfg, toy_results, tmp_path):
+    cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=300, total_timesteps=1600, curve_every_steps=400,
+                         score_threshold=0.5, curriculum_final_threshold=0.0, curriculum_fraction=0.5), steps=30)
+
+    class Pools(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.sizes: list[int] = []
+
+        def _on_step(self) -> bool:
+            self.sizes.append(len(self.training_env.sim.pool))
+            return True
+
+    seen = Pools()
+    train_month(cfg, MONTH, tmp_path / "dqn.zip", tmp_path / "curve.csv", tmp_path / "ck", results_dir=toy_results,
+                callbacks=[seen], progress=False)
+    pool = pd.read_csv(tmp_path / "episode_pool.csv")
+    assert seen.sizes[0] == int((pool["fs_forecast"] > 0.5).sum())
+    assert seen.sizes[-1] == int((pool["fs_forecast"] > 0.0).sum())
 
 
 def test_resume_keeps_exploration_schedule_mid_decay(cfg, tmp_path):
@@ -199,6 +220,7 @@ def test_checkpoint_of_another_config_is_ignored(cfg, tmp_path):
     assert rec.start_steps == 0
 
 
+@pytest.mark.slow
 def test_toy_training_learns(cfg, tmp_path):
     """The training loop improves the policy: the last curve rows beat the first ones."""
     cfg = tiny(cfg, total_timesteps=12_000, checkpoint_every_steps=100_000, curve_every_steps=1000,

@@ -1,0 +1,139 @@
+"""Training throughput (env steps/s) and where the time goes, for the demo and the paper's update ratio.
+
+    .venv/bin/python benchmarks/bench_train.py --month 2023-07 [--results results] [--config FILE]
+                     [--profiles demo,paper] [--steps 200000] [--threads 1] [--device cpu]
+
+Needs the month's cubes (results/winds/{synthetic,forecast}/MONTH.zarr). For each profile:
+
+- end to end: `DQN.learn` on the month's HabVecEnv after the replay buffer holds
+  `learning_starts` transitions, env steps per second of wall time;
+- per vec step (one `env.step` of all n_envs balloons), the components, timed alone:
+  simulator (`env.step` with random actions), policy inference (`model.predict` on the obs
+  batch), replay buffer (`replay_buffer.add`), gradient steps (`model.train`, scaled by the
+  profile's gradient_steps / train_freq); "SB3 loop" is the rest of the end-to-end time.
+
+Profiles: `demo` is the config's train section as it is; `paper` is the paper's update ratio
+and network: 100 envs, net_arch [512, 512, 256], batch 512, one gradient step per vec step.
+Timings on a shared machine are noisy: compare ratios from one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from typing import Any
+
+import numpy as np
+import torch
+
+from hab.agents.train import dqn_kwargs, load_month, month_env_factory, new_model
+from hab.config import Config, load_config
+
+PAPER = {"n_envs": 100, "dqn": {"net_arch": [512, 512, 256], "batch_size": 512, "train_freq": 1,
+                                "gradient_steps": 1, "buffer_size": 1_000_000}}
+
+
+def profile_config(cfg: Config, name: str) -> Config:
+    """The config of a benchmark profile (see the module docstring)."""
+    if name == "demo":
+        return cfg
+    if name == "paper":
+        dqn = {**cfg.train.dqn, **PAPER["dqn"]}
+        return dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, n_envs=PAPER["n_envs"], dqn=dqn))
+    raise ValueError(f"unknown profile {name!r} (demo, paper)")
+
+
+def _per_call(fn: Any, repeat: int) -> float:
+    fn()
+    t = time.perf_counter()
+    for _ in range(repeat):
+        fn()
+    return (time.perf_counter() - t) / repeat
+
+
+def bench_profile(cfg: Config, month: str, data: Any, steps: int, device: str) -> dict[str, Any]:
+    """End-to-end and component timings of one profile (seconds per vec step, env steps/s)."""
+    from hab.agents.pool import build_pool
+
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, device=device))
+    tc = cfg.train
+    winds = (data.synthetic, data.forecast)
+    pool = build_pool(cfg, month, winds, data.forecast_ds, n=min(tc.pool_candidates, 2048))
+    env = month_env_factory(cfg, month, winds, pool.above(tc.score_threshold))(0)
+    model = new_model(cfg, env, seed=0, tb_dir=None)
+    n = env.num_envs
+    kw = dqn_kwargs(cfg)
+    warm = max(int(kw.get("learning_starts", 100)), kw.get("batch_size", 32)) + 20 * n
+    model.learn(warm)  # fill the buffer past learning_starts, compile kernels
+    t = time.perf_counter()
+    model.learn(steps, reset_num_timesteps=False)
+    wall = time.perf_counter() - t
+    done_steps = model.num_timesteps - warm
+    vec_steps = done_steps / n
+    e2e = wall / vec_steps
+
+    obs = env.reset()
+    rng = np.random.default_rng(0)
+    acts = rng.integers(0, 3, n)
+    sim = _per_call(lambda: env.step(acts), 200)
+    infer = _per_call(lambda: model.predict(obs, deterministic=True), 200)
+    buf = model.replay_buffer
+    rew, dones = np.zeros(n, np.float32), np.zeros(n, bool)
+    infos = [{} for _ in range(n)]
+    add = _per_call(lambda: buf.add(obs, obs, acts.reshape(n, 1), rew, dones, infos), 200)
+    gs = int(kw.get("gradient_steps", 1))
+    freq = int(kw.get("train_freq", 1))
+    grad_one = _per_call(lambda: model.train(gradient_steps=10, batch_size=model.batch_size), 5) / 10
+    grad = grad_one * gs / freq
+    parts = {"simulator": sim, "policy inference": infer, "replay buffer": add, "gradient steps": grad}
+    parts["SB3 loop and callbacks"] = max(e2e - sum(parts.values()), 0.0)
+    env.close()
+    return {
+        "n_envs": n,
+        "net_arch": kw["policy_kwargs"].get("net_arch"),
+        "batch_size": model.batch_size,
+        "train_freq": freq,
+        "gradient_steps": gs,
+        "env_steps_per_s": done_steps / wall,
+        "ms_per_vec_step": {k: 1e3 * v for k, v in parts.items()},
+        "ms_per_gradient_step": 1e3 * grad_one,
+        "wall_s": wall,
+        "env_steps": int(done_steps),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--month", default="2023-07")
+    ap.add_argument("--results", default="results")
+    ap.add_argument("--config", action="append", default=None)
+    ap.add_argument("--profiles", default="demo,paper")
+    ap.add_argument("--steps", type=int, default=200_000, help="env steps timed end to end per profile")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    cfg = load_config(*(args.config or []))
+    data = load_month(args.month, args.results)
+    out = {}
+    for name in args.profiles.split(","):
+        r = bench_profile(profile_config(cfg, name), args.month, data, args.steps, args.device)
+        out[name] = r
+        total = sum(r["ms_per_vec_step"].values())
+        print(f"\n{name}: {r['n_envs']} envs, net {r['net_arch']}, batch {r['batch_size']}, "
+              f"{r['gradient_steps']} gradient step(s) per {r['train_freq']} vec step(s), torch threads {args.threads}, "
+              f"device {args.device}")
+        print(f"  end to end: {r['env_steps_per_s']:,.0f} env steps/s ({r['env_steps']:,} steps in {r['wall_s']:.1f} s)")
+        print(f"  one gradient step: {r['ms_per_gradient_step']:.2f} ms")
+        for k, v in r["ms_per_vec_step"].items():
+            print(f"  {k:24s} {v:8.3f} ms per vec step  {100 * v / total:5.1f} %")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
