@@ -125,3 +125,17 @@ def test_snapshot_index_by_real_time():
     assert snapshot_index(syn, "2023-01-17T12:00") == 1
     with pytest.raises(ValueError, match="no snapshot at real time 2023-01-18"):
         snapshot_index(syn, "2023-01-18")
+
+
+def test_figures_are_written_and_report_the_snapshot_stats(tmp_path):
+    from hab.plots.winds import plot_level_maps, plot_model_variation
+
+    alt = np.full((2, 2, 2, 3), 15500.0)
+    syn, fc = cubes((10.0, 0.0), (0.0, 10.0), alt)
+    stats = plot_level_maps(syn, fc, "2023-01-17T00:00", 70.0, tmp_path / "maps.png", stride=1)
+    assert stats["mean_angle_deg"] == pytest.approx(90.0) and stats["n"] == 6
+    assert (tmp_path / "maps.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(ValueError, match="no 50 hPa level"):
+        plot_level_maps(syn, fc, "2023-01-17T00:00", 50.0, tmp_path / "none.png")
+    plot_model_variation(month_variation("2023-01", syn, fc), tmp_path / "variation.png")
+    assert (tmp_path / "variation.png").stat().st_size > 10_000
