@@ -193,3 +193,20 @@ def test_dqn_policy_matches_sb3_predict(tmp_path):
         pol.act(obs[:, :5], None)
     with pytest.raises(FileNotFoundError, match="nope.zip"):
         DQNPolicy.load(tmp_path / "nope.zip")
+
+
+def test_metrics_agree_with_the_simulators_counters(two_layer, small):
+    from hab.agents.policies import RandomPolicy
+    from hab.evaluate import evaluation_episodes, run_batch
+    from hab.rng import generator
+    from hab.sim import BatchSimulator
+
+    ep = evaluation_episodes("2023-07", small, two_layer.synthetic).take(np.arange(8))
+    sim = BatchSimulator(two_layer.synthetic, two_layer.forecast, small.sim, 8, generator(0, "t"))
+    out, tracks = run_batch(RandomPolicy(generator(1, "t")), sim, ep, record=True)
+    for r in (25, 50, 75):
+        np.testing.assert_allclose(out[f"twr{r}"], sim.twr(r))
+    np.testing.assert_allclose(out["total_reward"], sim.total_reward)
+    np.testing.assert_allclose(out["final_distance_km"], sim.distance_km)
+    assert tracks.lat.shape == (small.sim.steps + 1, 8)
+    np.testing.assert_allclose(tracks.lat[0], ep.target_lat)
