@@ -1,0 +1,85 @@
+"""The Gymnasium env `hab/StationKeeping-v0`: checkers, seeding, the core's trajectory, rendering."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium
+import numpy as np
+import pytest
+
+import hab.sim
+from hab.sim import BatchSimulator, Episodes, cubes
+
+WINDS = cubes.shear(n_times=12)
+
+
+@pytest.fixture(scope="module")
+def small_cfg(cfg):  # noqa: ANN001, ANN201
+    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=40))
+
+
+def _make(cfg, **kw):  # noqa: ANN001, ANN003, ANN202
+    return gymnasium.make("hab/StationKeeping-v0", month="2023-07", config=cfg, winds=WINDS, **kw)
+
+
+def test_registered_on_import() -> None:
+    assert "hab/StationKeeping-v0" in gymnasium.registry
+    assert hab.sim.BatchSimulator is BatchSimulator
+
+
+def test_both_env_checkers_pass(small_cfg) -> None:  # noqa: ANN001
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    env = _make(small_cfg)
+    gym_check(env.unwrapped, skip_render_check=False)
+    sb3_check(env.unwrapped, warn=True)
+
+
+def test_env_and_core_fly_the_same_trajectory(small_cfg) -> None:  # noqa: ANN001
+    env = _make(small_cfg)
+    obs_env = [env.reset(seed=123)[0]]
+    core = BatchSimulator(*WINDS, small_cfg.sim, 1, np.random.default_rng(123))
+    obs_core = [core.reset()[0]]
+    actions = np.random.default_rng(0).integers(0, 3, small_cfg.sim.steps)
+    truncated = False
+    for a in actions:
+        o, r, terminated, truncated, info = env.step(int(a))
+        oc, rc, dc, ic = core.step(np.array([a]))
+        obs_env.append(o)
+        obs_core.append(oc[0])
+        assert r == rc[0] and not terminated and truncated == dc[0]
+        assert info["distance_km"] == ic["distance_km"][0]
+    np.testing.assert_array_equal(np.array(obs_env), np.array(obs_core))
+    assert truncated and 0 <= info["twr50"] <= 1
+    # Same seed, same episode; another seed, another one.
+    again, _ = env.reset(seed=123)
+    np.testing.assert_array_equal(again, obs_env[0])
+    other, _ = env.reset(seed=124)
+    assert not np.array_equal(other, obs_env[0])
+
+
+def test_reset_with_a_given_episode(small_cfg) -> None:  # noqa: ANN001
+    env = _make(small_cfg)
+    ep = Episodes([33.0], [-111.0], [3600.0], [18000.0])
+    obs, info = env.reset(seed=0, options={"episode": ep})
+    assert info == {"target_lat": 33.0, "target_lon": -111.0, "t0_s": 3600.0, "alt0_m": 18000.0}
+    assert obs[1] == 0.0
+
+
+def test_rgb_array_render(small_cfg) -> None:  # noqa: ANN001
+    env = _make(small_cfg, render_mode="rgb_array")
+    env.reset(seed=1)
+    for _ in range(5):
+        env.step(2)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 10  # something was drawn
+    assert env.unwrapped.trajectory().shape == (6, 4)
+    env.close()
+
+
+def test_missing_cubes_name_the_path(tmp_path, small_cfg) -> None:  # noqa: ANN001
+    with pytest.raises(FileNotFoundError, match="synthetic/2023-07.zarr"):
+        gymnasium.make("hab/StationKeeping-v0", month="2023-07", config=small_cfg, results_dir=tmp_path)

@@ -1,0 +1,140 @@
+"""Distances, bearings, rewards and the observation vector, against hand-computed cases."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numba
+import numpy as np
+import pytest
+
+from hab import geo
+from hab.config import SimConfig
+from hab.geo import KM_PER_DEG_LAT
+from hab.sim import BatchSimulator, Episodes, cubes, obs_names, reward
+from hab.sim import dynamics as dyn
+from hab.sim.geometry import acos_deg, angle_to_deg, range_home
+from hab.sim.reference import ScalarReference
+
+
+@numba.njit
+def _range_home_many(a, b, c, d):  # noqa: ANN001, ANN202
+    out = np.empty((a.shape[0], 3))
+    for i in range(a.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = range_home(a[i], b[i], c[i], d[i])
+    return out
+
+
+@numba.njit
+def _acos_many(x):  # noqa: ANN001, ANN202
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = acos_deg(x[i])
+    return out
+
+
+def test_distance_and_bearing_hand_cases() -> None:
+    # 1 deg of latitude north; 1 deg of longitude east on the equator; the same point.
+    lat1 = np.array([33.0, 0.0, 0.0, 40.0, 33.0])
+    lon1 = np.array([-111.0, 10.0, 10.0, -100.0, -111.0])
+    lat2 = np.array([34.0, 0.0, 0.0, 40.0, 33.0])
+    lon2 = np.array([-111.0, 11.0, 9.0, -100.0 + 75 / (KM_PER_DEG_LAT * np.cos(np.radians(40))), -111.0])
+    out = _range_home_many(lat1, lon1, lat2, lon2)
+    d, east, north = out.T
+    assert d[0] == pytest.approx(KM_PER_DEG_LAT, rel=1e-12) and (east[0], north[0]) == pytest.approx((0, 1), abs=1e-12)
+    assert d[1] == pytest.approx(KM_PER_DEG_LAT, rel=1e-12) and (east[1], north[1]) == pytest.approx((1, 0), abs=1e-12)
+    assert (east[2], north[2]) == pytest.approx((-1, 0), abs=1e-12)
+    assert d[3] == pytest.approx(75.0, abs=0.01)  # 75 km along a parallel ~ the great circle
+    assert (d[4], east[4], north[4]) == (0.0, 0.0, 0.0)
+    rng = np.random.default_rng(0)
+    a = np.stack([rng.uniform(30, 45, 500), rng.uniform(-125, -100, 500), rng.uniform(30, 45, 500),
+                  rng.uniform(-125, -100, 500)])
+    out = _range_home_many(*a)
+    np.testing.assert_allclose(out[:, 0], geo.haversine_km(*a), rtol=1e-9)
+    bearing = np.degrees(np.arctan2(out[:, 1], out[:, 2])) % 360
+    ref = geo.bearing_deg(*a)
+    np.testing.assert_allclose(np.abs((bearing - ref + 180) % 360 - 180), 0, atol=1e-7)
+
+
+def test_fast_arccos_accuracy() -> None:
+    x = np.linspace(-1, 1, 20001)
+    np.testing.assert_allclose(_acos_many(x), np.degrees(np.arccos(x)), atol=2e-6)
+    assert angle_to_deg.py_func(0.0, 0.0, 1.0, 0.0) == 90.0
+    assert angle_to_deg.py_func(0.0, -5.0, 0.0, -1.0) == pytest.approx(0.0, abs=1e-5)
+    assert angle_to_deg.py_func(0.0, 5.0, 0.0, -1.0) == pytest.approx(180.0, abs=1e-5)
+
+
+def test_rewards_at_25_50_75_km() -> None:
+    d = np.array([0.0, 25.0, 25.01, 50.0, 75.0])
+    cliff75 = 0.4 * 2 ** (-25 / 100)
+    np.testing.assert_allclose(reward(d, "piecewise"), [2, 2, 1, 1, cliff75])
+    np.testing.assert_allclose(reward(d, "google"), [1, 1, 1, 0.4, cliff75])
+    np.testing.assert_allclose(reward(d, "euclidean"), [2, 1.5, 2 - 25.01 / 50, 0.4, cliff75])
+    assert reward(150.0, "piecewise", c_cliff=0.5, tau_km=50.0) == pytest.approx(0.5 * 2 ** -2)
+    with pytest.raises(ValueError, match="unknown reward"):
+        reward(1.0, "manhattan")
+
+
+def test_core_reward_and_within_flags() -> None:
+    winds = cubes.uniform(0.0, 0.0)
+    cfg = SimConfig(steps=10)
+    sim = BatchSimulator(*winds, cfg, 4, np.random.default_rng(0))
+    off = np.array([10.0, 40.0, 60.0, 80.0])  # km north of the targets
+    # Start 'on target' at a shifted target so the balloon sits `off` km from the real one.
+    sim.reset(episodes=Episodes(np.full(4, 33.0), np.full(4, -111.0), np.zeros(4), np.full(4, 20000.0)))
+    sim.X[dyn.TLAT] = 33.0 - off / KM_PER_DEG_LAT
+    _, r, _, info = sim.step(np.ones(4, dtype=np.int64))
+    np.testing.assert_allclose(info["distance_km"], off, rtol=1e-9)
+    np.testing.assert_allclose(r, reward(off))
+    np.testing.assert_array_equal(info["within_25"], [True, False, False, False])
+    np.testing.assert_array_equal(info["within_50"], [True, True, False, False])
+    np.testing.assert_array_equal(info["within_75"], [True, True, True, False])
+    np.testing.assert_array_equal(info["twr50"], [1, 1, 0, 0])
+    np.testing.assert_allclose(info["total_reward"], r)
+
+
+def _known_column(observe: str) -> np.ndarray:
+    """A balloon 30 km north of its target; synthetic wind blowing south (home), forecast east."""
+    syn, _ = cubes.uniform(0.0, -10.0)
+    _, fc = cubes.uniform(12.0, 0.0)
+    cfg = dataclasses.replace(SimConfig(steps=10), observe=observe)
+    sim = BatchSimulator(syn, fc, cfg, 1, np.random.default_rng(0))
+    lat = 33.0 + 30.0 / KM_PER_DEG_LAT
+    sim.reset(episodes=Episodes([lat], [-111.0], [0.0], [17500.0]))
+    sim.X[dyn.TLAT] = 33.0
+    sim.set_state(sim.get_state())  # recompute the observation from the edited state
+    return sim.observe()[0]
+
+
+def test_observation_of_a_known_column() -> None:
+    obs = _known_column("forecast")
+    names = obs_names(7)
+    assert len(obs) == len(names) == 24
+    assert obs[0] == pytest.approx((17500 - 20000) / 5000)
+    assert obs[1] == pytest.approx(30.0 / 75.0, rel=1e-6)
+    assert obs[2] == pytest.approx(0.0, abs=1e-5)  # moving straight home
+    level_alt = cubes.level_altitude_m(np.array(cubes.LEVELS_HPA))
+    np.testing.assert_allclose(obs[3::3], np.clip((level_alt - 20000) / 5000, -4, 4), atol=1e-6)
+    np.testing.assert_allclose(obs[4::3], 12.0 / 30.0, atol=1e-6)
+    np.testing.assert_allclose(obs[5::3], 0.5, atol=1e-5)  # east wind, home is south: 90 deg
+    perfect = _known_column("synthetic")
+    np.testing.assert_allclose(perfect[4::3], 10.0 / 30.0, atol=1e-6)
+    np.testing.assert_allclose(perfect[5::3], 0.0, atol=1e-5)  # the synthetic wind blows home
+    np.testing.assert_allclose(perfect[:4], obs[:4])
+
+
+def test_observation_stays_in_bounds_and_matches_reference() -> None:
+    winds = cubes.random(n_times=12, sd_ms=40.0)
+    cfg = SimConfig(steps=50)
+    sim = BatchSimulator(*winds, cfg, 64, np.random.default_rng(1))
+    obs = sim.reset()
+    rng = np.random.default_rng(2)
+    for _ in range(cfg.steps):
+        obs, *_ = sim.step(rng.integers(0, 3, 64))
+        assert np.all(obs >= sim.obs_low) and np.all(obs <= sim.obs_high)
+    ref = ScalarReference(*winds, cfg, np.random.default_rng(0))
+    ep = sim.episodes()
+    ref.reset(ep.target_lat[5], ep.target_lon[5], ep.t0_s[5], ep.alt0_m[5])
+    ref.lat, ref.lon, ref.alt, ref.t = sim.lat[5], sim.lon[5], sim.alt[5], sim.t[5]
+    ref.u, ref.v = sim.wind_u[5], sim.wind_v[5]
+    np.testing.assert_allclose(ref.observe(), obs[5], atol=2e-6)

@@ -1,0 +1,63 @@
+"""The SB3 VecEnv: auto-reset semantics, Monitor-like episode infos, and a short DQN run."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hab.sim import cubes, make_vec_env
+
+WINDS = cubes.shear(n_times=12)
+
+
+@pytest.fixture(scope="module")
+def small_cfg(cfg):  # noqa: ANN001, ANN201
+    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=30))
+
+
+def test_auto_reset_and_episode_infos(small_cfg) -> None:  # noqa: ANN001
+    env = make_vec_env("2023-07", 4, config=small_cfg, seed=3, winds=WINDS)
+    obs = env.reset()
+    assert obs.shape == (4, env.observation_space.shape[0]) and obs.dtype == np.float32
+    targets = env.sim.target_lat.copy()
+    for k in range(small_cfg.sim.steps):
+        env.step_async(np.full(4, k % 3))
+        obs, rew, dones, infos = env.step_wait()
+        if k < small_cfg.sim.steps - 1:
+            assert not dones.any() and all(i == {} for i in infos)
+    assert dones.all()
+    for i, info in enumerate(infos):
+        assert info["TimeLimit.truncated"] is True
+        assert info["episode"]["l"] == small_cfg.sim.steps
+        assert info["episode"]["r"] == pytest.approx(float(env.last_info["total_reward"][i]))
+        assert 0 <= info["twr25"] <= info["twr50"] <= info["twr75"] <= 1
+        assert info["terminal_observation"].shape == obs[i].shape
+        assert not np.array_equal(info["terminal_observation"], obs[i])
+    assert not np.array_equal(env.sim.target_lat, targets)  # new episodes
+    assert np.all(env.sim.steps == 0)
+    np.testing.assert_array_equal(obs, env.sim.observe())
+
+
+def test_seeded_reset_is_reproducible(small_cfg) -> None:  # noqa: ANN001
+    a = make_vec_env("2023-07", 3, config=small_cfg, seed=1, winds=WINDS)
+    b = make_vec_env("2023-07", 3, config=small_cfg, seed=1, winds=WINDS)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+    a.seed(42)
+    b.seed(42)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+
+
+def test_dqn_trains_on_the_vec_env(small_cfg) -> None:  # noqa: ANN001
+    from stable_baselines3 import DQN
+
+    env = make_vec_env("2023-07", 8, config=small_cfg, seed=0, winds=WINDS)
+    model = DQN("MlpPolicy", env, learning_starts=500, buffer_size=5000, batch_size=32, train_freq=4,
+                policy_kwargs={"net_arch": [32, 32]}, seed=0, verbose=0)
+    model.learn(total_timesteps=3000)
+    assert model.num_timesteps >= 3000
+    assert len(model.ep_info_buffer) > 0
+    assert all(e["l"] == small_cfg.sim.steps for e in model.ep_info_buffer)
+    action, _ = model.predict(env.reset(), deterministic=True)
+    assert action.shape == (8,)
