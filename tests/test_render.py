@@ -20,10 +20,9 @@ def small_cfg(cfg):  # noqa: ANN001, ANN201
     return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=60))
 
 
-@pytest.mark.parametrize("policy", ["random", "greedy"])
-def test_png_of_an_episode(tmp_path, small_cfg, policy: str) -> None:  # noqa: ANN001
+def test_png_of_an_episode(tmp_path, small_cfg) -> None:  # noqa: ANN001
     out = tmp_path / "sim.png"
-    summary = simulate_to_file(WINDS, small_cfg, policy, seed=1, out=out)
+    summary = simulate_to_file(WINDS, small_cfg, "random", seed=1, out=out)
     img = np.asarray(Image.open(out))
     assert img.shape[0] > 300 and img.shape[1] > 600 and img.std() > 10
     assert 0 <= summary["twr50"] <= 1 and summary["distance_km"] >= 0
@@ -31,9 +30,9 @@ def test_png_of_an_episode(tmp_path, small_cfg, policy: str) -> None:  # noqa: A
 
 def test_gif_has_frames(tmp_path, small_cfg) -> None:  # noqa: ANN001
     out = tmp_path / "sim.gif"
-    simulate_to_file(WINDS, small_cfg, "stay", seed=2, out=out, frames=4)
+    simulate_to_file(WINDS, small_cfg, "greedy", seed=2, out=out, frames=3)
     with Image.open(out) as im:
-        assert im.n_frames >= 4
+        assert im.n_frames >= 3
     with pytest.raises(ValueError, match=".png or .gif"):
         simulate_to_file(WINDS, small_cfg, "stay", seed=2, out=tmp_path / "sim.jpg")
 

@@ -1,0 +1,41 @@
+# Simulator (issue 5): the speed benchmark (by hand or `snakemake results/benchmarks/sim.csv`, never
+# part of `all`) and a Figure 1 view of one random-policy episode per month. See docs/simulator.md.
+
+
+rule benchmark:
+    input:
+        synthetic=f"results/winds/synthetic/{MONTHS[0]}.zarr",
+        forecast=f"results/winds/forecast/{MONTHS[0]}.zarr",
+    output:
+        "results/benchmarks/sim.csv",
+    params:
+        month=MONTHS[0],
+    log:
+        "logs/sim/benchmark.log",
+    threads: 1
+    conda:
+        "../envs/hab.yaml"
+    resources:
+        runtime=20,
+    shell:
+        "hab bench --month {params.month} --results-dir results --out {output} > {log} 2>&1"
+
+
+rule simulate_figure:
+    input:
+        synthetic="results/winds/synthetic/{month}.zarr",
+        forecast="results/winds/forecast/{month}.zarr",
+    output:
+        "results/figures/simulate_{month}_{policy}.png",
+    wildcard_constraints:
+        policy="random|stay|greedy",
+    params:
+        seed=CFG.seed,
+    log:
+        "logs/sim/simulate_{month}_{policy}.log",
+    threads: 1
+    conda:
+        "../envs/hab.yaml"
+    shell:
+        "hab simulate --month {wildcards.month} --policy {wildcards.policy} --seed {params.seed} "
+        "--results-dir results --out {output} > {log} 2>&1"
