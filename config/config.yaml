@@ -62,8 +62,18 @@ offline:
   missing_ascent_fraction: 0.04
   burst_height_mean_m: 28500.0
   burst_height_sd_m: 3000.0
-  anomaly_scale_ms: 1.0
+  # RMS (m/s) of each wind component of the nature run's anomalies at 20 km (scaled by
+  # height and season, see docs/offline-source.md).
+  anomaly_scale_ms: 4.0
   era5_bias_ms: 0.5
+  n_modes: 64                        # random streamfunction modes of the anomalies
+  era5_error_ms: 1.0                 # RMS of ERA5's own large-scale analysis error (m/s)
+  era5_vertical_cutoff_m: 4000.0     # ERA5 keeps little of the structure below this vertical wavelength
+  era5_horizontal_cutoff_km: 500.0   # ... and below this horizontal wavelength
+  sounding_noise_ms: 0.7             # radiosonde wind measurement noise per component (m/s)
+  ascent_rate_ms: 5.0                # mean balloon ascent rate (m/s)
+  # Sites that launch irregularly (the military ranges): their share of missing ascents.
+  station_missing_fraction: {VBG: 0.35, EDW: 0.5}
 
 winds:
   altitude_min_m: 15000.0

@@ -89,6 +89,16 @@ properties:
       burst_height_sd_m: {$ref: "#/$defs/nonneg"}
       anomaly_scale_ms: {$ref: "#/$defs/nonneg"}
       era5_bias_ms: {$ref: "#/$defs/nonneg"}
+      n_modes: {type: integer, minimum: 1}
+      era5_error_ms: {$ref: "#/$defs/nonneg"}
+      era5_vertical_cutoff_m: {$ref: "#/$defs/nonneg"}
+      era5_horizontal_cutoff_km: {$ref: "#/$defs/nonneg"}
+      sounding_noise_ms: {$ref: "#/$defs/nonneg"}
+      ascent_rate_ms: {$ref: "#/$defs/positive"}
+      station_missing_fraction:
+        type: object
+        description: per-station share of missing ascents (ICAO id -> fraction), overriding missing_ascent_fraction
+        additionalProperties: {type: number, minimum: 0, maximum: 1}
 
   winds:
     type: object

@@ -73,11 +73,20 @@ class Station:
 
 @dataclass(frozen=True)
 class OfflineConfig:
+    """The offline observing-system simulation (docs/offline-source.md)."""
+
     missing_ascent_fraction: float = 0.04
     burst_height_mean_m: float = 28500.0
     burst_height_sd_m: float = 3000.0
-    anomaly_scale_ms: float = 1.0
+    anomaly_scale_ms: float = 4.0
     era5_bias_ms: float = 0.5
+    n_modes: int = 64
+    era5_error_ms: float = 1.0
+    era5_vertical_cutoff_m: float = 4000.0
+    era5_horizontal_cutoff_km: float = 500.0
+    sounding_noise_ms: float = 0.7
+    ascent_rate_ms: float = 5.0
+    station_missing_fraction: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ Units: m, m/s, hPa, K, s (time is seconds since the first instant of the month, 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -104,6 +105,16 @@ def _blend(table: NDArray, month_of_year: int) -> NDArray:
     return (1.0 - w) * table[i] + w * table[j]
 
 
+def _sincos(phase: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """sin and cos of a float64 phase, reduced to [-pi, pi) in float64 and evaluated in float32.
+
+    float32 sin/cos are vectorised (SIMD) in numpy and ~10x faster than float64 here; after the
+    float64 range reduction their error (~1e-7) is far below anything the products resolve.
+    """
+    red = (phase - (2 * np.pi) * np.rint(phase * (0.5 / np.pi))).astype(np.float32)
+    return np.sin(red).astype(np.float64), np.cos(red).astype(np.float64)
+
+
 @dataclass(frozen=True, eq=False)
 class Climatology:
     """The monthly climatological state: u(zeta, lat), the reference temperature and pressure."""
@@ -176,6 +187,18 @@ class Climatology:
     def envelope(self, zeta_m: ArrayLike) -> NDArray[np.float64]:
         """Relative anomaly amplitude with height (dimensionless, times the season factor)."""
         return self.anomaly_factor * np.interp(np.asarray(zeta_m, dtype=float) / 1000.0, ENVELOPE_KNOTS_KM, ENVELOPE)
+
+
+class State(NamedTuple):
+    """The nature run at points: wind (m/s), height offset (m) and its derivative in zeta."""
+
+    u: NDArray[np.float64]
+    v: NDArray[np.float64]
+    offset: NDArray[np.float64]
+    slope: NDArray[np.float64]
+
+    def __add__(self, other: State) -> State:  # type: ignore[override]
+        return State(*(a + b for a, b in zip(self, other)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,29 +279,46 @@ class Anomalies:
     def _env(self, zeta_m: NDArray) -> NDArray:
         return np.interp(zeta_m / 1000.0, self.envelope_km, self.envelope)
 
-    def at_points(self, x_m: NDArray, y_m: NDArray, zeta_m: NDArray, t_s: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """(u, v, height offset) anomalies (m/s, m/s, m) at broadcastable points."""
+    def at_points(self, x_m: ArrayLike, y_m: ArrayLike, zeta_m: ArrayLike, t_s: ArrayLike) -> State:
+        """Anomalies of u, v (m/s), of the height offset (m) and its zeta-derivative at points."""
         x, y, z, t = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x_m, y_m, zeta_m, t_s)))
         md = self.modes
         ph = (x[..., None] * md.kx + y[..., None] * md.ky + z[..., None] * md.m - t[..., None] * md.omega
               + md.phase0)
-        s, c = np.sin(ph), np.cos(ph)
+        s, c = _sincos(ph)
         env = self._env(z)
-        return env * (s @ md.amp_u), env * (s @ md.amp_v), env * (F0 / G0) * (c @ md.amp_psi)
+        denv = (self._env(z + 50.0) - self._env(z - 50.0)) / 100.0
+        psi = (F0 / G0) * (c @ md.amp_psi)
+        dpsi = -(F0 / G0) * (s @ (md.amp_psi * md.m))
+        return State(env * (s @ md.amp_u), env * (s @ md.amp_v), env * psi, denv * psi + env * dpsi)
 
-    def on_grid(self, x_m: NDArray, y_m: NDArray, zeta_m: NDArray, t_s: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """(u, v, height offset) anomalies on the grid (t, zeta, y, x), separably (fast)."""
+    def on_grid(self, x_m: NDArray, y_m: NDArray, zeta_m: NDArray, t_s: NDArray,
+                times_per_chunk: int = 8) -> tuple[NDArray, NDArray, NDArray]:
+        """Anomalies of u, v (m/s) and of the height offset (m) on the grid (t, zeta, y, x).
+
+        Separable: exp(i phase) = exp(i kx x) exp(i ky y) exp(i (m zeta - omega t + phase0)),
+        so each chunk of times is one matrix product (t l, k) @ (k, y x).
+        """
         md = self.modes
-        ex = np.exp(1j * np.outer(md.kx, x_m))  # (k, x)
-        ey = np.exp(1j * np.outer(md.ky, y_m))  # (k, y)
-        ct = np.exp(1j * (np.asarray(zeta_m)[None, :, None] * md.m - np.asarray(t_s)[:, None, None] * md.omega
-                          + md.phase0))  # (t, l, k)
-        env = self._env(np.asarray(zeta_m, dtype=float))[None, :, None, None]
-        out = []
-        for amp, part in ((md.amp_u, np.imag), (md.amp_v, np.imag), (md.amp_psi * F0 / G0, np.real)):
-            a = (ct * amp)[..., None] * ey[None, None]  # (t, l, k, y)
-            out.append(env * part(np.swapaxes(a, -1, -2) @ ex))  # (t, l, y, x)
-        return out[0], out[1], out[2]
+        x_m, y_m, zeta_m, t_s = (np.asarray(a, dtype=float) for a in (x_m, y_m, zeta_m, t_s))
+        plane = (np.exp(1j * np.outer(md.ky, y_m))[:, :, None] * np.exp(1j * np.outer(md.kx, x_m))[:, None, :])
+        plane = plane.reshape(len(md), -1)  # (k, y x)
+        # Im(c p) = Re c Im p + Im c Re p and Re(c p) = Re c Re p - Im c Im p: one real product each
+        for_imag = np.concatenate([plane.imag, plane.real])  # (2k, y x)
+        for_real = np.concatenate([plane.real, -plane.imag])
+        env = self._env(zeta_m)[None, :, None, None]
+        nt, nl, ny, nx = len(t_s), len(zeta_m), len(y_m), len(x_m)
+        out = np.empty((3, nt, nl, ny, nx))
+        for a in range(0, nt, times_per_chunk):
+            t = t_s[a:a + times_per_chunk]
+            ct = np.exp(1j * (zeta_m[None, :, None] * md.m - t[:, None, None] * md.omega + md.phase0))  # (t, l, k)
+            ct = ct.reshape(-1, len(md))
+            wind = np.concatenate([ct[None] * md.amp_u, ct[None] * md.amp_v]).reshape(-1, len(md))
+            f = np.concatenate([wind.real, wind.imag], axis=1) @ for_imag
+            out[:2, a:a + len(t)] = f.reshape(2, len(t), nl, ny, nx)
+            geo = ct * (md.amp_psi * F0 / G0)
+            out[2, a:a + len(t)] = (np.concatenate([geo.real, geo.imag], axis=1) @ for_real).reshape(len(t), nl, ny, nx)
+        return out[0] * env, out[1] * env, out[2] * env
 
 
 @dataclass(frozen=True, eq=False)
@@ -297,12 +337,17 @@ class NatureRun:
     bias_ms: tuple[float, float] = (0.0, 0.0)
 
     @classmethod
-    def for_month(cls, seed: int, month: str, region: Region, offline: OfflineConfig) -> NatureRun:
-        """The nature run of `month` (YYYY-MM), deterministic from `seed`."""
+    def for_month(cls, seed: int, month: str, region: Region, anomaly_scale_ms: float = 4.0,
+                  n_modes: int = 64) -> NatureRun:
+        """The nature run of `month` (YYYY-MM), deterministic from `seed`.
+
+        `anomaly_scale_ms` is the RMS (m/s) of each anomaly wind component at 20 km before the
+        seasonal factor; `n_modes` the number of random modes.
+        """
         start, _ = parse_month(month)
         clim = Climatology.for_month(start.month)
         rng = generator(seed, "nature", month)
-        modes = Modes.draw(rng, offline.n_modes, offline.anomaly_scale_ms, clim)
+        modes = Modes.draw(rng, n_modes, anomaly_scale_ms, clim)
         env = Anomalies(modes, ENVELOPE_KNOTS_KM, clim.anomaly_factor * ENVELOPE)
         return cls(
             month=month,
@@ -317,8 +362,9 @@ class NatureRun:
         """The ERA5-like view: modes of small vertical/horizontal scale damped, own errors, a bias.
 
         A mode of vertical wavelength Lz keeps 1 / (1 + (era5_vertical_cutoff_m / Lz)^4) of its
-        amplitude (likewise horizontally); independent large-scale error modes of RMS
-        `era5_error_ms` and a constant bias of `era5_bias_ms` in a random direction are added.
+        amplitude (likewise horizontally with era5_horizontal_cutoff_km); n_modes / 4 independent
+        large-scale error modes of RMS `era5_error_ms` per component and a constant bias of
+        magnitude `era5_bias_ms` (m/s) in a direction drawn per month are added.
         """
         rng = generator(seed, "era5-error", self.month)
         kept = []
@@ -344,49 +390,56 @@ class NatureRun:
 
     def seconds(self, time: pd.Timestamp | ArrayLike) -> NDArray[np.float64]:
         """Seconds since the start of the month of (UTC, tz-naive) times."""
+        if isinstance(time, pd.Timestamp):
+            return np.array([(time - self.start) / pd.Timedelta(seconds=1)])
         return np.asarray((pd.DatetimeIndex(np.atleast_1d(time)) - self.start).total_seconds(), dtype=float)
 
     # --- fields at points ---
-    def _anom(self, zeta: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike):
+    def state(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> State:
+        """u, v (m/s), height offset (m) and d offset / d zeta at log-pressure height `zeta_m` (m),
+        latitude/longitude (deg) and time `t_s` (s since the month's start); broadcast together."""
+        zeta = np.asarray(zeta_m, dtype=float)
         x, y = self.xy_m(lat, lon)
-        u = v = dz = 0.0
+        h = 50.0
+        clim_off = self.climate.height_offset(zeta, lat)
+        clim_slope = (self.climate.height_offset(zeta + h, lat) - self.climate.height_offset(zeta - h, lat)) / (2 * h)
+        st = State(self.climate.u(zeta, lat) + self.bias_ms[0], np.zeros_like(clim_off) + self.bias_ms[1],
+                   clim_off, clim_slope)
         for an in self.anomalies:
-            du, dv, ddz = an.at_points(x, y, np.asarray(zeta, dtype=float), t_s)
-            u, v, dz = u + du, v + dv, dz + ddz
-        return u, v, dz
+            st = st + an.at_points(x, y, zeta, t_s)
+        return st
 
     def wind(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> tuple[NDArray, NDArray]:
         """(u, v) in m/s at log-pressure height `zeta_m` (m), lat/lon (deg), time `t_s` (s)."""
-        du, dv, _ = self._anom(zeta_m, lat, lon, t_s)
-        u = self.climate.u(zeta_m, lat) + du + self.bias_ms[0]
-        v = np.zeros_like(u) + dv + self.bias_ms[1]
-        return u, v
+        st = self.state(zeta_m, lat, lon, t_s)
+        return st.u, st.v
 
     def height_offset(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> NDArray:
         """Geopotential height of the pressure surface at `zeta_m` minus zeta (m)."""
-        _, _, dz = self._anom(zeta_m, lat, lon, t_s)
-        return self.climate.height_offset(zeta_m, lat) + dz
+        return self.state(zeta_m, lat, lon, t_s).offset
 
     def geopotential_height(self, p_hpa: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> NDArray:
         """Geopotential height (m) of pressure `p_hpa` (hPa)."""
         zeta = self.climate.zeta_of_pressure(p_hpa)
         return zeta + self.height_offset(zeta, lat, lon, t_s)
 
-    def zeta_at_height(self, z_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike,
-                       iterations: int = 3) -> NDArray:
-        """Log-pressure height (m) of the pressure found at geopotential height `z_m` (m)."""
-        z = np.asarray(z_m, dtype=float)
-        zeta = z
-        for _ in range(iterations):  # converges fast: |d offset / d zeta| ~ 0.03
-            zeta = z - self.height_offset(zeta, lat, lon, t_s)
-        return zeta
+    def at_heights(self, z_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> tuple[NDArray, State]:
+        """Log-pressure height (m) of the pressure at geopotential height `z_m` (m), and the state there.
 
-    def temperature(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike) -> NDArray:
+        Solves zeta + offset(zeta) = z by one Newton step from the climatological guess
+        (the remaining error is well below a metre).
+        """
+        z = np.asarray(z_m, dtype=float)
+        zeta = z - self.climate.height_offset(z, lat)
+        st = self.state(zeta, lat, lon, t_s)
+        zeta = zeta - (zeta + st.offset - z) / (1.0 + st.slope)
+        return zeta, self.state(zeta, lat, lon, t_s)
+
+    def temperature(self, zeta_m: ArrayLike, lat: ArrayLike, lon: ArrayLike, t_s: ArrayLike,
+                    state: State | None = None) -> NDArray:
         """Temperature (K) at `zeta_m`, hydrostatic with the heights: T_ref (1 + d offset/d zeta)."""
-        zeta = np.asarray(zeta_m, dtype=float)
-        h = 50.0
-        slope = (self.height_offset(zeta + h, lat, lon, t_s) - self.height_offset(zeta - h, lat, lon, t_s)) / (2 * h)
-        return self.climate.temperature(zeta) * (1.0 + slope)
+        st = state if state is not None else self.state(zeta_m, lat, lon, t_s)
+        return self.climate.temperature(zeta_m) * (1.0 + st.slope)
 
     # --- fields on a grid ---
     def on_pressure_grid(self, levels_hpa: ArrayLike, lats: ArrayLike, lons: ArrayLike,
