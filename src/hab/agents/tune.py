@@ -184,7 +184,7 @@ def optimize(
     if done < n_trials:
         stop = optuna.study.MaxTrialsCallback(n_trials, states=states)
         study.optimize(lambda t: run_trial(t, cfg, month, make_env, objective), n_trials=n_trials - done,
-                       callbacks=[stop], gc_after_trial=True)
+                       callbacks=[stop])
     return study
 
 
