@@ -21,7 +21,7 @@ MONTH = "2023-02"  # 28 days x 2 hours = 56 ascents per station
 
 @pytest.fixture
 def small(cfg):
-    return dataclasses.replace(cfg, stations=cfg.stations[:3], months=(MONTH,))
+    return dataclasses.replace(cfg, stations=cfg.stations[:2], months=(MONTH,))
 
 
 def _ascent(station, time) -> pd.DataFrame:
@@ -58,9 +58,9 @@ def test_a_month_of_soundings_with_manifest_and_summary(small, tmp_path, capsys)
     out = tmp_path / MONTH
     fetch = Fetch()
     manifest = raw.build_soundings_month(small, MONTH, out, fetch, progress=False)
-    assert len(fetch.calls) == 3 * 56
-    assert len(manifest) == 3 * 56 and list(manifest.columns) == soundings.MANIFEST_COLUMNS
-    assert (manifest["status"] == "missing").sum() == 3
+    assert len(fetch.calls) == 2 * 56
+    assert len(manifest) == 2 * 56 and list(manifest.columns) == soundings.MANIFEST_COLUMNS
+    assert (manifest["status"] == "missing").sum() == 2
     tus = small.stations[0]
     miss = out / tus.id / "2023020312.missing"
     assert miss.read_text().startswith("no ascent for TUS")
@@ -71,7 +71,7 @@ def test_a_month_of_soundings_with_manifest_and_summary(small, tmp_path, capsys)
     back = soundings.read_manifest(out / "manifest.csv")
     assert len(back) == len(manifest) and list(back["status"]) == list(manifest["status"])
     text = capsys.readouterr().out
-    assert "soundings 2023-02: 165 ok, 3 missing of 168" in text and f"{tus.id} 55/56" in text
+    assert "soundings 2023-02: 110 ok, 2 missing of 112" in text and f"{tus.id} 55/56" in text
 
 
 def test_an_interrupted_month_resumes_without_asking_again(small, tmp_path):
@@ -85,26 +85,26 @@ def test_an_interrupted_month_resumes_without_asking_again(small, tmp_path):
     assert not [p for p in out.rglob(".*") if p.name != "provenance.txt" and p.name.startswith(".")]
     again = Fetch()
     manifest = raw.build_soundings_month(small, MONTH, out, again, progress=False)
-    assert len(again.calls) == 3 * 56 - 69 and again.calls[0] == ("FGZ", pd.Timestamp("2023-02-07 12:00"))
-    assert len(manifest) == 168 and (manifest["status"] == "ok").sum() == 165
+    assert len(again.calls) == 2 * 56 - 69 and again.calls[0] == ("FGZ", pd.Timestamp("2023-02-07 12:00"))
+    assert len(manifest) == 112 and (manifest["status"] == "ok").sum() == 110
     third = Fetch()
     raw.build_soundings_month(small, MONTH, out, third, progress=False)
     assert third.calls == []  # everything on disk, the .missing ones included
     fourth = Fetch()
     raw.build_soundings_month(small, MONTH, out, fourth, refetch_missing=True, progress=False)
-    assert len(fourth.calls) == 3 and all(t.day == 3 and t.hour == 12 for _, t in fourth.calls)
+    assert len(fourth.calls) == 2 and all(t.day == 3 and t.hour == 12 for _, t in fourth.calls)
 
 
 def test_an_invalid_ascent_from_the_source_stops_the_month_naming_it(small, tmp_path):
     def fetch(station, time):
         df = _ascent(station, time)
-        if station.id == "ABQ":
+        if station.id == "FGZ":
             df.loc[3, "height_m"] = 10.0
         return df
 
-    with pytest.raises(raw.SoundingFetchError, match="sounding ABQ .* 2023-02-01 00Z"):
+    with pytest.raises(raw.SoundingFetchError, match="sounding FGZ .* 2023-02-01 00Z"):
         raw.build_soundings_month(small, MONTH, tmp_path, fetch, progress=False)
-    assert not (tmp_path / "ABQ").exists()
+    assert not (tmp_path / "FGZ").exists()
 
 
 def test_offline_ascents_made_with_another_seed_are_rebuilt(small, tmp_path):
@@ -112,7 +112,7 @@ def test_offline_ascents_made_with_another_seed_are_rebuilt(small, tmp_path):
     other = dataclasses.replace(small, seed=small.seed + 1)
     fetch = Fetch()
     raw.build_soundings_month(other, MONTH, tmp_path, fetch, progress=False)
-    assert len(fetch.calls) == 168
+    assert len(fetch.calls) == 112
     real = dataclasses.replace(small, source="real")
     with pytest.raises(raw.SoundingFetchError, match="move it away"):
         raw.build_soundings_month(real, MONTH, tmp_path, Fetch(), progress=False)

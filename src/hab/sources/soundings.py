@@ -72,10 +72,18 @@ def _numeric(levels: pd.DataFrame | dict, source: str) -> dict[str, np.ndarray]:
         if col not in levels:
             out[col] = np.full(n, np.nan)
             continue
-        raw = np.asarray(levels[col])
-        if raw.dtype.kind in "fiu":
-            out[col] = raw.astype(float)
-            continue
+        raw = levels[col]
+        if not isinstance(raw, list):
+            raw = np.asarray(raw)
+            if raw.dtype.kind in "fiu":
+                out[col] = raw.astype(float)
+                continue
+        if isinstance(raw, list):
+            try:  # fast path: numeric strings, blank = missing
+                out[col] = np.array([x if x else "nan" for x in raw], dtype=float)
+                continue
+            except (ValueError, TypeError, AttributeError):
+                pass
         values = np.full(n, np.nan)
         for i, x in enumerate(raw):
             if x is None or (isinstance(x, float) and np.isnan(x)):
@@ -236,6 +244,9 @@ def _format_column(values: pd.Series) -> list[str]:
         return ["" if t == "NaT" else t for t in text.tolist()]
     if kind == "f":
         return ["" if x != x else f"{x:.7g}" for x in values.to_numpy().tolist()]
+    if values.nunique(dropna=False) == 1:  # station, wmo: one value per ascent
+        x = values.iloc[0]
+        return [("" if pd.isna(x) else str(x))] * len(values)
     return ["" if pd.isna(x) else str(x) for x in values]
 
 

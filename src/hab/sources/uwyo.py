@@ -21,11 +21,11 @@ RadioWinds tables are knots; everything is m/s once canonical (see `hab.sources.
 
 from __future__ import annotations
 
-import io
 import re
 import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -79,6 +79,41 @@ def nominal_time(launch_time: pd.Timestamp) -> pd.Timestamp:
 # --------------------------------------------------------------------------- current CSV
 
 
+def split_csv(text: str, where: str) -> dict[str, list[str]]:
+    """The columns of a plain comma-separated table (no quoting, as UWyo writes it), stripped strings.
+
+    A row with the wrong number of fields or a header without rows is a `SoundingError`.
+    (A hand-rolled split: `pandas.read_csv` costs ~20x more per small file, and a month is
+    over a thousand of them.)
+    """
+    lines = [ln for ln in text.strip().splitlines() if ln.strip()]
+    header = [c.strip() for c in lines[0].split(",")]
+    if len(lines) < 2:
+        raise SoundingError(f"{where}: header only, no data rows")
+    rows = []
+    for k, ln in enumerate(lines[1:], start=1):
+        fields = ln.split(",")
+        if len(fields) != len(header):
+            raise SoundingError(f"{where}: data row {k} has {len(fields)} fields, the header {len(header)}")
+        rows.append([f.strip() for f in fields])
+    return {name: list(col) for name, col in zip(header, zip(*rows))}
+
+
+def _launch_time(value: str, where: str) -> pd.Timestamp:
+    try:
+        return pd.Timestamp(datetime.strptime(value, "%Y-%m-%d %H:%M:%S"))
+    except ValueError:
+        raise SoundingError(f"{where}: bad launch time {value!r} in column 'time'") from None
+
+
+def _coordinate(value: str) -> float:
+    try:
+        x = float(value)
+    except ValueError:
+        return float("nan")
+    return float("nan") if abs(x - MISSING_COORD) < 1e-6 else x
+
+
 def parse_csv_text(
     text: str, station: Station, time: pd.Timestamp | None, source: str | None = None
 ) -> pd.DataFrame:
@@ -107,21 +142,12 @@ def parse_csv_text(
     unit = _SPEED_UNITS.get(speed_cols[0].split("_", 1)[1])
     if unit is None:
         raise SoundingError(f"{where}: unknown wind speed unit in column {speed_cols[0]!r}")
-    try:
-        raw = pd.read_csv(io.StringIO(text.lstrip()), skipinitialspace=True,
-                          keep_default_na=False, na_values=[""], dtype={"time": str})
-    except (pd.errors.ParserError, ValueError) as exc:
-        raise SoundingError(f"{where}: malformed CSV ({exc})") from None
-    if raw.empty:
-        raise SoundingError(f"{where}: header only, no data rows")
-    raw.columns = [c.strip() for c in raw.columns]
-    levels = raw.rename(columns={**_CSV_LEVELS, speed_cols[0]: "speed"})
-    launch_time = pd.to_datetime(raw["time"].iloc[0], format="%Y-%m-%d %H:%M:%S", errors="coerce")
-    if pd.isna(launch_time):
-        raise SoundingError(f"{where}: bad launch time {raw['time'].iloc[0]!r} in column 'time'")
-    lat = pd.to_numeric(raw["latitude"].iloc[0], errors="coerce")
-    lon = pd.to_numeric(raw["longitude"].iloc[0], errors="coerce")
-    if not np.isfinite(lat) or not np.isfinite(lon) or np.isclose(lat, MISSING_COORD) or np.isclose(lon, MISSING_COORD):
+    cols = split_csv(text, where)
+    levels = {new: cols[old] for old, new in _CSV_LEVELS.items()}
+    levels["speed"] = cols[speed_cols[0]]
+    launch_time = _launch_time(cols["time"][0], where)
+    lat, lon = _coordinate(cols["latitude"][0]), _coordinate(cols["longitude"][0])
+    if not (np.isfinite(lat) and np.isfinite(lon)):
         lat, lon = station.lat, station.lon
     return canonical_frame(
         levels,
@@ -261,17 +287,12 @@ def parse_radiowinds_csv(text: str, station: Station, time: pd.Timestamp, source
         raise SoundingError(f"{source}: empty file")
     if _looks_like_html(text):
         raise SoundingError(f"{source}: an HTML page where CSV was expected: {_html_summary(text)!r}")
-    try:
-        raw = pd.read_csv(io.StringIO(text), skipinitialspace=True, keep_default_na=False, na_values=[""])
-    except (pd.errors.ParserError, ValueError) as exc:
-        raise SoundingError(f"{source}: malformed CSV ({exc})") from None
-    raw.columns = [c.strip() for c in raw.columns]
-    absent = [c for c in ("PRES", "HGHT", "DRCT", "SKNT") if c not in raw.columns]
+    header = [c.strip() for c in text.strip().splitlines()[0].split(",")]
+    absent = [c for c in ("PRES", "HGHT", "DRCT", "SKNT") if c not in header]
     if absent:
         raise SoundingError(f"{source}: not a RadioWinds table: missing column(s) {absent}")
-    if raw.empty:
-        raise SoundingError(f"{source}: header only, no data rows")
-    levels = raw.rename(columns={**_LEGACY_LEVELS, "SKNT": "speed"})
+    cols = split_csv(text, source)
+    levels = {new: cols[old] for old, new in {**_LEGACY_LEVELS, "SKNT": "speed"}.items() if old in cols}
     return canonical_frame(
         levels,
         station=station.id,
