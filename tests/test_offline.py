@@ -49,9 +49,24 @@ def natures(cfg):
 def test_seasonality_of_opposing_winds(natures):
     share = {m: has_opposing_winds(*_columns(nr)).mean() for m, nr in natures.items()}
     jan, apr, jul, octo = (share[m] for m in MONTHS)
-    assert jan < 0.35 and octo < 0.35, share
-    assert jul > 0.85, share
-    assert max(jan, octo) + 0.1 < apr < jul - 0.1, share
+    assert jan < 0.65 and octo < 0.45, share
+    assert jul > 0.9, share
+    assert max(jan, octo) + 0.1 < apr < jul - 0.05, share
+
+
+def test_era5_view_has_few_but_some_opposing_winds_in_winter(cfg):
+    """At the 7 ERA5 levels: July nearly always, January and October rarely, but not never
+    (the forecast score of later stages must find some diverse windows in every month)."""
+    rng = np.random.default_rng(3)
+    n = 600
+    lat, lon, t = rng.uniform(30, 45, (n, 1)), rng.uniform(-125, -100, (n, 1)), rng.uniform(0, 28 * 86400, (n, 1))
+    share = {}
+    for month in MONTHS:
+        era = offline.era5_view(cfg, month)
+        zeta = era.climate.zeta_of_pressure(np.array(cfg.era5.pressure_levels_hpa, dtype=float))[None, :]
+        share[month] = has_opposing_winds(*era.wind(zeta, lat, lon, t)).mean()
+    assert 0.01 < share["2023-10"] < share["2023-04"] and 0.01 < share["2023-01"] < share["2023-04"], share
+    assert share["2023-07"] > 0.8, share
 
 
 def test_seasonal_mean_winds(natures):
@@ -68,10 +83,12 @@ def test_seasonal_mean_winds(natures):
     assert mean_u("2023-01", 11500) > 25 and mean_u("2023-01", 11500) > mean_u("2023-07", 11500) + 10  # jet
 
 
-def test_anomalies_have_realistic_size(natures):
-    u, v = _columns(natures["2023-01"])
+@pytest.mark.parametrize("month", MONTHS)
+def test_anomalies_have_realistic_size(natures, month):
+    """Stratospheric variability of a few m/s (most in winter, least in summer)."""
+    u, v = _columns(natures[month], n=400)
     sd = np.sqrt(0.5 * (u.var(axis=0) + v.var(axis=0)))
-    assert np.all((sd > 2.0) & (sd < 9.0)), sd
+    assert np.all((sd > 2.0) & (sd < 10.5)) and 3.0 < np.median(sd) < 8.5, sd
 
 
 def test_grid_and_point_evaluation_agree(natures):

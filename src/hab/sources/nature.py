@@ -45,16 +45,17 @@ BUOYANCY_FREQUENCY = 0.02  # s-1, typical of the lower stratosphere
 
 # --- Climatology (see docs/offline-source.md for sources) ----------------------------------
 # Anchor months; other months are interpolated periodically between them.
-ANCHOR_MONTHS = (1, 4, 7, 10)
+ANCHOR_MONTHS = (1, 4, 7, 9, 10)
 # Heights (km) of the wind-table knots.
 WIND_KNOTS_KM = np.array([0, 3, 6, 9, 11, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30], dtype=float)
 # Zonal wind u (m/s) at 35 N, one row per anchor month.
 U35_MS = np.array(
     [
-        [3, 10, 20, 31, 37, 38, 30, 20, 13, 10, 9, 10, 12, 15, 19],  # January
-        [3, 8, 15, 24, 28, 28, 22, 16, 11, 8, 6, 4, 2, 0, -2],  # April
+        [3, 10, 20, 31, 37, 38, 30, 20, 12, 7, 5, 6, 8, 11, 15],  # January
+        [3, 8, 15, 24, 28, 28, 22, 15, 10, 6, 4, 2, 0, -2, -4],  # April
         [1, 3, 6, 10, 13, 14, 12, 7, 2, -3, -7, -11, -14, -17, -20],  # July
-        [2, 6, 13, 21, 25, 26, 21, 15, 12, 11, 10, 10, 11, 12, 13],  # October
+        [0, 2, 4, 8, 13, 15, 15, 10, 2, -4, -8, -11, -13, -14, -14],  # September
+        [2, 6, 13, 21, 25, 26, 21, 14, 10, 7, 6, 6, 7, 8, 9],  # October
     ],
     dtype=float,
 )
@@ -63,6 +64,7 @@ DUDLAT_MS_PER_DEG = np.array(
     [
         [0, 0, 0, -0.5, -1.0, -1.0, -0.5, 0, 0.3, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
         [0, 0, 0.2, 0.3, 0.3, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+        [0, 0.2, 0.5, 0.8, 1.0, 1.0, 0.8, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
         [0, 0.2, 0.5, 0.8, 1.0, 1.0, 0.8, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
         [0, 0.1, 0.3, 0.4, 0.4, 0.4, 0.3, 0.2, 0.2, 0.2, 0.2, 0.3, 0.3, 0.3, 0.3],
     ]
@@ -75,6 +77,7 @@ TEMPERATURE_KNOTS = np.array(
         [284.0, 12.5, 214.0, 214.0, 218.0, 224.0],  # January
         [291.0, 14.5, 208.0, 213.0, 219.0, 226.0],  # April
         [302.0, 16.2, 201.0, 211.0, 220.0, 228.0],  # July
+        [298.0, 16.5, 199.0, 211.0, 220.0, 227.0],  # September
         [294.0, 15.0, 205.0, 212.0, 219.0, 226.0],  # October
     ]
 )
@@ -82,22 +85,33 @@ TEMPERATURE_KNOTS = np.array(
 ENVELOPE_KNOTS_KM = WIND_KNOTS_KM
 ENVELOPE = np.array([0.5, 0.8, 1.1, 1.5, 1.7, 1.7, 1.4, 1.1, 1.0, 1.0, 1.0, 1.05, 1.1, 1.2, 1.3])
 # Seasonal factor of the anomaly amplitude (winter stratosphere most disturbed).
-SEASON_FACTOR = np.array([1.2, 0.9, 0.8, 0.7])
+SEASON_FACTOR = np.array([1.0, 0.9, 0.8, 0.8, 0.7])
+# Deep, slow planetary-scale waves (what a reanalysis resolves): their RMS relative to
+# anomaly_scale_ms per anchor month, and their growth with height into the stratosphere.
+PLANETARY_FACTOR = np.array([1.6, 0.9, 0.3, 0.3, 1.1])
+PLANETARY_ENVELOPE = np.array([0.3, 0.4, 0.5, 0.5, 0.5, 0.5, 0.6, 0.7, 0.8, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5])
 
-# Spectrum of the anomaly modes.
-HORIZONTAL_WAVELENGTH_KM = (300.0, 4000.0)  # log-uniform
-VERTICAL_WAVELENGTH_M = (1500.0, 12000.0)  # log-uniform
-PERIOD_DAYS = (1.0, 10.0)  # log-uniform, either sign
+# Spectrum of the anomaly modes (all log-uniform; periods of either sign).
+HORIZONTAL_WAVELENGTH_KM = (300.0, 4000.0)
+VERTICAL_WAVELENGTH_M = (1500.0, 12000.0)
+PERIOD_DAYS = (1.0, 10.0)
+PLANETARY_HORIZONTAL_KM = (2500.0, 8000.0)
+PLANETARY_VERTICAL_M = (10000.0, 30000.0)
+PLANETARY_PERIOD_DAYS = (5.0, 25.0)
 DRIFT_FRACTION = 0.7  # modes drift at this fraction of the mean wind of a random steering level
 
 _Z_GRID_M = np.arange(0.0, 60000.0 + 1.0, 20.0)
 
 
 def _season_weights(month_of_year: int) -> tuple[int, int, float]:
-    """Indices of the two anchor months around `month_of_year` and the weight of the second."""
-    pos = (month_of_year - ANCHOR_MONTHS[0]) / 3.0
-    i = int(np.floor(pos)) % len(ANCHOR_MONTHS)
-    return i, (i + 1) % len(ANCHOR_MONTHS), float(pos - np.floor(pos))
+    """Indices of the two anchor months around `month_of_year` (periodically) and the weight of
+    the second: linear interpolation in the month number between anchors."""
+    anchors = np.array(ANCHOR_MONTHS)
+    i = int(np.searchsorted(anchors, month_of_year, side="right")) - 1  # -1: before the first
+    j = (i + 1) % len(anchors)
+    a, b = anchors[i], anchors[j]
+    span = (b - a) % 12 or 12
+    return i % len(anchors), j, float(((month_of_year - a) % 12) / span)
 
 
 def _blend(table: NDArray, month_of_year: int) -> NDArray:
@@ -125,6 +139,7 @@ class Climatology:
     temperature_km: NDArray[np.float64]  # knots of the reference temperature profile
     temperature_k: NDArray[np.float64]
     anomaly_factor: float
+    planetary_factor: float
     lnp_grid: NDArray[np.float64]  # ln(p/hPa) on _Z_GRID_M (reference atmosphere)
 
     @classmethod
@@ -148,6 +163,7 @@ class Climatology:
             temperature_km=tkm,
             temperature_k=tk,
             anomaly_factor=float(_blend(SEASON_FACTOR, month_of_year)),
+            planetary_factor=float(_blend(PLANETARY_FACTOR, month_of_year)),
             lnp_grid=lnp,
         )
 
@@ -239,12 +255,13 @@ class Modes:
     @classmethod
     def draw(cls, rng: np.random.Generator, n: int, rms_ms: float, clim: Climatology,
              horizontal_km: tuple[float, float] = HORIZONTAL_WAVELENGTH_KM,
-             vertical_m: tuple[float, float] = VERTICAL_WAVELENGTH_M) -> Modes:
+             vertical_m: tuple[float, float] = VERTICAL_WAVELENGTH_M,
+             period_days: tuple[float, float] = PERIOD_DAYS) -> Modes:
         """`n` random modes whose sum has RMS `rms_ms` (m/s) per wind component."""
         lh = 1000.0 * np.exp(rng.uniform(*np.log(horizontal_km), n))
         alpha = rng.uniform(0.0, 2 * np.pi, n)
         lz = np.exp(rng.uniform(*np.log(vertical_m), n)) * rng.choice([-1.0, 1.0], n)
-        period = 86400.0 * np.exp(rng.uniform(*np.log(PERIOD_DAYS), n)) * rng.choice([-1.0, 1.0], n)
+        period = 86400.0 * np.exp(rng.uniform(*np.log(period_days), n)) * rng.choice([-1.0, 1.0], n)
         steering_m = rng.uniform(3000.0, 28000.0, n)
         cx = DRIFT_FRACTION * clim.u(steering_m, REF_LAT) + rng.normal(0.0, 3.0, n)
         cy = rng.normal(0.0, 2.0, n)
@@ -342,18 +359,21 @@ class NatureRun:
         """The nature run of `month` (YYYY-MM), deterministic from `seed`.
 
         `anomaly_scale_ms` is the RMS (m/s) of each anomaly wind component at 20 km before the
-        seasonal factor; `n_modes` the number of random modes.
+        seasonal factor; `n_modes` the number of random small-scale modes (plus n_modes / 4
+        planetary-scale ones).
         """
         start, _ = parse_month(month)
         clim = Climatology.for_month(start.month)
         rng = generator(seed, "nature", month)
-        modes = Modes.draw(rng, n_modes, anomaly_scale_ms, clim)
-        env = Anomalies(modes, ENVELOPE_KNOTS_KM, clim.anomaly_factor * ENVELOPE)
+        small = Modes.draw(rng, n_modes, anomaly_scale_ms, clim)
+        planetary = Modes.draw(rng, max(1, n_modes // 4), anomaly_scale_ms, clim, PLANETARY_HORIZONTAL_KM,
+                               PLANETARY_VERTICAL_M, PLANETARY_PERIOD_DAYS)
         return cls(
             month=month,
             start=start,
             climate=clim,
-            anomalies=(env,),
+            anomalies=(Anomalies(small, ENVELOPE_KNOTS_KM, clim.anomaly_factor * ENVELOPE),
+                       Anomalies(planetary, ENVELOPE_KNOTS_KM, clim.planetary_factor * PLANETARY_ENVELOPE)),
             lat0=0.5 * (region.lat_min + region.lat_max),
             lon0=0.5 * (region.lon_min + region.lon_max),
         )
