@@ -11,7 +11,7 @@ rule evaluate:
         synthetic="results/winds/synthetic/{month}.zarr",
         forecast="results/winds/forecast/{month}.zarr",
         # only the dqn job needs (and waits for) the month's model
-        model=lambda wc: [f"results/models/{wc.month}/dqn.zip"] if wc.policy == "dqn" else [],
+        model=lambda wc: f"results/models/{wc.month}/dqn.zip" if wc.policy == "dqn" else [],
     output:
         "results/eval/{month}/{policy}.csv",
     wildcard_constraints:
