@@ -34,11 +34,15 @@ def plot_model_variation(table: pd.DataFrame, path: str | Path) -> None:
     months = list(dict.fromkeys(table["month"]))
     if not months:
         raise ValueError("model variation table is empty: nothing to plot")
+    # One shared level axis (by decreasing pressure, upward); a level a month lacks stays empty.
+    all_levels = sorted(set(table["level_hpa"]), reverse=True)
+    position = {lv: i for i, lv in enumerate(all_levels)}
+    labels = [f"{lv:g}" for lv in all_levels]
+    ticks = np.arange(len(all_levels))
     fig, axes = plt.subplots(2, len(months), figsize=(3.6 * len(months), 6.4), squeeze=False, sharey=True)
     for j, month in enumerate(months):
-        rows = table[table["month"] == month].sort_values("level_hpa", ascending=False)
-        y = np.arange(len(rows))
-        labels = [f"{lv:g}" for lv in rows["level_hpa"]]
+        rows = table[table["month"] == month]
+        y = np.array([position[lv] for lv in rows["level_hpa"]])
         ax = axes[0, j]
         ax.barh(y - 0.2, rows["mean_angle_deg"], height=0.4, color="tab:blue", label="mean")
         ax.barh(y + 0.2, rows["sd_angle_deg"], height=0.4, color="tab:orange", label="SD")
@@ -50,7 +54,8 @@ def plot_model_variation(table: pd.DataFrame, path: str | Path) -> None:
         ax.axvline(0.0, color="grey", lw=0.8)
         ax.set_xlabel("speed difference, synthetic - ERA5 (m/s)")
         for ax in axes[:, j]:
-            ax.set_yticks(y, labels)
+            ax.set_yticks(ticks, labels)
+            ax.set_ylim(-0.6, len(all_levels) - 0.4)
             ax.grid(axis="x", alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylabel("pressure level (hPa)")
@@ -105,8 +110,9 @@ def plot_level_maps(
     mesh = axes[2].pcolormesh(lon, lat, angle, cmap="magma", vmin=0.0, vmax=180.0, shading="nearest")
     fig.colorbar(mesh, ax=axes[2], label="angle between the winds (deg)")
     axes[2].set_title(
-        f"difference: {stats['mean_angle_deg']:.1f} +/- {stats['sd_angle_deg']:.1f} deg, "
-        f"speed {stats['mean_speed_diff_ms']:+.1f} +/- {stats['sd_speed_diff_ms']:.1f} m/s"
+        f"angle {stats['mean_angle_deg']:.1f} +/- {stats['sd_angle_deg']:.1f} deg; "
+        f"speed diff {stats['mean_speed_diff_ms']:+.1f} +/- {stats['sd_speed_diff_ms']:.1f} m/s",
+        fontsize=10,
     )
     for ax in axes:
         ax.set_facecolor("0.8")
