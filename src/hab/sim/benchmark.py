@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numba
 import numpy as np
 import pandas as pd
 from scipy.interpolate import RegularGridInterpolator
@@ -79,8 +80,9 @@ def bench_lookup(winds: Winds, sizes: tuple[int, ...] = LOOKUP_SIZES, repeats: i
     return pd.DataFrame(rows)
 
 
-def _core_rate(winds: Winds, cfg: SimConfig, n: int, repeats: int, min_s: float) -> dict[str, float]:
-    sim = BatchSimulator(*winds, cfg, n, np.random.default_rng(0))
+def _core_rate(winds: Winds, cfg: SimConfig, n: int, repeats: int, min_s: float,
+               parallel: bool = False) -> dict[str, float]:
+    sim = BatchSimulator(*winds, cfg, n, np.random.default_rng(0), parallel=parallel)
     sim.reset()
     actions = np.random.default_rng(1).integers(0, 3, (64, n))
 
@@ -129,14 +131,19 @@ def _gym_rate(winds: Winds, cfg: Config, repeats: int, min_s: float) -> dict[str
 
 
 def bench_sim(winds: Winds, cfg: Config, sizes: tuple[int, ...] = SIM_SIZES, repeats: int = 3,
-              min_s: float = 0.5) -> pd.DataFrame:
-    """Balloon-steps/s (observation included) of the core for each N, the scalar scipy reference
-    and the Gymnasium env (N = 1); `speedup` is relative to the reference."""
+              min_s: float = 0.5, threads: int = 2) -> pd.DataFrame:
+    """Balloon-steps/s (observation included) of the core for each N, the scalar scipy reference,
+    the core on `threads` numba threads at the largest N (skipped for 1), and the Gymnasium env
+    (N = 1); `speedup` is relative to the reference."""
     rows = [{"benchmark": "sim", "what": "scalar reference (scipy RGI per step)", "impl": "python", "n": 1,
              **_reference_rate(winds, cfg.sim, repeats, min_s)}]
     for n in sizes:
         rows.append({"benchmark": "sim", "what": "BatchSimulator.step + obs", "impl": "numba", "n": n,
                      **_core_rate(winds, cfg.sim, n, repeats, min_s)})
+    if threads > 1:
+        numba.set_num_threads(threads)
+        rows.append({"benchmark": "sim", "what": "BatchSimulator.step + obs", "impl": f"numba {threads} threads",
+                     "n": sizes[-1], **_core_rate(winds, cfg.sim, sizes[-1], repeats, min_s, parallel=True)})
     rows.append({"benchmark": "sim", "what": "gymnasium.make env.step", "impl": "numba", "n": 1,
                  **_gym_rate(winds, cfg, repeats, min_s)})
     df = pd.DataFrame(rows)

@@ -46,7 +46,8 @@ class BatchSimulator:
 
     `reset` starts balloons on new episodes, `step` advances all of them by `cfg.dt_s` seconds.
     With `deterministic=True` the vertical speeds are the actions' means (no noise draws): for
-    planning rollouts.
+    planning rollouts. With `parallel=True` the step runs on numba's threads (`numba.set_num_threads`);
+    the result is identical, the default single thread leaves the cores to the learner.
     """
 
     def __init__(
@@ -58,6 +59,7 @@ class BatchSimulator:
         rng: np.random.Generator,
         episodes: Episodes | None = None,
         deterministic: bool = False,
+        parallel: bool = False,
     ) -> None:
         if n < 1:
             raise ValueError(f"BatchSimulator: n must be at least 1, got {n}")
@@ -77,6 +79,7 @@ class BatchSimulator:
         self.rng = rng
         self.pool = episodes
         self.deterministic = bool(deterministic)
+        self._kernel = dyn.step_kernel_parallel() if parallel else dyn.step_kernel
         self.extent = extent((synthetic, forecast))
         self.n_levels = forecast.n_levels
         self.obs_names = obs_names(self.n_levels)
@@ -169,19 +172,18 @@ class BatchSimulator:
             raise TypeError(f"step: actions must be integers, got dtype {a.dtype}")
         if a.size != self.n:
             raise ValueError(f"step: {a.size} actions for {self.n} balloons")
-        a = a.reshape(self.n)
-        if a.min() < 0 or a.max() > 2:
-            raise ValueError("step: actions must be 0 (descend), 1 (stay) or 2 (ascend)")
+        a = np.ascontiguousarray(a.reshape(self.n), dtype=np.int64)
         if not self._all_started:
             self._all_started = bool(self._started.all())
             if not self._all_started:
                 raise RuntimeError("step: reset every balloon before stepping")
-        w = self.speeds[0, a]
-        if not self.deterministic:
-            w = w + self.speeds[1, a] * self.rng.standard_normal(self.n)
+        noise = np.zeros(self.n) if self.deterministic else self.rng.standard_normal(self.n)
         obs = np.empty((self.n, self.obs_dim), dtype=np.float32)
         out = np.empty((5, self.n))
-        dyn.step_kernel(w, self.par, self.X, *self._cubes, obs, out, self._col)
+        bad = self._kernel(a, noise, self.speeds, self.par, self.X, *self._cubes, obs, out, self._col)
+        if bad >= 0:
+            raise ValueError(f"step: action {a[bad]} of balloon {bad}: actions must be 0 (descend), 1 (stay) "
+                             "or 2 (ascend)")
         self._obs = obs
         X = self.X
         flags = out[1:] > 0.5

@@ -82,18 +82,23 @@ def reset_kernel(idx, tlat, tlon, t0, alt0, X, uv, sax, sprm):  # noqa: ANN001, 
 O_REWARD, O_DONE, O_W25, O_W50, O_W75 = range(5)
 
 
-@numba.njit(cache=True)
-def step_kernel(w, par, X, uv, sax, sprm, packed, fax, fprm, obs, out, col):  # noqa: ANN001, ANN201
-    """Advance every balloon by one step of `par[P_DT]` s at vertical speeds `w` (m/s).
+def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, obs, out, col):  # noqa: ANN001, ANN202
+    """Advance every balloon by one step of `par[P_DT]` s with `actions` (N,) and unit normal `noise` (N,).
 
-    Fills obs (N, D) and out (5, N): reward, done, within 25, 50, 75 km (as 0/1).
+    Fills obs (N, D) and out (5, N): reward, done, within 25, 50, 75 km (as 0/1). Returns -1, or
+    the index of the first action outside {0, 1, 2} (then nothing has changed).
     """
+    n = X.shape[1]
+    for i in range(n):
+        if actions[i] < 0 or actions[i] > 2:
+            return i
     dt = par[P_DT]
     lo = par[P_ALT_LO]
     hi = par[P_ALT_HI]
     kind = int(par[P_REWARD])
-    for i in range(X.shape[1]):
-        alt = min(max(X[ALT, i] + w[i] * dt, lo), hi)
+    for i in numba.prange(n):
+        a = actions[i]
+        alt = min(max(X[ALT, i] + (speeds[0, a] + speeds[1, a] * noise[i]) * dt, lo), hi)
         lat, lon = move(X[LAT, i], X[LON, i], X[WU, i], X[WV, i], dt)
         t = X[T, i] + dt
         X[LAT, i] = lat
@@ -117,6 +122,20 @@ def step_kernel(w, par, X, uv, sax, sprm, packed, fax, fprm, obs, out, col):  # 
         out[O_W25, i] = w25
         out[O_W50, i] = w50
         out[O_W75, i] = w75
+    return -1
+
+
+# One source, two compilations: serial (prange is range; cached) and multi-threaded over the
+# balloons (compiled on first use and not cached: numba's cache index would not tell the two apart).
+step_kernel = numba.njit(cache=True)(_step)
+_PARALLEL: list = []
+
+
+def step_kernel_parallel():  # noqa: ANN201
+    """The multi-threaded step kernel (threads: `numba.set_num_threads`)."""
+    if not _PARALLEL:
+        _PARALLEL.append(numba.njit(parallel=True)(_step))
+    return _PARALLEL[0]
 
 
 def speed_table(ascend: tuple[float, float], descend: tuple[float, float], stay: tuple[float, float]) -> np.ndarray:
