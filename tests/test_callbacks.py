@@ -140,7 +140,9 @@ def test_callbacks_during_learning(tmp_path):
     curve = LearningCurve()
     seen: list[int] = []
     csv = tmp_path / "curve.csv"
+    often = LearningCurve()  # rows asked for every 80 steps, episodes end every 160: no repeated rows
     cbs = [LearningCurveCallback(curve, csv, every_steps=400, window=16),
+           LearningCurveCallback(often, None, every_steps=80, window=8),
            PeriodicCallback(500, lambda m, steps: seen.append(steps)),
            TqdmCallback(2000)]
     model.learn(2000, callback=cbs)
@@ -149,6 +151,7 @@ def test_callbacks_during_learning(tmp_path):
     assert all(r["episodes"] == 16 for r in curve.rows)
     assert all(0.0 <= r["twr25"] <= r["twr50"] <= r["twr75"] <= 1.0 for r in curve.rows)
     assert seen == [504, 1000, 1504, 2000]
+    assert [r["steps"] for r in often.rows] == list(range(160, 2001, 160))
     assert pd.read_csv(csv)["steps"].tolist() == [400, 800, 1200, 1600, 2000]
 
 

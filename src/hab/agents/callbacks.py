@@ -96,7 +96,8 @@ class LearningCurve:
 class LearningCurveCallback(BaseCallback):
     """Every `every_steps` env steps, add a curve row over the last `window` finished episodes.
 
-    The row is also logged to TensorBoard (rollout/twr25 ...), and the curve is rewritten to
+    No row is added when no episode has finished since the previous one (the balloons of a
+    VecEnv start together, so their episodes often end together). The row is also logged to TensorBoard (rollout/twr25 ...), and the curve is rewritten to
     `csv_path` (atomically) each time it grows.
     """
 
@@ -109,16 +110,18 @@ class LearningCurveCallback(BaseCallback):
         self.every_steps = int(every_steps)
         self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=int(window))
         self._next = 0
+        self._new = 0
 
     def _on_training_start(self) -> None:
         self._next = (self.num_timesteps // self.every_steps + 1) * self.every_steps
 
     def _on_step(self) -> bool:
-        for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
-            if done:
-                rec = episode_record(info)
-                if rec is not None:
-                    self.recent.append(rec)
+        infos = self.locals["infos"]
+        for i in np.flatnonzero(self.locals["dones"]):
+            rec = episode_record(infos[i])
+            if rec is not None:
+                self.recent.append(rec)
+                self._new += 1
         if self.num_timesteps >= self._next:
             self._next = (self.num_timesteps // self.every_steps + 1) * self.every_steps
             self.add_row()
@@ -126,8 +129,9 @@ class LearningCurveCallback(BaseCallback):
 
     def add_row(self) -> None:
         """Add a row at the current step count (when some episode has finished) and write it."""
-        if self.curve.rows and self.curve.rows[-1]["steps"] >= self.num_timesteps:
+        if self._new == 0 or (self.curve.rows and self.curve.rows[-1]["steps"] >= self.num_timesteps):
             return
+        self._new = 0
         eps = float(getattr(self.model, "exploration_rate", math.nan))
         if self.curve.add(self.num_timesteps, self.recent, eps):
             row = self.curve.rows[-1]

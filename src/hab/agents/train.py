@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
@@ -143,9 +144,61 @@ class CheckpointStore:
                 p.unlink()
 
 
+class HabDQN(DQN):
+    """stable-baselines3's DQN with a batched action selection for many parallel envs.
+
+    `predict` on an (N, obs_dim) batch evaluates the Q-network once and, when exploring, takes
+    a random action for each env independently with probability `exploration_rate` (SB3 draws
+    one coin for the whole batch), from a generator seeded by `set_random_seed`. It skips
+    SB3's per-call `set_training_mode` walk over the modules (the MLP has no dropout or batch
+    norm, so the mode changes nothing). `_update_info_buffer` reads only the finished envs'
+    infos. The saved zip is a plain DQN's (`DQN.load` reads it).
+    """
+
+    _eps_rng: np.random.Generator | None = None
+
+    def set_random_seed(self, seed: int | None = None) -> None:
+        """Seed SB3 (python, numpy, torch, the env) and this model's exploration generator."""
+        super().set_random_seed(seed)
+        self._eps_rng = generator(0 if seed is None else seed, "explore")
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_eps_rng"]
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """Greedy actions for an observation batch, epsilon-greedy per env unless `deterministic`."""
+        if isinstance(observation, dict) or np.ndim(observation) != 2:
+            return super().predict(observation, state, episode_start, deterministic)
+        with torch.no_grad():
+            obs = torch.as_tensor(observation, device=self.device, dtype=torch.float32)
+            actions = self.q_net(obs).argmax(dim=1).cpu().numpy()
+        if not deterministic and self.exploration_rate > 0.0:
+            if self._eps_rng is None:
+                self._eps_rng = generator(0 if self.seed is None else self.seed, "explore")
+            explore = self._eps_rng.random(actions.shape[0]) < self.exploration_rate
+            n = int(explore.sum())
+            if n:
+                actions[explore] = self._eps_rng.integers(0, int(self.action_space.n), n)
+        return actions, state
+
+    def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
+        if dones is None:
+            super()._update_info_buffer(infos, dones)
+            return
+        ended = np.flatnonzero(dones)
+        if ended.size:
+            super()._update_info_buffer([infos[i] for i in ended], np.asarray(dones)[ended])
+
+
 def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) -> DQN:
-    """A fresh DQN with the configured hyperparameters on `env`."""
-    return DQN(
+    """A fresh DQN (`HabDQN`) with the configured hyperparameters on `env`."""
+    return HabDQN(
         "MlpPolicy",
         env,
         seed=seed,
@@ -186,7 +239,7 @@ def train(
         start = ckpt.steps
         log.info("resuming %s from the checkpoint at %d steps", run_key, start)
         env = make_env(run_seed(cfg, run_key, "env", start))
-        model = DQN.load(ckpt.model, env=env, device=tc.device,
+        model = HabDQN.load(ckpt.model, env=env, device=tc.device,
                          tensorboard_log=None if tb_dir is None else str(tb_dir))
         model.load_replay_buffer(ckpt.replay_buffer)
         model.set_random_seed(run_seed(cfg, run_key, "model", start))
