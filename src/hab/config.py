@@ -136,10 +136,10 @@ class SimConfig:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    total_timesteps: int = 3_000_000
+    total_timesteps: int = 1_000_000
     n_envs: int = 64
     score_threshold: float = 0.0
-    checkpoint_every_steps: int = 500_000
+    checkpoint_every_steps: int = 250_000
     device: str = "cpu"
     torch_threads: int = 1
     curve_every_steps: int = 25_000
