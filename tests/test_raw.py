@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 from hab.sources import raw, soundings
-from hab.sources.era5 import Era5Error
+from hab.sources.era5 import Era5Error, open_canonical
 from hab.sources.soundings import NoSounding, canonical_frame
 
 MONTH = "2023-02"  # 28 days x 2 hours = 56 ascents per station
@@ -52,6 +52,17 @@ class Fetch:
         if time.day == 3 and time.hour == 12:
             raise NoSounding(f"no ascent for {station.id} at {time}")
         return _ascent(station, time)
+
+
+def _fake_offline(monkeypatch, **functions):
+    """Stand in for hab.sources.offline with a few functions (to test OUR wiring, not the simulation)."""
+    import hab.sources
+
+    fake = types.ModuleType("hab.sources.offline")
+    for name, fn in functions.items():
+        setattr(fake, name, fn)
+    monkeypatch.setitem(sys.modules, "hab.sources.offline", fake)
+    monkeypatch.setattr(hab.sources, "offline", fake, raising=False)
 
 
 def test_a_month_of_soundings_with_manifest_and_summary(small, tmp_path, capsys):
@@ -120,10 +131,7 @@ def test_offline_ascents_made_with_another_seed_are_rebuilt(small, tmp_path):
 
 def test_offline_fetcher_parses_the_offline_text_with_the_csv_parser(small, fixtures_dir, monkeypatch):
     body = (fixtures_dir / "uwyo-csv/extracted/wyoming_high_alt_sounding.csv").read_text()
-    fake = types.ModuleType("hab.sources.offline")
-    fake.sounding_csv_text = lambda cfg, station, time: None if time.hour == 12 else body
-    monkeypatch.setitem(sys.modules, "hab.sources.offline", fake)
-    monkeypatch.setattr("hab.sources.offline", fake, raising=False)
+    _fake_offline(monkeypatch, sounding_csv_text=lambda cfg, station, time: None if time.hour == 12 else body)
     fetch = raw.fetcher_for(small)
     tus = small.stations[0]
     df = fetch(tus, pd.Timestamp("2023-02-01 00:00"))
@@ -133,28 +141,80 @@ def test_offline_fetcher_parses_the_offline_text_with_the_csv_parser(small, fixt
         fetch(tus, pd.Timestamp("2023-02-01 12:00"))
 
 
+def test_the_real_offline_source_goes_through_the_csv_parser(small):
+    fetch = raw.offline_fetcher(small)
+    tus = small.station("TUS")
+    times = pd.date_range("2023-07-01", periods=6, freq="12h")
+    got = []
+    for t in times:
+        try:
+            got.append(fetch(tus, t))
+        except NoSounding:
+            continue
+    assert got, "every ascent of three days missing"
+    df = got[0]
+    assert (df["station"] == "TUS").all() and (df["wmo"] == 72274).all()
+    assert df["launch_time"].iloc[0] < df["time"].iloc[0]
+    assert df["height_m"].iloc[-1] > 15000 and (np.diff(df["height_m"]) > 0).all()
+    again = fetch(tus, df["time"].iloc[0])
+    pd.testing.assert_frame_equal(df, again)  # deterministic from the seed
+
+
 # --------------------------------------------------------------------------- ERA5
 
 
-def _fake_offline_era5(monkeypatch, writer):
-    fake = types.ModuleType("hab.sources.offline")
-    fake.write_era5_month = writer
-    monkeypatch.setitem(sys.modules, "hab.sources.offline", fake)
 
 
 def test_offline_era5_month_is_checked_before_it_gets_its_name(small, fixtures_dir, tmp_path, monkeypatch):
     euroc = fixtures_dir / "era5/euroc_2022_all_windows.nc"
-    _fake_offline_era5(monkeypatch, lambda cfg, month, path: shutil.copy(euroc, path))
+    _fake_offline(monkeypatch, write_era5_month=lambda cfg, month, path: shutil.copy(euroc, path))
     out = tmp_path / "era5" / f"{MONTH}.nc"
     raw.build_era5_month(small, MONTH, out)
-    assert out.exists()
+    assert open_canonical(out).sizes["time"] == 40  # the euroc fixture, renamed into place
 
     def too_few_levels(cfg, month, path):
         with xr.open_dataset(euroc) as ds:
             ds.sel(pressure_level=[1000.0]).to_netcdf(path)
 
-    _fake_offline_era5(monkeypatch, too_few_levels)
+    _fake_offline(monkeypatch, write_era5_month=too_few_levels)
     out2 = tmp_path / "era5" / "2023-03.nc"
     with pytest.raises(Era5Error, match="offline ERA5 .*2023-03.nc: missing pressure level"):
         raw.build_era5_month(small, "2023-03", out2)
     assert not out2.exists() and sorted(p.name for p in out2.parent.iterdir()) == [f"{MONTH}.nc"]
+
+
+# --------------------------------------------------------------------------- Snakemake
+
+
+@pytest.mark.slow
+def test_snakemake_raw_target_builds_offline_then_has_nothing_to_do(tmp_path):
+    """The raw rules on one month and two stations; a rerun is a no-op, a lost ascent is refetched."""
+    import subprocess
+
+    import yaml
+
+    from hab.config import DEFAULT_CONFIG, REPO_ROOT
+
+    data = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    data.update(months=["2023-07"], stations=data["stations"][:2])
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO_ROOT / "Snakefile"), "--directory", str(tmp_path),
+           "--configfile", str(tmp_path / "config.yaml"), "-c2", "raw"]
+    first = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert first.returncode == 0, first.stderr[-4000:]
+    assert "soundings 2023-07:" in first.stdout + first.stderr
+    month = tmp_path / "data/raw/soundings/2023-07"
+    manifest = soundings.read_manifest(month / "manifest.csv")
+    assert len(manifest) == 124 and set(manifest["station"]) == {"TUS", "FGZ"}
+    assert (manifest["status"] == "ok").sum() > 100
+    again = subprocess.run([*cmd, "-n"], capture_output=True, text=True, timeout=300)
+    assert "Nothing to be done" in again.stdout + again.stderr
+    # an ascent lost after the run is rebuilt from the same seed, byte for byte, by the month's rule
+    ok = manifest[manifest["status"] == "ok"].iloc[5]
+    lost = month / ok["file"]
+    before = lost.read_bytes()
+    lost.unlink()
+    (month / "manifest.csv").unlink()
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stderr[-4000:]
+    assert lost.read_bytes() == before
