@@ -173,7 +173,7 @@ def _legacy_table(lines: list[str], where: str) -> tuple[pd.DataFrame, str]:
     names = lines[hdr].split()
     units = lines[hdr + 1] if hdr + 1 < len(lines) else ""
     # columns are right-aligned in fields of _WIDTH characters
-    spans = {n: ((i) * _WIDTH, (i + 1) * _WIDTH) for i, n in enumerate(names)}
+    spans = {n: (i * _WIDTH, (i + 1) * _WIDTH) for i, n in enumerate(names)}
     if "SKNT" in spans:
         speed_col = "SKNT"
     elif "SPED" in spans:
@@ -208,6 +208,13 @@ def _station_block(lines: list[str]) -> dict[str, str]:
     return out
 
 
+def _number(info: dict[str, str], key: str) -> float | None:
+    try:
+        return float(info[key])
+    except (KeyError, ValueError):
+        return None
+
+
 def parse_text_list(
     text: str,
     source: str,
@@ -233,22 +240,15 @@ def parse_text_list(
         where = f"{source} ({m.group(0).strip()})"
         levels, unit = _legacy_table(lines, where)
         info = _station_block(lines)
-
-        def num(key: str) -> float | None:
-            try:
-                return float(info[key])
-            except (KeyError, ValueError):
-                return None
-
+        lat, lon = _number(info, "Station latitude"), _number(info, "Station longitude")
         st = station or resolve_station(
             stations,
             station_id=info.get("Station identifier") or m["id"],
             wmo=int(info.get("Station number") or m["wmo"]),
-            lat=num("Station latitude"),
-            lon=num("Station longitude"),
-            elevation_m=num("Station elevation"),
+            lat=lat,
+            lon=lon,
+            elevation_m=_number(info, "Station elevation"),
         )
-        lat, lon = num("Station latitude"), num("Station longitude")
         out.append(canonical_frame(
             levels,
             station=st.id,
