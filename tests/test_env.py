@@ -83,3 +83,20 @@ def test_rgb_array_render(small_cfg) -> None:  # noqa: ANN001
 def test_missing_cubes_name_the_path(tmp_path, small_cfg) -> None:  # noqa: ANN001
     with pytest.raises(FileNotFoundError, match="synthetic/2023-07.zarr"):
         gymnasium.make("hab/StationKeeping-v0", month="2023-07", config=small_cfg, results_dir=tmp_path)
+
+
+@pytest.mark.slow
+def test_default_make_on_the_built_cubes() -> None:
+    from hab.config import load_config
+    from hab.sim.loading import cube_paths
+
+    cfg = load_config()
+    if not all(p.exists() for p in cube_paths(cfg.months[0], "results")):
+        pytest.skip("the offline cubes are not built (snakemake results/tables/model_variation.csv)")
+    env = gymnasium.make("hab/StationKeeping-v0")
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    for _ in range(100):
+        obs, reward, terminated, truncated, step_info = env.step(env.action_space.sample())
+    assert env.observation_space.contains(obs) and not terminated and not truncated
+    assert reward > 0 and step_info["distance_km"] >= 0
