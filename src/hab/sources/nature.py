@@ -14,9 +14,10 @@ f u_clim across latitude, the anomaly part is f psi / g of the anomaly streamfun
 The temperature follows hydrostatically: T = T_ref(zeta) (1 + d offset / d zeta).
 
 Winds = a monthly climatological profile (tables below, documented with their sources in
-docs/offline-source.md) + anomalies: a sum of random non-divergent plane waves (horizontal
-wavelengths 300-4000 km, vertical wavelengths 1.5-12 km, drifting with the flow and
-oscillating with periods of 1-10 days), drawn per month from `hab.rng`.
+docs/offline-source.md) + anomalies: sums of random non-divergent plane waves drawn per month
+from `hab.rng`: small-scale modes (horizontal wavelengths 300-4000 km, vertical 1.5-12 km,
+periods 1-10 days, drifting with the flow) and deep planetary-scale ones (2500-8000 km,
+10-30 km, 5-25 days; strongest in winter).
 
 Units: m, m/s, hPa, K, s (time is seconds since the first instant of the month, UTC).
 """
