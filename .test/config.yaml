@@ -1,0 +1,34 @@
+# The tiny integration config: one month, four stations, a small region and tiny budgets.
+# Merged over config/config.yaml:
+#   snakemake -c2 --configfile .test/config.yaml results/tables/twr50.csv
+# tests/test_workflow.py runs it end to end in a temporary directory.
+months: ["2023-07"]
+region: {lat_min: 30.5, lat_max: 36.5, lon_min: -113.0, lon_max: -105.0}
+stations:
+  - {id: TUS, wmo: 72274, name: "Tucson, AZ", lat: 32.23, lon: -110.96, elevation_m: 751}
+  - {id: FGZ, wmo: 72376, name: "Flagstaff, AZ", lat: 35.23, lon: -111.82, elevation_m: 2179}
+  - {id: ABQ, wmo: 72365, name: "Albuquerque, NM", lat: 35.04, lon: -106.62, elevation_m: 1619}
+  - {id: EPZ, wmo: 72364, name: "Santa Teresa, NM", lat: 31.87, lon: -106.70, elevation_m: 1252}
+score:
+  samples: 500
+train:
+  total_timesteps: 12000
+  n_envs: 16
+  checkpoint_every_steps: 6000
+  curve_every_steps: 2000
+  curve_window_episodes: 32
+  pool_candidates: 256
+  dqn:
+    buffer_size: 20000
+    learning_starts: 2000
+    batch_size: 64
+    target_update_interval: 2000
+    net_arch: [32, 32]
+tune:
+  trials: 2
+  timesteps_per_trial: 4000
+  validation_episodes: 16
+eval:
+  episodes: 32
+  batch_size: 32
+  trajectories: 2
