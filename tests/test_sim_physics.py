@@ -189,3 +189,20 @@ def test_batched_core_equals_the_scalar_reference(observe: str) -> None:
     assert sim.lat[0] == pytest.approx(ref.lat, abs=1e-10)
     assert sim.alt[0] == pytest.approx(ref.alt, abs=1e-8)
     assert sim.total_reward[0] == pytest.approx(ref.total, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_parallel_kernel_gives_the_same_steps() -> None:
+    winds = cubes.random(n_times=12)
+    a = BatchSimulator(*winds, CFG, 256, np.random.default_rng(4))
+    b = BatchSimulator(*winds, CFG, 256, np.random.default_rng(4), parallel=True)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        acts = rng.integers(0, 3, 256)
+        for x, y in zip(a.step(acts), b.step(acts), strict=True):
+            if isinstance(x, dict):
+                for k in x:
+                    np.testing.assert_array_equal(x[k], y[k])
+            else:
+                np.testing.assert_array_equal(x, y)
