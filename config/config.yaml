@@ -160,8 +160,8 @@ eval:
   # terminal_weight_per_km * final distance (km). tolerance_m: hold band of its altitude controller.
   # plan_dt_s: time step of the look-ahead rollouts (a multiple of sim.dt_s; coarser = cheaper).
   oracle:
-    candidates: 5
-    horizon_steps: 60
+    candidates: 9
+    horizon_steps: 120
     replan_steps: 30
     terminal_weight_per_km: 0.02
     tolerance_m: 150.0

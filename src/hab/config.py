@@ -165,8 +165,8 @@ class TuneConfig:
 class OracleConfig:
     """The receding-horizon oracle: K target altitudes simulated H steps ahead, replanned every R."""
 
-    candidates: int = 5
-    horizon_steps: int = 60
+    candidates: int = 9
+    horizon_steps: int = 120
     replan_steps: int = 30
     terminal_weight_per_km: float = 0.02
     tolerance_m: float = 150.0

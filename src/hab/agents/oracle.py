@@ -17,7 +17,7 @@ report one). Receding horizon over altitude targets:
   next replan.
 
 Cost: about (K + 1) * H / (R * plan_dt_s / dt_s) times the episode's own balloon-steps
-(default 6 * 60 / (30 * 5) = 2.4).
+(default 10 * 120 / (30 * 5) = 8).
 """
 
 from __future__ import annotations
