@@ -11,6 +11,8 @@ rule era5:
         provenance=CFG.hash("source", "seed", "region", "era5", "soundings", "offline"),
     log:
         month_logs("era5"),
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/raw_era5.py"
 
@@ -22,6 +24,8 @@ rule soundings:
         provenance=CFG.hash("source", "seed", "region", "soundings", "stations", "offline"),
     log:
         month_logs("soundings"),
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/raw_soundings.py"
 

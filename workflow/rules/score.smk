@@ -12,6 +12,8 @@ rule score:
         provenance=CFG.hash("seed", "region", "score"),
     log:
         month_logs("score"),
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/score_month.py"
 
@@ -26,6 +28,8 @@ rule forecast_score_tables:
         months=MONTHS,
     log:
         "logs/score/tables.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/score_tables.py"
 
@@ -39,5 +43,7 @@ rule forecast_score_figure:
         months=MONTHS,
     log:
         "logs/score/figure.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/score_figure.py"

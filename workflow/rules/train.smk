@@ -21,6 +21,8 @@ rule train:
     resources:
         mem_mb=4000,
         runtime=60,
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/train_month.py"
 
@@ -32,6 +34,8 @@ rule learning_curve_figure:
         report("results/figures/learning_curve_{month}.png", category="Training"),
     log:
         month_logs("learning_curve_figure"),
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/train_curve_figure.py"
 
@@ -57,5 +61,7 @@ rule tune:
     resources:
         mem_mb=4000,
         runtime=240,
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/train_tune.py"

@@ -12,6 +12,8 @@ rule synthetic_cube:
         directory("results/winds/synthetic/{month}.zarr"),
     log:
         month_logs("winds/synthetic"),
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/winds_synthetic.py"
 
@@ -24,6 +26,8 @@ rule forecast_cube:
         directory("results/winds/forecast/{month}.zarr"),
     log:
         month_logs("winds/forecast"),
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/winds_forecast.py"
 
@@ -38,6 +42,8 @@ rule model_variation:
         months=MONTHS,
     log:
         "logs/winds/model_variation.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/winds_variation.py"
 
@@ -49,6 +55,8 @@ rule model_variation_figure:
         "results/figures/model_variation.png",
     log:
         "logs/winds/model_variation_figure.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/winds_variation_figure.py"
 
@@ -64,6 +72,8 @@ rule winds_maps_figure:
         real_time=lambda wc: f"{wc.month}-{MAP_DAY_HOUR}",
     log:
         month_logs("winds/maps"),
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/winds_maps_figure.py"
 
