@@ -35,6 +35,12 @@ include: "workflow/rules/eval.smk"
 
 
 rule all:
+    # Every table and figure of the paper (and the report's contents); `make demo` builds this.
     default_target: True
     input:
-        "results/tables/twr50.csv",
+        rules.winds.input,
+        "results/tables/forecast_score_zero.csv",
+        "results/tables/forecast_score_mean.csv",
+        "results/figures/forecast_score_distribution.png",
+        rules.learning_curves.input,
+        rules.evaluation.input,

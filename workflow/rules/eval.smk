@@ -24,6 +24,8 @@ rule evaluate:
     resources:
         mem_mb=3000,
         runtime=30,
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/eval_policy.py"
 
@@ -40,6 +42,8 @@ rule twr50_table:
         ),
     log:
         "logs/eval/twr50_table.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/eval_twr50_table.py"
 
@@ -56,6 +60,8 @@ rule policies_table:
         ),
     log:
         "logs/eval/policies_table.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/eval_policies_table.py"
 
@@ -72,6 +78,8 @@ rule twr50_heatmaps:
         ),
     log:
         "logs/eval/twr50_heatmaps.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/eval_heatmaps.py"
 
@@ -93,6 +101,8 @@ rule trajectories:
         months=MONTHS,
     log:
         "logs/eval/trajectories.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/eval_trajectories.py"
 
@@ -114,6 +124,8 @@ rule simulator_snapshot:
         months=MONTHS,
     log:
         "logs/eval/simulator_snapshot.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/eval_snapshot.py"
 
