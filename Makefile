@@ -1,10 +1,10 @@
 # Two commands do everything on a fresh machine (Python 3.11 and make are all they need):
-#   make demo   install into .venv, then build the whole offline pipeline (results/tables/twr50.csv)
+#   make demo   install into .venv, then build every table and figure offline, and the report
 #   make test   install into .venv, then run the test suite
 VENV ?= .venv
 PY := $(VENV)/bin/python
 CORES ?= 2
-TARGET ?= results/tables/twr50.csv
+TARGET ?= all
 
 .PHONY: install demo test test-fast lint bench clean-results
 
@@ -18,6 +18,7 @@ $(VENV)/.installed: pyproject.toml
 
 demo: install
 	$(VENV)/bin/snakemake -c$(CORES) $(TARGET)
+	$(VENV)/bin/snakemake -c$(CORES) $(TARGET) --report results/report.html
 
 test: install
 	$(PY) -m pytest -n 2 --durations=15
