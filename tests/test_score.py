@@ -362,7 +362,7 @@ def test_files_round_trip_and_stage(cfg, tmp_path):
     assert pd.read_csv(tmp_path / "mean.csv").month.tolist() == ["2023-07"]
     with pytest.raises(FileNotFoundError):
         run_score_month(tmp_path / "nope.zarr", tmp_path / "s.zarr", out, c, "2023-07")
-    with pytest.raises(ValueError, match="lack columns"):
+    with pytest.raises(ValueError, match="lacks columns"):
         write_scores(df.drop(columns="fs_synthetic"), tmp_path / "bad.csv")
     assert not (tmp_path / "bad.csv").exists()
 

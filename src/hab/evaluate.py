@@ -25,7 +25,7 @@ import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
 from hab.config import Config
-from hab.io import atomic_path
+from hab.io import atomic_path, write_table_atomic
 from hab.rng import generator
 
 TWR_RADII_KM: tuple[float, ...] = (25.0, 50.0, 75.0)
@@ -261,13 +261,7 @@ def episode_frame(
 
 def write_eval(df: pd.DataFrame, path: str | Path) -> None:
     """Write a per-episode frame to CSV atomically (start_time ISO 8601 UTC)."""
-    missing = [c for c in EVAL_COLUMNS if c not in df]
-    if missing:
-        raise ValueError(f"evaluation frame for {path} lacks columns {missing}")
-    out = df[list(EVAL_COLUMNS)].copy()
-    out["start_time"] = pd.DatetimeIndex(out["start_time"]).strftime("%Y-%m-%dT%H:%M:%S")
-    with atomic_path(path) as tmp:
-        out.to_csv(tmp, index=False, float_format="%.6g")
+    write_table_atomic(df, path, EVAL_COLUMNS, "evaluation frame")
 
 
 def read_eval(path: str | Path) -> pd.DataFrame:

@@ -11,6 +11,10 @@ import shutil
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 @contextlib.contextmanager
@@ -53,3 +57,27 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     """Write `data` to `path` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
+
+
+def write_table_atomic(
+    df: "pd.DataFrame",
+    path: str | Path,
+    columns: tuple[str, ...] | list[str],
+    what: str,
+    float_format: str = "%.6g",
+    time_columns: tuple[str, ...] = ("start_time",),
+) -> None:
+    """Write `columns` of `df` to a CSV at `path` atomically, times as ISO 8601 UTC.
+
+    `what` names the table in the error raised when a column is missing.
+    """
+    import pandas as pd
+
+    missing = [c for c in columns if c not in df]
+    if missing:
+        raise ValueError(f"{what} for {path} lacks columns {missing}")
+    out = df[list(columns)].copy()
+    for c in time_columns:
+        out[c] = pd.DatetimeIndex(out[c]).strftime("%Y-%m-%dT%H:%M:%S")
+    with atomic_path(path) as tmp:
+        out.to_csv(tmp, index=False, float_format=float_format)

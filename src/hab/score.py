@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from hab.config import Config, ScoreConfig
 from hab.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT, wrap_lon
-from hab.io import atomic_path
+from hab.io import atomic_path, write_table_atomic
 from hab.rng import generator
 from hab.winds.cube import open_cube
 
@@ -395,13 +395,7 @@ def mean_table(scores: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
 
 def write_scores(df: pd.DataFrame, path: str | Path) -> None:
     """Write a month's samples to CSV (atomic); start_time as ISO 8601 UTC."""
-    missing = [c for c in SCORE_COLUMNS if c not in df]
-    if missing:
-        raise ValueError(f"scores for {path} lack columns {missing}")
-    out = df[list(SCORE_COLUMNS)].copy()
-    out["start_time"] = pd.DatetimeIndex(out["start_time"]).strftime("%Y-%m-%dT%H:%M:%S")
-    with atomic_path(path) as tmp:
-        out.to_csv(tmp, index=False, float_format="%.6f")
+    write_table_atomic(df, path, SCORE_COLUMNS, "scores", float_format="%.6f")
 
 
 def read_scores(path: str | Path) -> pd.DataFrame:
