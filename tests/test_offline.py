@@ -14,7 +14,13 @@ from hab.config import Region
 from hab.geo import G0
 from hab.months import month_times
 from hab.sources import offline
-from hab.sources.nature import R_DRY, NatureRun, has_opposing_winds
+from hab.score import column_scores
+from hab.sources.nature import R_DRY, NatureRun
+
+
+def has_opposing_winds(u, v):
+    """Whether each column (levels last) holds winds in two opposite 45-deg bins (the score's rule)."""
+    return column_scores(u, v) > 0
 
 MONTHS = ("2023-01", "2023-04", "2023-07", "2023-10")
 

@@ -480,18 +480,3 @@ class NatureRun:
             du, dv, ddz = an.on_grid(x, y, zeta, t)
             u, v, dz = u + du, v + dv, dz + ddz
         return {"u": u, "v": v, "height_m": zeta[None, :, None, None] + dz}
-
-
-def wind_bins(u: ArrayLike, v: ArrayLike, n_bins: int = 8) -> NDArray[np.int64]:
-    """Direction bin (0..n_bins-1, bin 0 centred on north) of the wind vector (u, v)."""
-    width = 360.0 / n_bins
-    to_deg = np.degrees(np.arctan2(np.asarray(u), np.asarray(v))) % 360.0  # direction blown towards
-    return (((to_deg + width / 2) % 360.0) // width).astype(np.int64)
-
-
-def has_opposing_winds(u: ArrayLike, v: ArrayLike, n_bins: int = 8) -> NDArray[np.bool_]:
-    """Whether each column (levels on the last axis) holds winds in two opposite direction bins."""
-    b = wind_bins(u, v, n_bins)
-    occupied = np.stack([(b == i).any(axis=-1) for i in range(n_bins)], axis=-1)
-    half = n_bins // 2
-    return (occupied[..., :half] & occupied[..., half:]).any(axis=-1)
