@@ -22,8 +22,18 @@ rule forecast_score_tables:
     input:
         expand("results/score/{month}.csv", month=MONTHS),
     output:
-        zero="results/tables/forecast_score_zero.csv",
-        mean="results/tables/forecast_score_mean.csv",
+        zero=report(
+            "results/tables/forecast_score_zero.csv",
+            caption="../report/forecast_score_zero.rst",
+            category="Forecast score",
+            subcategory="Tables",
+        ),
+        mean=report(
+            "results/tables/forecast_score_mean.csv",
+            caption="../report/forecast_score_mean.rst",
+            category="Forecast score",
+            subcategory="Tables",
+        ),
     params:
         months=MONTHS,
     log:
@@ -38,7 +48,12 @@ rule forecast_score_figure:
     input:
         expand("results/score/{month}.csv", month=MONTHS),
     output:
-        "results/figures/forecast_score_distribution.png",
+        report(
+            "results/figures/forecast_score_distribution.png",
+            caption="../report/forecast_score_distribution.rst",
+            category="Forecast score",
+            subcategory="Figures",
+        ),
     params:
         months=MONTHS,
     log:

@@ -37,7 +37,12 @@ rule model_variation:
         synthetic=expand("results/winds/synthetic/{month}.zarr", month=MONTHS),
         forecast=expand("results/winds/forecast/{month}.zarr", month=MONTHS),
     output:
-        "results/tables/model_variation.csv",
+        report(
+            "results/tables/model_variation.csv",
+            caption="../report/model_variation_table.rst",
+            category="Winds",
+            subcategory="Tables",
+        ),
     params:
         months=MONTHS,
     log:
@@ -52,7 +57,12 @@ rule model_variation_figure:
     input:
         "results/tables/model_variation.csv",
     output:
-        "results/figures/model_variation.png",
+        report(
+            "results/figures/model_variation.png",
+            caption="../report/model_variation.rst",
+            category="Winds",
+            subcategory="Figures",
+        ),
     log:
         "logs/winds/model_variation_figure.log",
     conda:
@@ -66,7 +76,12 @@ rule winds_maps_figure:
         synthetic="results/winds/synthetic/{month}.zarr",
         forecast="results/winds/forecast/{month}.zarr",
     output:
-        f"results/figures/winds_{MAP_LEVEL_HPA}hPa_{{month}}.png",
+        report(
+            f"results/figures/winds_{MAP_LEVEL_HPA}hPa_{{month}}.png",
+            caption="../report/winds_maps.rst",
+            category="Winds",
+            subcategory="Figures",
+        ),
     params:
         level_hpa=MAP_LEVEL_HPA,
         real_time=lambda wc: f"{wc.month}-{MAP_DAY_HOUR}",
