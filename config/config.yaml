@@ -108,8 +108,10 @@ sim:
   inner_radius_km: 25.0
 
 train:
-  # Demo profile: ~4 min per month at ~4 k env steps/s on a loaded 2-core machine; TWR50 of
-  # the greedy policy ~0.66 vs 0.18 random on 2023-07 (config/paper.yaml has the paper's scale).
+  # Demo profile: ~18 s per month at ~57 k env steps/s on one quiet core (minutes when the machine
+  # is loaded). Offline 2023-07 evaluation TWR50: DQN ~0.69-0.79 (single seeds), greedy 0.87,
+  # random 0.17; the DQN stays below greedy in every month at this budget (docs/training.md,
+  # "Demo tuning notes"). config/paper.yaml has the paper's scale.
   total_timesteps: 1000000
   n_envs: 64
   score_threshold: 0.0
@@ -134,7 +136,7 @@ train:
     gamma: 0.995
     train_freq: 4
     gradient_steps: 1
-    target_update_interval: 10000
+    target_update_interval: 10000  # env steps (= 39 gradient steps at 64 envs, train_freq 4)
     exploration_fraction: 0.33
     exploration_initial_eps: 0.5
     exploration_final_eps: 0.1
