@@ -21,9 +21,11 @@ demo: install
 	$(VENV)/bin/snakemake -c$(CORES) $(TARGET) --report results/report.html
 
 test: install
+	$(PY) -m hab.sim.compile   # numba kernels compiled once, so both test workers load them from cache
 	$(PY) -m pytest -n 2 --durations=15
 
 test-fast: install
+	$(PY) -m hab.sim.compile
 	$(PY) -m pytest -n 2 -m 'not slow'
 
 lint: install
