@@ -127,6 +127,10 @@ train:
   # of training (null: no curriculum)
   curriculum_final_threshold: null
   curriculum_fraction: 0.5
+  # best-model selection: at every checkpoint and at the end, score the greedy policy (mean TWR50)
+  # on validation_episodes fixed validation episodes; dqn.zip is the best one (false: the last one)
+  select_best: true
+  validation_episodes: 128
   dqn:
     learning_rate: 0.0005
     buffer_size: 500000

@@ -155,6 +155,8 @@ properties:
       pool_candidates: {type: integer, minimum: 1}
       curriculum_final_threshold: {type: [number, "null"], minimum: 0, maximum: 1}
       curriculum_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      select_best: {type: boolean}
+      validation_episodes: {type: integer, minimum: 1}
       dqn:
         type: object
         additionalProperties: false

@@ -15,6 +15,7 @@ from test_callbacks import LayerVecEnv
 
 from hab.agents.pool import EpisodePool, build_pool, lowest_threshold, threshold_at
 from hab.agents.train import CheckpointStore, dqn_kwargs, load_month, train, train_month, training_fingerprint
+from hab.agents.tune import validation_objective
 from hab.config import ConfigError
 
 MONTH = "2023-07"
@@ -79,7 +80,8 @@ def tiny(cfg, **train_overrides):
                gradient_steps=1, target_update_interval=400, exploration_fraction=0.33,
                exploration_initial_eps=0.5, exploration_final_eps=0.1, gamma=0.95, net_arch=[32, 32])
     train_cfg = dataclasses.replace(cfg.train, total_timesteps=4000, n_envs=8, checkpoint_every_steps=1000,
-                                    curve_every_steps=400, curve_window_episodes=16, dqn=dqn)
+                                    curve_every_steps=400, curve_window_episodes=16, validation_episodes=16,
+                                    dqn=dqn)
     train_cfg = dataclasses.replace(train_cfg, **train_overrides)
     return dataclasses.replace(cfg, train=train_cfg)
 
@@ -131,10 +133,19 @@ def test_fingerprint_ignores_device_but_not_hyperparameters(cfg):
     assert training_fingerprint(other, "2023-07") != base
 
 
-def test_killed_run_resumes_and_finishes(cfg, toy_results, tmp_path):
-    """train_month on a month's cubes: killed after a checkpoint, rerun, it resumes and finishes."""
+def validation_twr50(cfg, results: Path, model_path: Path) -> float:
+    """The validation score train_month gives the model in `model_path`."""
+    validate = validation_objective(cfg, MONTH, load_month(MONTH, results), cfg.train.validation_episodes,
+                                    stream="validation")
+    return validate(DQN.load(model_path))
+
+
+def test_killed_run_resumes_keeps_the_best_and_finishes(cfg, toy_results, tmp_path):
+    """train_month on a month's cubes: killed after a checkpoint, rerun, it resumes and finishes,
+    and the written model is the best-validating one over the whole run (kill included)."""
     cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=300, total_timesteps=4000, checkpoint_every_steps=1000,
                          curve_every_steps=480), steps=30)
+    assert cfg.train.select_best
     paths = dict(out_model=tmp_path / "models" / "dqn.zip", curve_csv=tmp_path / "training" / "curve.csv",
                  checkpoint_dir=tmp_path / "training" / "checkpoints")
     with pytest.raises(KeyboardInterrupt):
@@ -142,7 +153,13 @@ def test_killed_run_resumes_and_finishes(cfg, toy_results, tmp_path):
     assert not paths["out_model"].exists()
     ckpt = CheckpointStore(paths["checkpoint_dir"], training_fingerprint(cfg, MONTH)).latest()
     assert ckpt is not None and ckpt.steps == 2000
-    assert pd.read_csv(paths["curve_csv"])["steps"].max() == 2400  # a row written after the checkpoint ...
+    before = pd.read_csv(paths["curve_csv"])
+    assert before["steps"].max() == 2400  # a row written after the checkpoint ...
+    val_before = before.dropna(subset=["val_twr50"])
+    assert val_before["steps"].tolist() == [1008, 2000]  # the checkpoints (1000 steps = 62.5 vec steps)
+    assert ckpt.best is not None and ckpt.best.model.exists()
+    assert ckpt.best.score == pytest.approx(val_before["val_twr50"].max(), abs=1e-6)
+    assert ckpt.best.steps == int(val_before["steps"][val_before["val_twr50"].idxmax()])
 
     rec = Record()
     train_month(cfg, MONTH, **paths, results_dir=toy_results, callbacks=[rec], tb_dir=tmp_path / "tb",
@@ -150,19 +167,37 @@ def test_killed_run_resumes_and_finishes(cfg, toy_results, tmp_path):
     assert rec.start_steps == 2000  # resumed, not restarted
     # exploration continues on the schedule of the whole run: 0.5 -> 0.1 over its first third
     assert all(eps == pytest.approx(0.1) for _, eps in rec.eps)
-    model = DQN.load(paths["out_model"])
-    assert model.num_timesteps == 4000
-    assert model.observation_space.shape == (24,)
     curve = pd.read_csv(paths["curve_csv"])
     steps = curve["steps"].tolist()
     assert steps == sorted(set(steps))  # ... was dropped on resume: appended, not duplicated
-    # rows every 480 steps; the first after the resume waits for its first finished episodes (2480)
-    assert steps == [480, 960, 1440, 1920, 2880, 3360, 3840, 4000]
+    # rows every 480 steps and at each checkpoint, when some episode finished since the last row:
+    # the first after the resume waits for its first finished episodes (2480), and the episodes
+    # (30 vec steps, all balloons together) that 3008 took leave 3360 none
+    assert steps == [480, 960, 1008, 1440, 1920, 2000, 2880, 3008, 3840, 4000]
     assert curve[["twr25", "twr50", "twr75"]].notna().all().all()
+    val = curve.dropna(subset=["val_twr50"])
+    assert val["steps"].tolist() == [1008, 2000, 3008, 4000]  # the checkpoints and the end
+    assert val["val_twr50"].iloc[:2].tolist() == pytest.approx(val_before["val_twr50"].tolist())  # kept
+    best_steps = int(val["steps"][val["val_twr50"].idxmax()])  # the earliest of equal scores
+    model = DQN.load(paths["out_model"])
+    assert model.num_timesteps == best_steps
+    assert model.observation_space.shape == (24,)
+    assert validation_twr50(cfg, toy_results, paths["out_model"]) == pytest.approx(val["val_twr50"].max(), abs=1e-6)
     assert not paths["checkpoint_dir"].exists()  # cleared once the final model is written
     assert list((tmp_path / "tb").iterdir())
     pool = pd.read_csv(tmp_path / "training" / "episode_pool.csv")
     assert len(pool) == 300 and "fs_forecast" in pool
+
+
+def test_without_select_best_the_last_model_is_written(cfg, toy_results, tmp_path):
+    cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=300, total_timesteps=2000, checkpoint_every_steps=1000,
+                         curve_every_steps=480, select_best=False), steps=30)
+    out = tmp_path / "dqn.zip"
+    train_month(cfg, MONTH, out, tmp_path / "curve.csv", tmp_path / "ck", results_dir=toy_results, progress=False)
+    assert DQN.load(out).num_timesteps == 2000
+    curve = pd.read_csv(tmp_path / "curve.csv")
+    assert curve["steps"].tolist() == [480, 960, 1440, 1920]  # no checkpoint rows (nothing finished since 1920)
+    assert curve["val_twr50"].isna().all()
 
 
 def test_curriculum_swaps_the_pool(cfg, toy_results, tmp_path):

@@ -147,6 +147,9 @@ class TrainConfig:
     pool_candidates: int = 4096
     curriculum_final_threshold: float | None = None
     curriculum_fraction: float = 0.5
+    # best-model selection: score at each checkpoint and the end on validation episodes, keep the best
+    select_best: bool = True
+    validation_episodes: int = 128
     # stable-baselines3 DQN keyword arguments (net_arch goes into policy_kwargs).
     dqn: dict[str, Any] = field(default_factory=dict)
 

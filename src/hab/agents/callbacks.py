@@ -2,7 +2,9 @@
 
 The learning curve is the paper's Figure 3: at regular step intervals, the mean episode reward
 and the mean time within 25, 50 and 75 km (TWR, fraction of the episode's steps) of the
-episodes that finished most recently, read from the VecEnv's end-of-episode infos.
+episodes that finished most recently, read from the VecEnv's end-of-episode infos. Rows at a
+checkpoint may also hold `val_twr50`, the deterministic policy's mean TWR50 on the fixed
+validation episodes (NaN elsewhere; see `hab.agents.train`).
 """
 
 from __future__ import annotations
@@ -20,7 +22,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from hab.io import atomic_path
 
-CURVE_COLUMNS = ("steps", "mean_reward", "twr25", "twr50", "twr75", "episodes", "exploration_rate")
+CURVE_COLUMNS = ("steps", "mean_reward", "twr25", "twr50", "twr75", "episodes", "exploration_rate", "val_twr50")
+# Columns a curve file may lack (curves written before they existed): read as NaN.
+OPTIONAL_COLUMNS = ("val_twr50",)
 TWR_KEYS = ("twr25", "twr50", "twr75")
 
 
@@ -41,7 +45,7 @@ def episode_record(info: dict[str, Any]) -> tuple[float, float, float, float] | 
 
 @dataclass
 class LearningCurve:
-    """Rows of the learning curve (see CURVE_COLUMNS), with CSV I/O."""
+    """Rows of the learning curve (see CURVE_COLUMNS; a row without `val_twr50` has NaN there), with CSV I/O."""
 
     rows: list[dict[str, float]] = field(default_factory=list)
 
@@ -65,6 +69,16 @@ class LearningCurve:
         )
         return True
 
+    def set_validation(self, steps: int, val_twr50: float, exploration_rate: float = math.nan) -> None:
+        """Record the validation TWR50 (0-1) at `steps` on the row there (a new row if there is none)."""
+        if not self.rows or self.rows[-1]["steps"] != int(steps):
+            if self.rows and self.rows[-1]["steps"] > int(steps):
+                raise ValueError(f"learning curve: validation at {steps} steps, after a row at {self.rows[-1]['steps']}")
+            nan = math.nan
+            self.rows.append({"steps": int(steps), "mean_reward": nan, "twr25": nan, "twr50": nan, "twr75": nan,
+                              "episodes": 0, "exploration_rate": float(exploration_rate)})
+        self.rows[-1]["val_twr50"] = float(val_twr50)
+
     def truncate(self, steps: int) -> None:
         """Drop the rows after `steps` (env steps), e.g. those written after the last checkpoint."""
         self.rows = [r for r in self.rows if r["steps"] <= steps]
@@ -72,7 +86,7 @@ class LearningCurve:
     def to_frame(self) -> pd.DataFrame:
         """The curve as a DataFrame with CURVE_COLUMNS."""
         frame = pd.DataFrame(self.rows, columns=list(CURVE_COLUMNS))
-        return frame.astype({"steps": "int64", "episodes": "int64"})
+        return frame.astype({"steps": "int64", "episodes": "int64", "val_twr50": "float64"})
 
     def write_csv(self, path: str | Path) -> None:
         """Write the curve to `path` atomically."""
@@ -83,11 +97,15 @@ class LearningCurve:
     def read_csv(cls, path: str | Path) -> LearningCurve:
         """Read a curve written by `write_csv` (ValueError naming the file if columns are missing)."""
         frame = pd.read_csv(path)
+        for c in OPTIONAL_COLUMNS:
+            if c not in frame.columns:
+                frame[c] = math.nan
         missing = [c for c in CURVE_COLUMNS if c not in frame.columns]
         if missing:
             raise ValueError(f"learning curve {path}: missing column(s) {missing}")
         rows = [
-            {c: (int(row[c]) if c in ("steps", "episodes") else float(row[c])) for c in CURVE_COLUMNS}
+            {c: (int(row[c]) if c in ("steps", "episodes") else float(row[c])) for c in CURVE_COLUMNS
+             if not (c in OPTIONAL_COLUMNS and pd.isna(row[c]))}
             for row in frame.to_dict("records")
         ]
         return cls(rows)
@@ -127,9 +145,13 @@ class LearningCurveCallback(BaseCallback):
             self.add_row()
         return True
 
-    def add_row(self) -> None:
-        """Add a row at the current step count (when some episode has finished) and write it."""
-        if self._new == 0 or (self.curve.rows and self.curve.rows[-1]["steps"] >= self.num_timesteps):
+    def add_row(self, force: bool = False) -> None:
+        """Add a row at the current step count (when some episode has finished) and write it.
+
+        `force` adds it over the last window even when no episode has finished since the last row.
+        """
+        if (self._new == 0 and not (force and self.recent)) or (
+                self.curve.rows and self.curve.rows[-1]["steps"] >= self.num_timesteps):
             return
         self._new = 0
         eps = float(getattr(self.model, "exploration_rate", math.nan))

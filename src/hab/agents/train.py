@@ -12,6 +12,14 @@ with `reset_num_timesteps=False`: the step counter, the exploration and learning
 and the learning curve carry on where they stopped. A checkpoint whose training configuration
 differs from the current one is ignored (training restarts). The final model is written
 atomically and the checkpoints are then removed.
+
+With `train.select_best` (and a validation function, as `train_month` gives) the model is also
+scored at every checkpoint and at the end: the deterministic policy's mean TWR50 on a fixed,
+seeded set of `train.validation_episodes` validation episodes (`hab.agents.tune.validation_objective`,
+a stream apart from training's and from hab.evaluate's episodes). The score goes into the
+learning curve (`val_twr50`) and the log; the best-scoring model so far is kept in the checkpoint
+directory (its file, steps and score are in `state.json`, so the choice survives a resume), and
+the written final model is the best one (the earliest on ties), not the last snapshot.
 """
 
 from __future__ import annotations
@@ -74,13 +82,23 @@ def training_fingerprint(cfg: Config, month: str) -> str:
 
 
 @dataclass(frozen=True)
+class Best:
+    """The best-validating model so far: its env steps, mean validation TWR50 (0-1) and file."""
+
+    steps: int
+    score: float
+    model: Path
+
+
+@dataclass(frozen=True)
 class Checkpoint:
-    """A complete checkpoint: step count and its files."""
+    """A complete checkpoint: step count, its files and the best model so far (None: no selection)."""
 
     steps: int
     model: Path
     replay_buffer: Path
     curve: Path
+    best: Best | None = None
 
 
 class CheckpointStore:
@@ -92,14 +110,22 @@ class CheckpointStore:
         self.directory = Path(directory)
         self.fingerprint = fingerprint
 
-    def save(self, model: DQN, curve: LearningCurve) -> Checkpoint:
-        """Write model, replay buffer and curve at `model.num_timesteps`, then the state naming them."""
+    def best_path(self, steps: int) -> Path:
+        """Where the best model found at `steps` env steps is kept."""
+        return self.directory / f"best_model_{steps}.zip"
+
+    def save(self, model: DQN, curve: LearningCurve, best: Best | None = None) -> Checkpoint:
+        """Write model, replay buffer and curve at `model.num_timesteps`, then the state naming them.
+
+        `best` (its model file already written, in this directory) is recorded in the state.
+        """
         steps = int(model.num_timesteps)
         ckpt = Checkpoint(
             steps=steps,
             model=self.directory / f"model_{steps}.zip",
             replay_buffer=self.directory / f"replay_buffer_{steps}.pkl",
             curve=self.directory / f"learning_curve_{steps}.csv",
+            best=best,
         )
         with atomic_path(ckpt.model) as tmp:
             model.save(tmp)
@@ -108,6 +134,8 @@ class CheckpointStore:
         curve.write_csv(ckpt.curve)
         state = {"fingerprint": self.fingerprint, "steps": steps, "model": ckpt.model.name,
                  "replay_buffer": ckpt.replay_buffer.name, "curve": ckpt.curve.name}
+        if best is not None:
+            state["best"] = {"steps": best.steps, "score": best.score, "model": best.model.name}
         write_text_atomic(self.directory / self.STATE, json.dumps(state, indent=1))
         self._remove_except(ckpt)
         log.info("checkpoint at %d steps in %s", steps, self.directory)
@@ -120,15 +148,18 @@ class CheckpointStore:
             return None
         try:
             state = json.loads(path.read_text())
+            b = state.get("best")
+            best = None if b is None else Best(int(b["steps"]), float(b["score"]), self.directory / b["model"])
             ckpt = Checkpoint(int(state["steps"]), self.directory / state["model"],
-                              self.directory / state["replay_buffer"], self.directory / state["curve"])
+                              self.directory / state["replay_buffer"], self.directory / state["curve"], best)
         except (ValueError, KeyError, TypeError) as exc:
             log.warning("ignoring unreadable checkpoint state %s: %s", path, exc)
             return None
         if state.get("fingerprint") != self.fingerprint:
             log.warning("ignoring checkpoint %s: made with another training configuration", path)
             return None
-        if not all(p.exists() for p in (ckpt.model, ckpt.replay_buffer, ckpt.curve)):
+        files = [ckpt.model, ckpt.replay_buffer, ckpt.curve] + ([] if ckpt.best is None else [ckpt.best.model])
+        if not all(p.exists() for p in files):
             log.warning("ignoring incomplete checkpoint %s", path)
             return None
         return ckpt
@@ -139,6 +170,8 @@ class CheckpointStore:
 
     def _remove_except(self, keep: Checkpoint) -> None:
         keep_names = {keep.model.name, keep.replay_buffer.name, keep.curve.name, self.STATE}
+        if keep.best is not None:
+            keep_names.add(keep.best.model.name)
         for p in self.directory.iterdir():
             if p.is_file() and p.name not in keep_names and not p.name.startswith("."):
                 p.unlink()
@@ -220,16 +253,21 @@ def train(
     tb_dir: str | Path | None = None,
     callbacks: Sequence[BaseCallback] = (),
     progress: bool = True,
+    validate: Callable[[DQN], float] | None = None,
 ) -> Path:
     """Train (or resume) a DQN on the VecEnv `make_env(seed)` for cfg.train.total_timesteps env steps.
 
-    `run_key` names the run in seeds and checkpoints (the month). Returns `out_model`.
+    `run_key` names the run in seeds and checkpoints (the month). With `cfg.train.select_best`
+    and `validate` (`model -> mean validation TWR50`, 0-1), the model is scored at every
+    checkpoint and at the end and the best one is written. Returns `out_model`.
     """
     tc = cfg.train
     torch.set_num_threads(tc.torch_threads)
     out_model, curve_csv = Path(out_model), Path(curve_csv)
     store = CheckpointStore(checkpoint_dir, training_fingerprint(cfg, run_key))
     ckpt = store.latest()
+    select = tc.select_best and validate is not None
+    best: Best | None = None
     if ckpt is None:
         env = make_env(run_seed(cfg, run_key, "env", 0))
         model = new_model(cfg, env, run_seed(cfg, run_key, "model"), tb_dir)
@@ -245,11 +283,36 @@ def train(
         model.set_random_seed(run_seed(cfg, run_key, "model", start))
         curve = LearningCurve.read_csv(ckpt.curve)
         curve.truncate(start)
+        best = ckpt.best
         if model.num_timesteps != start:
             raise RuntimeError(f"checkpoint {ckpt.model}: holds {model.num_timesteps} steps, state says {start}")
     curve.write_csv(curve_csv)
     curve_cb = LearningCurveCallback(curve, curve_csv, tc.curve_every_steps, tc.curve_window_episodes)
-    ckpt_cb = PeriodicCallback(tc.checkpoint_every_steps, lambda m, _steps: store.save(m, curve))
+
+    def score(m: DQN) -> float:
+        assert validate is not None
+        steps = int(m.num_timesteps)
+        curve_cb.add_row(force=True)  # the training metrics beside the validation score
+        value = float(validate(m))
+        curve.set_validation(steps, value, float(getattr(m, "exploration_rate", np.nan)))
+        curve.write_csv(curve_csv)
+        m.logger.record("eval/val_twr50", value)
+        prev = "none" if best is None else f"{best.score:.3f} at {best.steps}"
+        log.info("%s: validation TWR50 %.3f at %d steps (best so far %s)", run_key, value, steps, prev)
+        return value
+
+    def checkpoint(m: DQN, _steps: int) -> None:
+        nonlocal best
+        if select:
+            value = score(m)
+            if best is None or value > best.score:
+                path = store.best_path(int(m.num_timesteps))
+                with atomic_path(path) as tmp:
+                    m.save(tmp)
+                best = Best(int(m.num_timesteps), value, path)
+        store.save(m, curve, best if select else None)
+
+    ckpt_cb = PeriodicCallback(tc.checkpoint_every_steps, checkpoint)
     cbs: list[BaseCallback] = [curve_cb, ckpt_cb]
     if progress:
         cbs.append(TqdmCallback(tc.total_timesteps, desc=f"train {run_key}"))
@@ -266,8 +329,18 @@ def train(
         curve_cb.add_row()
     finally:
         env.close()
-    with atomic_path(out_model) as tmp:
-        model.save(tmp)
+    if select and (best is None or best.steps != int(model.num_timesteps)):
+        value = score(model)
+        if best is None or value > best.score:
+            best = Best(int(model.num_timesteps), value, out_model)
+    if select and best is not None and best.model != out_model:
+        log.info("%s: writing the best model, %.3f validation TWR50 at %d of %d steps", run_key, best.score,
+                 best.steps, int(model.num_timesteps))
+        with atomic_path(out_model) as tmp:
+            shutil.copyfile(best.model, tmp)
+    else:
+        with atomic_path(out_model) as tmp:
+            model.save(tmp)
     curve.write_csv(curve_csv)
     store.clear()
     return out_model
@@ -355,7 +428,8 @@ def train_month(
 ) -> Path:
     """Train (or resume) the DQN of `month` on its cubes in `results_dir`; returns `out_model`.
 
-    Resets draw from the month's episode pool above `train.score_threshold` (lowered by the
+    With `train.select_best` the written model is the best on `train.validation_episodes`
+    validation episodes (see the module docstring). Resets draw from the month's episode pool above `train.score_threshold` (lowered by the
     curriculum when configured); the pool, with each episode's forecast score, is written
     beside the learning curve as `episode_pool.csv`.
     """
@@ -375,5 +449,10 @@ def train_month(
     if cfg.train.curriculum_final_threshold is not None:
         cbs.append(CurriculumCallback(pool, cfg, every_steps=cfg.train.curve_every_steps))
     make_env = month_env_factory(cfg, month, winds, first, results_dir)
+    validate = None
+    if cfg.train.select_best:
+        from hab.agents.tune import validation_objective
+
+        validate = validation_objective(cfg, month, data, cfg.train.validation_episodes, stream="validation")
     return train(cfg, make_env, out_model, curve_csv, checkpoint_dir, run_key=month, tb_dir=tb_dir,
-                 callbacks=cbs, progress=progress)
+                 callbacks=cbs, progress=progress, validate=validate)

@@ -71,10 +71,10 @@ def trial_config(cfg: Config, dqn_overrides: dict[str, Any]) -> Config:
     return dataclasses.replace(cfg, train=train)
 
 
-def validation_episodes(cfg: Config, pool: EpisodePool) -> Episodes:
-    """The first `tune.validation_episodes` episodes of `pool` above `train.score_threshold`."""
+def validation_episodes(cfg: Config, pool: EpisodePool, n: int | None = None) -> Episodes:
+    """The first `n` (default `tune.validation_episodes`) episodes of `pool` above `train.score_threshold`."""
     keep = np.flatnonzero(pool.mask(cfg.train.score_threshold))
-    n = cfg.tune.validation_episodes
+    n = cfg.tune.validation_episodes if n is None else int(n)
     if keep.size < n:
         raise ValueError(f"{pool.name}: only {keep.size} of {len(pool)} candidates score above "
                          f"{cfg.train.score_threshold}, {n} validation episodes asked for")
@@ -92,6 +92,27 @@ def mean_twr50(model: DQN, make_sim: Callable[[int], Any], episodes: Episodes) -
     sim = make_sim(len(episodes))
     metrics, _ = run_batch(DQNPolicy(model), sim, episodes)
     return float(np.mean(metrics["twr50"]))
+
+
+def validation_objective(cfg: Config, month: str, data: Any, n: int, stream: str) -> Callable[[DQN], float]:
+    """`model -> mean TWR50` (0-1) of its greedy policy on `n` fixed validation episodes of `month`.
+
+    The episodes are the first `n` above `train.score_threshold` of a pool of 4 n candidates drawn
+    from `hab.rng.generator(cfg.seed, "pool", "validation", month)` (a stream of its own, apart from
+    training's pool and hab.evaluate's evaluation episodes); the BatchSimulator of each evaluation is
+    seeded with `generator(cfg.seed, stream, month, "sim")`. `data` is the month's
+    `hab.evaluate.MonthData` (`load_month`).
+    """
+    from hab.sim import BatchSimulator
+
+    winds = (data.synthetic, data.forecast)
+    candidates = build_pool(cfg, month, winds, data.forecast_ds, n=4 * n, key="validation")
+    episodes = validation_episodes(cfg, candidates, n)
+
+    def make_sim(k: int) -> Any:
+        return BatchSimulator(data.synthetic, data.forecast, cfg.sim, k, generator(cfg.seed, stream, month, "sim"))
+
+    return lambda model: mean_twr50(model, make_sim, episodes)
 
 
 class ReportCallback(BaseCallback):
@@ -216,21 +237,13 @@ def tune_month(
     out_yaml: str | Path | None = None,
 ) -> optuna.Study:
     """Tune `month`'s DQN on its cubes in `results_dir`; write best.yaml to `out_yaml` when given."""
-    from hab.sim import BatchSimulator
-
     data = load_month(month, results_dir)
     winds = (data.synthetic, data.forecast)
     train_pool = build_pool(cfg, month, winds, data.forecast_ds)
-    val_candidates = build_pool(cfg, month, winds, data.forecast_ds, n=4 * cfg.tune.validation_episodes,
-                                key="validation")
-    val = validation_episodes(cfg, val_candidates)
-
-    def make_sim(n: int) -> Any:
-        return BatchSimulator(data.synthetic, data.forecast, cfg.sim, n, generator(cfg.seed, "tune", month, "sim"))
-
+    objective = validation_objective(cfg, month, data, cfg.tune.validation_episodes, stream="tune")
     make_env = month_env_factory(cfg, month, winds, train_pool.above(cfg.train.score_threshold), results_dir)
     study = create_study(cfg, storage, study_name)
-    optimize(study, cfg, month, make_env, lambda m: mean_twr50(m, make_sim, val), n_trials)
+    optimize(study, cfg, month, make_env, objective, n_trials)
     if out_yaml is not None:
         write_best(study, out_yaml)
     return study
