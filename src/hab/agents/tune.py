@@ -97,8 +97,9 @@ def mean_twr50(model: DQN, make_sim: Callable[[int], Any], episodes: Episodes) -
 def validation_objective(cfg: Config, month: str, data: Any, n: int, stream: str) -> Callable[[DQN], float]:
     """`model -> mean TWR50` (0-1) of its greedy policy on `n` fixed validation episodes of `month`.
 
-    The episodes are the first `n` above `train.score_threshold` of a pool of 4 n candidates drawn
-    from `hab.rng.generator(cfg.seed, "pool", "validation", month)` (a stream of its own, apart from
+    The episodes are the first `n` above `train.score_threshold` of a pool of 4 n candidates (or, when
+    fewer than n of those qualify, `train.pool_candidates`, as many as training's pool) drawn from
+    `hab.rng.generator(cfg.seed, "pool", "validation", month)` (a stream of its own, apart from
     training's pool and hab.evaluate's evaluation episodes); the BatchSimulator of each evaluation is
     seeded with `generator(cfg.seed, stream, month, "sim")`. `data` is the month's
     `hab.evaluate.MonthData` (`load_month`).
@@ -107,6 +108,8 @@ def validation_objective(cfg: Config, month: str, data: Any, n: int, stream: str
 
     winds = (data.synthetic, data.forecast)
     candidates = build_pool(cfg, month, winds, data.forecast_ds, n=4 * n, key="validation")
+    if int(candidates.mask(cfg.train.score_threshold).sum()) < n and cfg.train.pool_candidates > 4 * n:
+        candidates = build_pool(cfg, month, winds, data.forecast_ds, key="validation")
     episodes = validation_episodes(cfg, candidates, n)
 
     def make_sim(k: int) -> Any:
