@@ -109,9 +109,9 @@ sim:
 
 train:
   # Demo profile: ~18 s per month at ~57 k env steps/s on one quiet core (minutes when the machine
-  # is loaded). Offline 2023-07 evaluation TWR50: DQN ~0.69-0.79 (single seeds), greedy 0.87,
-  # random 0.17; the DQN stays below greedy in every month at this budget (docs/training.md,
-  # "Demo tuning notes"). config/paper.yaml has the paper's scale.
+  # is loaded). Offline 2023-07 evaluation TWR50 with best-model selection: DQN 0.88, greedy 0.87,
+  # random 0.17; in the other months the DQN stays 0.01-0.05 below greedy at this budget
+  # (docs/training.md, "Demo tuning notes"). config/paper.yaml has the paper's scale.
   total_timesteps: 1000000
   n_envs: 64
   score_threshold: 0.0
