@@ -18,7 +18,7 @@ rule benchmark:
     resources:
         runtime=20,
     shell:
-        "hab bench --month {params.month} --results-dir results --out {output} > {log} 2>&1"
+        "hab bench --month {params.month} --results results --out {output} > {log} 2>&1"
 
 
 rule simulate_figure:
@@ -38,4 +38,4 @@ rule simulate_figure:
         "../envs/hab.yaml"
     shell:
         "hab simulate --month {wildcards.month} --policy {wildcards.policy} --seed {params.seed} "
-        "--results-dir results --out {output} > {log} 2>&1"
+        "--results results --out {output} > {log} 2>"--results-dir results --out {output} > {log} 2>&1"1"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args
 from hab.config import Config, load_config
 from hab.io import atomic_path
 
@@ -35,7 +35,7 @@ def run_benchmarks(month: str | None = None, results_dir: str | Path = "results"
 
 
 def _run(args: argparse.Namespace) -> int:
-    run_benchmarks(args.month, args.results_dir, args.out, config_from_args(args), tuple(args.only))
+    run_benchmarks(args.month, args.results, args.out, config_from_args(args), tuple(args.only))
     return 0
 
 
@@ -48,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "scipy reference and the Gymnasium env, in one process, and print the table.")
     add_config_arg(p)
     p.add_argument("--month", default=None, help="use this month's built cubes (default: random cubes of a month's size)")
-    p.add_argument("--results-dir", default="results", help="where results/winds/ lives (default: results)")
+    add_results_arg(p)
     p.add_argument("--out", default=None, metavar="CSV", help="also write the rows to this CSV")
     p.add_argument("--only", nargs="+", choices=["lookup", "sim"], default=["lookup", "sim"], help="which benchmarks")
     p.set_defaults(func=_run)

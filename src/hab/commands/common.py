@@ -21,3 +21,9 @@ def add_config_arg(parser: argparse.ArgumentParser) -> None:
 def config_from_args(args: argparse.Namespace) -> Config:
     """The validated config named by `--config` (the repository default when absent)."""
     return load_config(*(args.config or []))
+
+
+def add_results_arg(parser: argparse.ArgumentParser) -> None:
+    """Add `--results DIR` (alias `--results-dir`): the results folder, `results` by default."""
+    parser.add_argument("--results", "--results-dir", dest="results", default="results", metavar="DIR",
+                        help="results folder holding winds/, models/, ... (default: results)")

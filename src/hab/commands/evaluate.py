@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args
 
 POLICIES = ("dqn", "stay", "random", "greedy", "oracle")
 
@@ -59,7 +59,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     run.add_argument("month", metavar="MONTH", help="YYYY-MM")
     run.add_argument("policy", choices=POLICIES, help="policy to evaluate")
-    run.add_argument("--results", default="results", metavar="DIR", help="results folder (default results)")
+    add_results_arg(run)
     run.add_argument("--model", default=None, metavar="ZIP", help="DQN model (default RESULTS/models/MONTH/dqn.zip)")
     run.add_argument("--out", default=None, metavar="CSV", help="output (default RESULTS/eval/MONTH/POLICY.csv)")
     add_config_arg(run)
@@ -70,5 +70,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Read every RESULTS/eval/*/*.csv and write RESULTS/tables/twr50.csv (DQN, paper Table 6) "
                     "and RESULTS/tables/policies.csv.",
     )
-    tab.add_argument("--results", default="results", metavar="DIR", help="results folder (default results)")
+    add_results_arg(tab)
     tab.set_defaults(func=_tables)

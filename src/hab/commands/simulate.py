@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -13,7 +13,7 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = config_from_args(args)
     month = resolve_month(args.month, cfg)
-    winds = load_winds(month, cfg, args.results_dir)
+    winds = load_winds(month, cfg, args.results)
     summary = simulate_to_file(winds, cfg, args.policy, args.seed, args.out, frames=args.frames,
                                title=f"{month}: {args.policy} policy, seed {args.seed}")
     print(f"{args.out}: " + ", ".join(f"{k} {v:.3f}" for k, v in summary.items()))
@@ -33,5 +33,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the episode and the policy (default 0)")
     p.add_argument("--out", required=True, metavar="FILE", help="output .png (final view) or .gif (animation)")
     p.add_argument("--frames", type=int, default=40, help="frames of a GIF (default 40)")
-    p.add_argument("--results-dir", default="results", help="where results/winds/ lives (default: results)")
+    add_results_arg(p)
     p.set_defaults(func=_run)

@@ -7,7 +7,7 @@ import dataclasses
 import logging
 from pathlib import Path
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -50,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "killed run resumes from the last one. Writes RESULTS/models/MONTH/dqn.zip and "
         "RESULTS/training/MONTH/learning_curve.csv.")
     p.add_argument("month", metavar="MONTH", help="YYYY-MM")
-    p.add_argument("--results", default="results", metavar="DIR", help="results folder (default: results)")
+    add_results_arg(p)
     p.add_argument("--out", metavar="FILE", help="model path (default RESULTS/models/MONTH/dqn.zip)")
     p.add_argument("--steps", type=int, metavar="N", help="override train.total_timesteps (env steps)")
     p.add_argument("--device", metavar="DEV", help="override train.device (cpu, cuda, auto)")

@@ -7,7 +7,7 @@ import dataclasses
 import logging
 from pathlib import Path
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args
 
 
 def _tune(args: argparse.Namespace) -> int:
@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "Several workers may run against one storage (an RDB URL) at once; a rerun continues the study. "
         "Writes the best parameters as a `train:` overlay YAML for --configfile.")
     p.add_argument("month", metavar="MONTH", help="YYYY-MM")
-    p.add_argument("--results", default="results", metavar="DIR", help="results folder (default: results)")
+    add_results_arg(p)
     p.add_argument("--storage", metavar="URL", help="Optuna storage URL (default: tune.storage)")
     p.add_argument("--study", metavar="NAME", help="study name (default hab-dqn-MONTH)")
     p.add_argument("--trials", type=int, metavar="N", help="finished trials the study should hold (default tune.trials)")
