@@ -38,4 +38,4 @@ rule simulate_figure:
         "../envs/hab.yaml"
     shell:
         "hab simulate --month {wildcards.month} --policy {wildcards.policy} --seed {params.seed} "
-        "--results results --out {output} > {log} 2>"--results-dir results --out {output} > {log} 2>&1"1"
+        "--results results --out {output} > {log} 2>&1"
