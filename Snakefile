@@ -1,5 +1,6 @@
 # hab: ERA5 + radiosondes -> wind cubes -> forecast scores -> DQN station-keeping -> the paper's results.
 # Stages live in workflow/rules/*.smk; every rule's logic is a function of the `hab` library.
+import sys
 from pathlib import Path
 
 from snakemake.utils import min_version, validate

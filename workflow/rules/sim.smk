@@ -10,6 +10,7 @@ rule benchmark:
         "results/benchmarks/sim.csv",
     params:
         month=MONTHS[0],
+        hab=HAB_CMD,
     log:
         "logs/sim/benchmark.log",
     threads: 1
@@ -18,7 +19,7 @@ rule benchmark:
     resources:
         runtime=20,
     shell:
-        "hab bench --month {params.month} --results results --out {output} > {log} 2>&1"
+        "{params.hab} bench --month {params.month} --results results --out {output} > {log} 2>&1"
 
 
 rule simulate_figure:
@@ -31,11 +32,12 @@ rule simulate_figure:
         policy="random|stay|greedy",
     params:
         seed=CFG.seed,
+        hab=HAB_CMD,
     log:
         "logs/sim/simulate_{month}_{policy}.log",
     threads: 1
     conda:
         "../envs/hab.yaml"
     shell:
-        "hab simulate --month {wildcards.month} --policy {wildcards.policy} --seed {params.seed} "
+        "{params.hab} simulate --month {wildcards.month} --policy {wildcards.policy} --seed {params.seed} "
         "--results results --out {output} > {log} 2>&1"
