@@ -1,26 +1,13 @@
-"""Wind lookups per second (issue 3): `python benchmarks/bench_lookup.py [--month M] [--out CSV]`."""
+"""Wind lookups per second (issue 3): `python benchmarks/bench_lookup.py [--month M] [--out CSV]`.
+
+The same as `hab bench --only lookup`, which holds the code.
+"""
 
 from __future__ import annotations
 
-import argparse
+import sys
 
-from hab.config import load_config
-from hab.sim.benchmark import bench_lookup, bench_winds, format_table
-
-
-def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--month", default=None, help="use this month's built cubes (default: random cubes)")
-    p.add_argument("--results-dir", default="results")
-    p.add_argument("--out", default=None, help="also write the rows to this CSV")
-    a = p.parse_args(argv)
-    cfg = load_config()
-    winds, label = bench_winds(cfg, a.month, a.results_dir)
-    df = bench_lookup(winds)
-    print(f"lookups/s on {label}\n{format_table(df)}")
-    if a.out:
-        df.to_csv(a.out, index=False)
-
+from hab.cli import main
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main(["bench", "--only", "lookup", *sys.argv[1:]]))

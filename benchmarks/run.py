@@ -1,20 +1,13 @@
-"""Run every benchmark and write one CSV: `python benchmarks/run.py [--month M] [--out results/benchmarks/sim.csv]`."""
+"""Run every benchmark and write one CSV: `python -m benchmarks.run [--month M] [--out CSV]`.
+
+The same as `hab bench --out results/benchmarks/sim.csv`, which holds the code; later options win.
+"""
 
 from __future__ import annotations
 
-import argparse
+import sys
 
-from hab.commands.bench import run_benchmarks
-
-
-def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--month", default=None, help="use this month's built cubes (default: random cubes)")
-    p.add_argument("--results-dir", default="results")
-    p.add_argument("--out", default="results/benchmarks/sim.csv")
-    a = p.parse_args(argv)
-    run_benchmarks(month=a.month, results_dir=a.results_dir, out=a.out)
-
+from hab.cli import main
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main(["bench", "--out", "results/benchmarks/sim.csv", *sys.argv[1:]]))
