@@ -1,27 +1,24 @@
-"""Shared test fixtures: the recorded real data in ../shared/fixtures and small configs."""
+"""Shared test fixtures: the recorded real data in tests/fixtures/ and small configs."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def _fixtures_root() -> Path:
-    env = os.environ.get("HAB_FIXTURES")
-    return Path(env) if env else REPO.parent / "shared" / "fixtures"
+FIXTURES = REPO / "tests" / "fixtures"
 
 
 @pytest.fixture(scope="session")
 def fixtures_dir() -> Path:
-    """The folder of recorded real responses (skips the test, with the reason, when absent)."""
-    root = _fixtures_root()
-    if not root.is_dir():
-        pytest.skip(f"recorded fixtures not found at {root} (set HAB_FIXTURES to their folder)")
-    return root
+    """The folder of recorded real responses, carried by the repository (tests/fixtures/).
+
+    Never skips: a clone without them is broken, so the test errors with the reason.
+    """
+    if not FIXTURES.is_dir():
+        raise FileNotFoundError(f"recorded fixtures missing: {FIXTURES} is part of the repository")
+    return FIXTURES
 
 
 @pytest.fixture(scope="session")
