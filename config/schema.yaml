@@ -148,7 +148,7 @@ properties:
       n_envs: {type: integer, minimum: 1}
       score_threshold: {type: number, minimum: 0, maximum: 1}
       checkpoint_every_steps: {type: integer, minimum: 1}
-      device: {type: string}
+      device: {type: string, pattern: "^(cpu|cuda|auto|cuda:[0-9]+)$", description: "cpu, cuda, auto or cuda:N"}
       torch_threads: {type: integer, minimum: 1}
       curve_every_steps: {type: integer, minimum: 1}
       curve_window_episodes: {type: integer, minimum: 1}
@@ -193,6 +193,8 @@ properties:
       episodes: {type: integer, minimum: 1}
       policies:
         type: array
+        minItems: 1
+        uniqueItems: true
         items: {enum: [dqn, stay, random, greedy, oracle]}
       batch_size: {type: integer, minimum: 1}
       greedy_tolerance_m: {type: number, exclusiveMinimum: 0}

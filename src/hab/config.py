@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import re
 import types
 import typing
 from dataclasses import dataclass, field
@@ -308,7 +309,8 @@ def validate_dict(data: dict[str, Any]) -> None:
     if errors:
         err = errors[0]
         key = ".".join(str(p) for p in err.absolute_path) or "(root)"
-        raise ConfigError(f"config {key}: {err.message}")
+        hint = err.schema.get("description") if isinstance(err.schema, dict) else None
+        raise ConfigError(f"config {key}: {err.message}" + (f" (expected {hint})" if hint and err.validator == "pattern" else ""))
 
 
 def from_dict(data: dict[str, Any], validate: bool = True) -> Config:
@@ -338,6 +340,25 @@ def check(cfg: Config) -> None:
     s = cfg.sim
     if s.altitude_max_m <= s.altitude_min_m:
         raise ConfigError("config sim: altitude_max_m must be above altitude_min_m")
+    if not s.inner_radius_km < s.radius_km:
+        raise ConfigError(f"config sim.inner_radius_km: {s.inner_radius_km:g} km must be below sim.radius_km "
+                          f"({s.radius_km:g} km): the inner circle lies inside the station circle")
+    if not cfg.eval.policies:
+        raise ConfigError("config eval.policies: empty; list at least one of dqn, stay, random, greedy, oracle")
+    check_device(cfg.train.device, "config train.device")
+    if cfg.train.total_timesteps < 1:
+        raise ConfigError(f"config train.total_timesteps: {cfg.train.total_timesteps} must be at least 1 env step")
+
+
+DEVICE_PATTERN = re.compile(r"^(cpu|cuda|auto|cuda:[0-9]+)$")
+
+
+def check_device(device: str, what: str = "train.device") -> str:
+    """`device` if it is cpu, cuda, auto or cuda:N (torch device names); ConfigError naming `what` if not."""
+    if not isinstance(device, str) or not DEVICE_PATTERN.match(device):
+        raise ConfigError(f"{what}: {device!r} is not a device; use cpu, cuda, auto (GPU when present) "
+                          "or cuda:N (the N-th GPU)")
+    return device
 
 
 def load_config(*paths: str | Path, overrides: dict[str, Any] | None = None) -> Config:
@@ -348,15 +369,43 @@ def load_config(*paths: str | Path, overrides: dict[str, Any] | None = None) -> 
     files = [Path(p) for p in paths] or [DEFAULT_CONFIG]
     data: dict[str, Any] = {}
     for p in files:
-        try:
-            loaded = yaml.safe_load(p.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"config file {p} does not exist") from None
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"config file {p} is not valid YAML: {exc}") from None
-        if not isinstance(loaded, dict):
-            raise ConfigError(f"config file {p} must hold a mapping")
-        data = deep_merge(data, loaded)
+        data = deep_merge(data, read_yaml(p))
     if overrides:
         data = deep_merge(data, overrides)
+    required = yaml.safe_load(SCHEMA.read_text()).get("required", [])
+    absent = [k for k in required if k not in data]
+    if absent and files[0].resolve() != DEFAULT_CONFIG.resolve():
+        names = ", ".join(str(p) for p in files)
+        raise ConfigError(
+            f"config {names}: lacks the required key(s) {absent}: {files[0]} looks like an overlay. Overlays merge "
+            f"over the base config/config.yaml: give the base first (hab ... --config config/config.yaml "
+            f"--config {files[0]}); Snakemake's --configfile {files[0]} merges over the base by itself")
     return from_dict(data)
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """The mapping in a YAML config file; ConfigError naming the file (and line and column) if unusable."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"config file {p} is a directory; give a YAML file such as config/config.yaml")
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"config file {p} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file {p} cannot be read: {exc}") from None
+    try:
+        loaded = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        what = str(exc.problem or "")
+        ctx = exc.context_mark
+        if exc.context and ctx is not None and ctx is not mark:
+            what += f" ({exc.context} started at line {ctx.line + 1}, column {ctx.column + 1})"
+        raise ConfigError(f"config file {p} is not valid YAML{where}: {what}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config file {p} is not valid YAML: {exc}") from None
+    if not isinstance(loaded, dict):
+        raise ConfigError(f"config file {p} must hold a mapping of keys (got {type(loaded).__name__})")
+    return loaded

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hab.commands.common import add_config_arg, add_results_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
 from hab.config import Config, load_config
 from hab.io import atomic_path
 
@@ -47,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "simulator (balloon-steps/s with observations for N = 1, 64, 1024, 16384) beside a scalar "
                     "scipy reference and the Gymnasium env, in one process, and print the table.")
     add_config_arg(p)
-    p.add_argument("--month", default=None, help="use this month's built cubes (default: random cubes of a month's size)")
+    p.add_argument("--month", default=None, type=month_arg, help="use this month's built cubes (default: random cubes of a month's size)")
     add_results_arg(p)
     p.add_argument("--out", default=None, metavar="CSV", help="also write the rows to this CSV")
     p.add_argument("--only", nargs="+", choices=["lookup", "sim"], default=["lookup", "sim"], help="which benchmarks")

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, config_from_args, month_arg
 
 
 def _request(args: argparse.Namespace) -> int:
@@ -45,14 +45,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     req = sub.add_parser("request", help="print the CDS request of a month as JSON",
                          description="Print the dataset and the cdsapi request that `download` sends for MONTH.")
-    req.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    req.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     add_config_arg(req)
     req.set_defaults(func=_request)
 
     dl = sub.add_parser("download", help="build a month's ERA5 file from the config's source",
                         description="Write MONTH's ERA5 netCDF (real: download from the CDS with cdsapi, needs "
                         "~/.cdsapirc or CDSAPI_URL/CDSAPI_KEY; offline: the nature run's product).")
-    dl.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    dl.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     dl.add_argument("--out", metavar="FILE", help="default data/raw/era5/MONTH.nc")
     add_config_arg(dl)
     dl.set_defaults(func=_download)

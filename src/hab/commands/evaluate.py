@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hab.commands.common import add_config_arg, add_results_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
 
 POLICIES = ("dqn", "stay", "random", "greedy", "oracle")
 
@@ -57,7 +57,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Fly POLICY on MONTH's evaluation episodes (cfg.eval.episodes, seeded) and write "
                     "RESULTS/eval/MONTH/POLICY.csv; prints the mean and SD of the metrics.",
     )
-    run.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    run.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     run.add_argument("policy", choices=POLICIES, help="policy to evaluate")
     add_results_arg(run)
     run.add_argument("--model", default=None, metavar="ZIP", help="DQN model (default RESULTS/models/MONTH/dqn.zip)")

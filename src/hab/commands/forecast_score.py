@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 
 import numpy as np
 import pandas as pd
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, config_from_args, latitude_arg, longitude_arg, option_overrides
 from hab.score import nearest_index, open_for_scoring, vertical_dim, window_indices, window_scores
 
 DESCRIPTION = """\
@@ -33,6 +32,17 @@ def utc_time(text: str) -> np.datetime64:
     return np.datetime64(ts.as_unit("ns").to_datetime64())
 
 
+def hours_arg(text: str) -> float:
+    """An argparse type: a window length in hours, finite and >= 0."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of hours") from None
+    if not (np.isfinite(x) and x >= 0):
+        raise argparse.ArgumentTypeError(f"window of {text} hours: must be a finite number >= 0")
+    return x
+
+
 def _iso(t: np.datetime64) -> str:
     return pd.Timestamp(t).isoformat()
 
@@ -45,13 +55,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE", help="ERA5 netCDF (either CDS layout) or wind cube (.zarr)")
-    p.add_argument("--lat", type=float, required=True, help="latitude of the column (deg N)")
-    p.add_argument("--lon", type=float, required=True, help="longitude of the column (deg E)")
+    p.add_argument("--lat", type=latitude_arg, required=True, help="latitude of the column (deg N, -90..90)")
+    p.add_argument("--lon", type=longitude_arg, required=True,
+                   help="longitude of the column (deg E; any value, wrapped into [-180, 180), e.g. 352 = -8)")
     p.add_argument(
         "--start", type=utc_time, default=None, help="window start, ISO 8601 UTC (default: the file's first time)"
     )
     p.add_argument(
-        "--hours", type=float, default=None, help="window length in hours (default: config score.window_hours)"
+        "--hours", type=hours_arg, default=None,
+        help="window length in hours, >= 0 (0: one snapshot; default: config score.window_hours)"
     )
     p.add_argument(
         "--min-speed",
@@ -74,8 +86,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Score one column and window of `args.file` and print it with what was scored."""
-    cfg = config_from_args(args)
-    score_cfg = cfg.score if args.min_speed is None else dataclasses.replace(cfg.score, min_speed_ms=args.min_speed)
+    # --min-speed is checked by the config's rule for score.min_speed_ms; --hours may be 0 (one snapshot)
+    cfg = config_from_args(args, option_overrides("score", min_speed_ms=args.min_speed))
+    score_cfg = cfg.score
     hours = cfg.score.window_hours if args.hours is None else args.hours
     ds = open_for_scoring(args.file, cfg, args.levels)
     times = ds["time"].to_numpy().astype("datetime64[ns]")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from hab.commands.common import add_config_arg, add_results_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the paper's Figure 1 view: the 3D trajectory over the arena with the station circle, the "
                     "altitude profile, and the forecast and synthetic wind columns at the balloon.")
     add_config_arg(p)
-    p.add_argument("--month", default=None, help="YYYY-MM (default: the config's first month)")
+    p.add_argument("--month", default=None, type=month_arg, help="YYYY-MM (default: the config's first month)")
     p.add_argument("--policy", choices=["random", "stay", "greedy"], default="random", help="default: random")
     p.add_argument("--seed", type=int, default=0, help="seed of the episode and the policy (default 0)")
     p.add_argument("--out", required=True, metavar="FILE", help="output .png (final view) or .gif (animation)")

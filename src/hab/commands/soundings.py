@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hab.commands.common import add_config_arg, config_from_args
+from hab.commands.common import add_config_arg, config_from_args, month_arg
 
 
 def _import(args: argparse.Namespace) -> int:
@@ -71,7 +71,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Fetch every configured station at every sounding hour of MONTH from the configured "
         "source (real: University of Wyoming through siphon's session; offline: the nature run), resuming "
         "what is on disk, then write manifest.csv. Snakemake's `soundings` rule does the same.")
-    fetch.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    fetch.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     fetch.add_argument("--out", metavar="DIR", help="default data/raw/soundings/MONTH")
     fetch.add_argument("--refetch-missing", action="store_true", help="ask again for ascents recorded as missing")
     add_config_arg(fetch)

@@ -3,21 +3,18 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import logging
 from pathlib import Path
 
-from hab.commands.common import add_config_arg, add_results_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg, option_overrides
 
 
 def _train(args: argparse.Namespace) -> int:
     from hab.agents.train import train_month
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    cfg = config_from_args(args)
-    overrides = {k: v for k, v in (("total_timesteps", args.steps), ("device", args.device)) if v is not None}
-    if overrides:
-        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, **overrides))
+    # the options are checked by the config's own rules (schema and cross-field checks)
+    cfg = config_from_args(args, option_overrides("train", total_timesteps=args.steps, device=args.device))
     results = Path(args.results)
     month = args.month
     out = train_month(
@@ -49,11 +46,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "with the config's train section. Checkpoints go to RESULTS/training/MONTH/checkpoints; rerunning a "
         "killed run resumes from the last one. Writes RESULTS/models/MONTH/dqn.zip and "
         "RESULTS/training/MONTH/learning_curve.csv.")
-    p.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    p.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     add_results_arg(p)
     p.add_argument("--out", metavar="FILE", help="model path (default RESULTS/models/MONTH/dqn.zip)")
-    p.add_argument("--steps", type=int, metavar="N", help="override train.total_timesteps (env steps)")
-    p.add_argument("--device", metavar="DEV", help="override train.device (cpu, cuda, auto)")
+    p.add_argument("--steps", type=int, metavar="N", help="override train.total_timesteps (env steps, >= 1)")
+    p.add_argument("--device", metavar="DEV", help="override train.device (cpu, cuda, auto, cuda:N)")
     p.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
     add_config_arg(p)
     p.set_defaults(func=_train)

@@ -3,20 +3,18 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import logging
 from pathlib import Path
 
-from hab.commands.common import add_config_arg, add_results_arg, config_from_args
+from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg, option_overrides
 
 
 def _tune(args: argparse.Namespace) -> int:
     from hab.agents.tune import tune_month
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    cfg = config_from_args(args)
-    if args.steps is not None:
-        cfg = dataclasses.replace(cfg, tune=dataclasses.replace(cfg.tune, timesteps_per_trial=args.steps))
+    # --steps is checked by the schema's rule for tune.timesteps_per_trial
+    cfg = config_from_args(args, option_overrides("tune", timesteps_per_trial=args.steps))
     results = Path(args.results)
     out = Path(args.out or results / "tuning" / args.month / "best.yaml")
     study = tune_month(cfg, args.month, args.storage or cfg.tune.storage, args.study or f"hab-dqn-{args.month}",
@@ -33,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "frequency, gamma and target update interval; objective: mean TWR50 on fixed validation episodes. "
         "Several workers may run against one storage (an RDB URL) at once; a rerun continues the study. "
         "Writes the best parameters as a `train:` overlay YAML for --configfile.")
-    p.add_argument("month", metavar="MONTH", help="YYYY-MM")
+    p.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     add_results_arg(p)
     p.add_argument("--storage", metavar="URL", help="Optuna storage URL (default: tune.storage)")
     p.add_argument("--study", metavar="NAME", help="study name (default hab-dqn-MONTH)")
