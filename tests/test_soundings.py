@@ -140,7 +140,11 @@ def test_import_writes_canonical_csvs_for_all_three_formats(fixtures_dir, tmp_pa
     legacy = fixtures_dir / "uwyo-legacy-html/extracted/wyoming_sounding_heights.html"
     month = fixtures_dir / "uwyo-text/TUS_72274_2019-09.txt"
     assert main(["soundings", "import", str(legacy), str(month), "--out", str(out)]) == 0
-    assert len(list((out / "TUS").glob("*.csv"))) == 60
+    # 60 ascents, of which 3 special ones (23 Sep 18Z, 24 Sep 06Z and 18Z) are off the config's 00Z/12Z
+    assert len(list((out / "TUS").glob("*.csv"))) == 57
+    err = capsys.readouterr().err
+    assert err.count("not a sounding hour of the config (00Z, 12Z): not imported") == 3
+    assert "ascent TUS 2019-09-24 06Z is at 06:00Z" in err
     oun = soundings.read_canonical(out / "OUN" / "2023052212.csv")
     assert oun["pressure_hpa"].iloc[-1] == 5.8
     csv = fixtures_dir / "uwyo-csv/extracted/wyoming_high_alt_sounding.csv"

@@ -12,20 +12,28 @@ from hab.commands.common import add_config_arg, config_from_args, month_arg
 
 
 def _import(args: argparse.Namespace) -> int:
-    from hab.sources import soundings, uwyo
+    from hab.sources import uwyo
     from hab.sources.stations import resolve_station
 
     cfg = config_from_args(args)
     station = resolve_station(cfg.stations, station_id=args.station) if args.station else None
     time = pd.Timestamp(args.time) if args.time else None
     out = Path(args.out)
-    parsed = [(path, df) for path in args.paths for df in uwyo.parse_file(path, cfg.stations, station, time)]
-    # parse everything first: a bad file stops the import before anything is written
-    for path, df in parsed:
-        target = soundings.ascent_path(out, df["station"].iloc[0], df["time"].iloc[0])
-        soundings.write_canonical(df, target)
+    # parse and check everything first: a bad file or a clash stops the import before anything is written
+    plan = uwyo.plan_import(args.paths, out, cfg.stations, cfg.soundings.hours_utc, station=station, time=time,
+                            month=args.month, replace=args.replace)
+    for line in (*plan.skipped, *plan.notes):
+        print(f"hab soundings import: warning: {line}", file=sys.stderr)
+    if not plan.writes and not plan.unchanged:
+        print(f"hab soundings import: error: no ascent of {len(args.paths)} path(s) fits {out} "
+              f"({len(plan.skipped)} skipped, see above)", file=sys.stderr)
+        return 1
+    for path, target, df in plan.writes:
         print(f"{path} -> {target} ({len(df)} levels, top {df['height_m'].iloc[-1]:.0f} m)")
-    print(f"imported {len(parsed)} ascent(s) from {len(args.paths)} file(s) into {out}")
+    uwyo.run_import(plan)
+    print(f"imported {len(plan.writes)} ascent(s) into {out}"
+          + (f", {len(plan.unchanged)} already there unchanged" if plan.unchanged else "")
+          + (f", {len(plan.skipped)} skipped (outside the month or sounding hours)" if plan.skipped else ""))
     return 0
 
 
@@ -54,9 +62,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Convert sounding files to canonical CSVs OUT/{station}/{YYYYMMDDHH}.csv (wind in m/s). "
         "Formats, detected from the content: legacy UWyo TEXT:LIST pages (HTML or tags stripped, one or "
         "many ascents; knots), current UWyo CSV responses (m/s), RadioWinds PRES,HGHT,...,SKNT tables "
-        "(knots). All files are parsed and checked before any is written.")
-    imp.add_argument("paths", nargs="+", metavar="PATH", help="sounding file(s)")
+        "(knots). All files are parsed and checked before any is written; two ascents of one station and "
+        "time are an error unless --replace.")
+    imp.add_argument("paths", nargs="+", metavar="PATH", help="sounding file(s), or directories of them")
     imp.add_argument("--out", required=True, metavar="DIR", help="output folder, e.g. data/raw/soundings/2023-07")
+    imp.add_argument("--month", type=month_arg, metavar="YYYY-MM",
+                     help="import only ascents of this month (default: the month --out is named after, if any); "
+                     "ascents outside it or the config's sounding hours are reported and skipped")
+    imp.add_argument("--replace", action="store_true",
+                     help="let a later file replace an ascent of the same station and time (default: an error)")
     imp.add_argument("--station", metavar="ID",
                      help="ICAO id (or WMO number) of the station; required for CSV files, which name none; "
                      "a config station supplies WMO number and coordinates")
