@@ -1,7 +1,9 @@
-# Two commands do everything on a fresh machine (Python 3.11 and make are all they need):
+# Two commands do everything on a fresh machine (Python >= 3.11 and make are all they need):
 #   make demo   install into .venv, then build every table and figure offline, and the report
 #   make test   install into .venv, then run the test suite
 VENV ?= .venv
+# The first of these that is Python >= 3.11 builds the venv (override: make PYTHON=/path/to/python3.12).
+PYTHON ?= $(firstword $(foreach p,python3.13 python3.12 python3.11 python3,$(if $(shell $(p) -c 'import sys; print(sys.version_info >= (3, 11))' 2>/dev/null | grep True),$(p))))
 PY := $(VENV)/bin/python
 CORES ?= 2
 TARGET ?= all
@@ -10,10 +12,11 @@ TARGET ?= all
 
 install: $(VENV)/.installed
 
-$(VENV)/.installed: pyproject.toml
-	python3.11 -m venv $(VENV) 2>/dev/null || python3 -m venv $(VENV)
+$(VENV)/.installed: pyproject.toml constraints.txt
+	@if [ -z "$(PYTHON)" ]; then echo "make: no Python >= 3.11 found (tried python3.13, python3.12, python3.11, python3); install one or run make PYTHON=/path/to/python3.11" >&2; exit 1; fi
+	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $@
 
 demo: install

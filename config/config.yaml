@@ -106,6 +106,9 @@ sim:
   # Reward radii (paper Eqs. 1-3): rho = radius_km, the inner 2.0 zone of the piecewise reward.
   radius_km: 50.0
   inner_radius_km: 25.0
+  # numba threads of the vector envs' step kernel (hab.sim.make_vec_env); 1 = the serial kernel,
+  # which leaves the other cores to the learner. 2 threads: see docs/simulator.md for the measured gain.
+  threads: 1
 
 train:
   # Demo profile: ~18 s per month at ~57 k env steps/s on one quiet core (minutes when the machine

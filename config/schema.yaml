@@ -139,6 +139,7 @@ properties:
       tau_km: {$ref: "#/$defs/positive"}
       radius_km: {$ref: "#/$defs/positive"}
       inner_radius_km: {$ref: "#/$defs/positive"}
+      threads: {type: integer, minimum: 1, description: "numba threads of the vector envs' step kernel"}
 
   train:
     type: object

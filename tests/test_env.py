@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
+import warnings
 
 import gymnasium
 import numpy as np
 import pytest
 
 import hab.sim
+from hab.config import load_config
 from hab.sim import BatchSimulator, Episodes, cubes
 
 WINDS = cubes.shear(n_times=12)
@@ -28,13 +32,59 @@ def test_registered_on_import() -> None:
     assert hab.sim.BatchSimulator is BatchSimulator
 
 
-def test_both_env_checkers_pass(small_cfg) -> None:  # noqa: ANN001
+def test_import_hab_registers_by_entry_point_and_stays_light() -> None:
+    code = ("import sys, hab, gymnasium; spec = gymnasium.spec('hab/StationKeeping-v0'); "
+            "print(spec.entry_point, spec.vector_entry_point, spec.max_episode_steps, "
+            "[m for m in ('hab.sim', 'numba', 'torch', 'stable_baselines3') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split(maxsplit=3)
+    assert out[:2] == ["hab.sim.env:StationKeepingEnv", "hab.sim.gym_vector:make_gym_vector_env"]
+    assert int(out[2]) == load_config().sim.steps  # the packaged config's episode length
+    assert out[3].strip() == "[]"  # nothing heavy imported
+
+
+def test_both_env_checkers_pass_with_warnings_as_errors(small_cfg) -> None:  # noqa: ANN001
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
+    env = _make(small_cfg, render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check(env.unwrapped, skip_render_check=False)
+        sb3_check(env.unwrapped, warn=True)
+        gym_check(_make(small_cfg).unwrapped)
+
+
+def test_time_limit_is_the_registered_sim_steps(small_cfg) -> None:  # noqa: ANN001
     env = _make(small_cfg)
-    gym_check(env.unwrapped, skip_render_check=False)
-    sb3_check(env.unwrapped, warn=True)
+    assert env.spec.max_episode_steps == load_config().sim.steps
+    short = _make(small_cfg, max_episode_steps=10)
+    short.reset(seed=0)
+    steps = 0
+    truncated = False
+    while not truncated:
+        *_, truncated, _ = short.step(1)
+        steps += 1
+    assert steps == 10  # the TimeLimit wins when it is shorter than sim.steps
+
+
+def test_make_vec_uses_the_batched_vector_env(small_cfg) -> None:  # noqa: ANN001
+    from hab.sim.gym_vector import HabGymVectorEnv
+
+    venv = gymnasium.make_vec("hab/StationKeeping-v0", num_envs=5, month="2023-07", config=small_cfg, winds=WINDS)
+    assert isinstance(venv.unwrapped, HabGymVectorEnv) and venv.num_envs == 5
+    obs, _ = venv.reset(seed=7)
+    assert obs.shape == (5, venv.single_observation_space.shape[0]) and venv.observation_space.contains(obs)
+    for k in range(small_cfg.sim.steps):
+        obs, rew, term, trunc, infos = venv.step(venv.action_space.sample())
+        assert not term.any() and infos["distance_km"].shape == (5,)
+        assert trunc.all() == (k == small_cfg.sim.steps - 1)
+    assert infos["_final_obs"].all() and infos["final_obs"][0].shape == obs[0].shape
+    assert np.all((infos["final_info"]["twr50"] >= 0) & (infos["final_info"]["twr50"] <= 1))
+    assert np.all(infos["final_info"]["l"] == small_cfg.sim.steps)
+    # The same seed flies the same first observations; the single env's checker-level contract holds per row.
+    again, _ = venv.reset(seed=7)
+    np.testing.assert_array_equal(again, venv.reset(seed=7)[0])
+    assert venv.single_observation_space.contains(again[0])
 
 
 def test_env_and_core_fly_the_same_trajectory(small_cfg) -> None:  # noqa: ANN001

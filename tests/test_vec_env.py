@@ -61,3 +61,44 @@ def test_dqn_trains_on_the_vec_env(small_cfg) -> None:  # noqa: ANN001
     assert all(e["l"] == small_cfg.sim.steps for e in model.ep_info_buffer)
     action, _ = model.predict(env.reset(), deterministic=True)
     assert action.shape == (8,)
+
+
+def test_threads_give_the_same_trajectories(small_cfg) -> None:  # noqa: ANN001
+    serial = make_vec_env("2023-07", 64, config=small_cfg, seed=5, winds=WINDS, threads=1)
+    threaded = make_vec_env("2023-07", 64, config=small_cfg, seed=5, winds=WINDS, threads=2)
+    np.testing.assert_array_equal(serial.reset(), threaded.reset())
+    actions = np.random.default_rng(0).integers(0, 3, (small_cfg.sim.steps + 5, 64))
+    for a in actions:
+        serial.step_async(a)
+        threaded.step_async(a)
+        (o1, r1, d1, _), (o2, r2, d2, _) = serial.step_wait(), threaded.step_wait()
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        make_vec_env("2023-07", 4, config=small_cfg, winds=WINDS, threads=0)
+
+
+def test_threads_default_to_the_config(small_cfg) -> None:  # noqa: ANN001
+    from hab.sim import dynamics
+
+    cfg = dataclasses.replace(small_cfg, sim=dataclasses.replace(small_cfg.sim, threads=2))
+    assert make_vec_env("2023-07", 4, config=cfg, winds=WINDS).sim._kernel is dynamics.step_kernel_parallel()
+    assert make_vec_env("2023-07", 4, config=small_cfg, winds=WINDS).sim._kernel is dynamics.step_kernel
+
+
+def test_rgb_array_frames_for_video(small_cfg) -> None:  # noqa: ANN001
+    env = make_vec_env("2023-07", 6, config=small_cfg, seed=0, winds=WINDS, render_mode="rgb_array", render_envs=2)
+    assert env.render_mode == "rgb_array" and make_vec_env("2023-07", 2, config=small_cfg, winds=WINDS).get_images() == []
+    env.reset()
+    for _ in range(small_cfg.sim.steps + 3):  # through an auto-reset
+        env.step_async(np.full(6, 2))
+        env.step_wait()
+    frames = env.get_images()
+    assert len(frames) == 2
+    assert all(f.dtype == np.uint8 and f.ndim == 3 and f.shape[2] == 3 and f.std() > 10 for f in frames)
+    assert len(env._tracks[0]) == 4  # the new episode's start and 3 steps
+    tiled = env.render()  # what SB3's VecVideoRecorder records each step
+    assert tiled.dtype == np.uint8 and tiled.ndim == 3 and tiled.shape[2] == 3
+    with pytest.raises(ValueError, match="render_mode"):
+        make_vec_env("2023-07", 2, config=small_cfg, winds=WINDS, render_mode="human")

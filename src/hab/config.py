@@ -12,7 +12,9 @@ Units are in the field names: `_m` metres, `_km` kilometres, `_ms` m/s, `_s` sec
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
+import importlib.resources
 import json
 import re
 import types
@@ -24,8 +26,14 @@ from typing import Any, Literal
 import yaml
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_CONFIG = REPO_ROOT / "config" / "config.yaml"
-SCHEMA = REPO_ROOT / "config" / "schema.yaml"
+# Shipped as package data (src/hab/data/*.yaml link to config/*.yaml, which setuptools copies into
+# the wheel), so an installed hab finds the same defaults and schema as the Snakemake workflow.
+DEFAULT_CONFIG = Path(str(importlib.resources.files("hab") / "data" / "config.yaml"))
+SCHEMA = Path(str(importlib.resources.files("hab") / "data" / "schema.yaml"))
+
+
+# Keys that change how fast a stage runs but never its results; provenance hashes leave them out.
+NOT_HASHED = (("sim", "threads"),)
 
 
 class ConfigError(ValueError):
@@ -133,6 +141,8 @@ class SimConfig:
     tau_km: float = 100.0
     radius_km: float = 50.0
     inner_radius_km: float = 25.0
+    # numba threads of the vector envs' step kernel (1: the serial kernel, leaving cores to the learner)
+    threads: int = 1
 
 
 @dataclass(frozen=True)
@@ -222,6 +232,8 @@ class Config:
     def hash(self, *sections: str) -> str:
         """A short stable hash of the named sections (all when none), for provenance attrs."""
         data = self.to_dict()
+        for section, key in NOT_HASHED:  # how fast, not what: results do not depend on them
+            data.get(section, {}).pop(key, None)
         if sections:
             data = {k: data[k] for k in sections}
         blob = json.dumps(data, sort_keys=True, separators=(",", ":")).encode()
@@ -313,8 +325,26 @@ def validate_dict(data: dict[str, Any]) -> None:
         raise ConfigError(f"config {key}: {err.message}" + (f" (expected {hint})" if hint and err.validator == "pattern" else ""))
 
 
+@functools.cache
+def _packaged_optional() -> str:
+    """The packaged default config without the schema's required keys, as JSON (cached, copied per use)."""
+    required = set(yaml.safe_load(SCHEMA.read_text()).get("required", []))
+    data = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    return json.dumps({k: v for k, v in data.items() if k not in required})
+
+
+def packaged_defaults() -> dict[str, Any]:
+    """The packaged config/config.yaml's sections that the schema does not require (a fresh copy)."""
+    return json.loads(_packaged_optional())
+
+
 def from_dict(data: dict[str, Any], validate: bool = True) -> Config:
-    """Build the typed Config from plain (e.g. Snakemake's) config data."""
+    """Build the typed Config from plain (e.g. Snakemake's) config data.
+
+    Keys the schema does not require and `data` lacks come from the packaged config/config.yaml
+    (`packaged_defaults`), so the library and the pipeline share one set of defaults (e.g. train.dqn).
+    """
+    data = deep_merge(packaged_defaults(), data)
     if validate:
         validate_dict(data)
     cfg = _build(Config, data, "")

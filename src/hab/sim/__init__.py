@@ -1,6 +1,6 @@
 """hab.sim: the batched SHAB-V station-keeping simulator, its Gymnasium env and its SB3 VecEnv.
 
-Importing this package registers the Gymnasium env `hab/StationKeeping-v0`.
+Importing `hab` (and so this package) registers the Gymnasium env `hab/StationKeeping-v0`.
 """
 
 from __future__ import annotations
@@ -30,19 +30,15 @@ def make_vec_env(
     results_dir: str | Path = "results",
     episodes: Episodes | None = None,
     winds: tuple[SyntheticWinds, ForecastWinds] | None = None,
+    threads: int | None = None,
+    render_mode: str | None = None,
+    render_envs: int = 1,
 ) -> HabVecEnv:
     """An SB3 VecEnv of `n_envs` balloons on `month`'s cubes: `hab.sim.vec_env.make_vec_env`
-    (imported on first call, since stable-baselines3 loads torch)."""
+    (imported on first call, since stable-baselines3 loads torch). `threads` (default the config's
+    sim.threads) numba threads step the balloons; `render_mode="rgb_array"` lets `get_images` draw the
+    first `render_envs` balloons."""
     from hab.sim.vec_env import make_vec_env as _make
 
-    return _make(month, n_envs, config=config, seed=seed, results_dir=results_dir, episodes=episodes, winds=winds)
-
-
-def _register() -> None:
-    import gymnasium
-
-    if "hab/StationKeeping-v0" not in gymnasium.registry:
-        gymnasium.register(id="hab/StationKeeping-v0", entry_point="hab.sim.env:StationKeepingEnv")
-
-
-_register()
+    return _make(month, n_envs, config=config, seed=seed, results_dir=results_dir, episodes=episodes, winds=winds,
+                 threads=threads, render_mode=render_mode, render_envs=render_envs)

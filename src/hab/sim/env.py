@@ -22,6 +22,20 @@ class StationKeepingEnv(gym.Env):
     `hab.sim.observation` (docs/simulator.md). Episodes end by truncation only (time limit).
     `reset(seed=...)` seeds `self.np_random`, the generator the simulator draws from;
     `reset(options={"episode": Episodes})` flies exactly that (one-row) episode.
+
+    `gymnasium.make("hab/StationKeeping-v0", **kwargs)` takes these keyword arguments:
+
+    - `month`: "YYYY-MM" whose cubes to fly (default: the config's first month);
+    - `config`: a `hab.config.Config`, a YAML path, or None (the packaged config/config.yaml);
+    - `results_dir`: the folder holding winds/synthetic/{month}.zarr and winds/forecast/{month}.zarr;
+    - `winds`: (SyntheticWinds, ForecastWinds) already loaded, instead of reading the cubes;
+    - `episodes`: an `Episodes` pool to draw starts from (default: fresh random starts);
+    - `render_mode`: None, "rgb_array" (frames from `render()`) or "human" (a matplotlib window).
+
+    The registration's `max_episode_steps` is the packaged config's sim.steps (1200); the env
+    also truncates itself after its config's sim.steps, so the shorter of the two ends an episode.
+    `gymnasium.make_vec("hab/StationKeeping-v0", num_envs=N, ...)` takes the same arguments plus
+    `threads` and returns `hab.sim.gym_vector.HabGymVectorEnv` (one batched simulator, no copies).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}

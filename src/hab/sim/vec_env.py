@@ -15,6 +15,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 from hab.rng import generator
 from hab.sim.core import BatchSimulator
 from hab.sim.episodes import Episodes
+from hab.sim.gym_vector import build_simulator
 from hab.sim.loading import ConfigArg, load_winds, resolve_config, resolve_month
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
@@ -27,10 +28,24 @@ class HabVecEnv(VecEnv):
     `Monitor` writes it (so `model.ep_info_buffer` fills), and `twr25`, `twr50`, `twr75`; it is
     then reset and the returned observation is the new episode's first. The other infos are
     empty dicts; the per-step arrays of the core (distance_km, within_*, ...) are in `last_info`.
+
+    With `render_mode="rgb_array"` the first `render_envs` balloons' tracks are recorded and
+    `get_images()` draws each as the paper's Fig. 1 view (an (H, W, 3) uint8 frame), so SB3's
+    `render()` and `VecVideoRecorder` work; drawing costs ~0.1 s a frame, so keep `render_envs` small.
     """
 
-    def __init__(self, sim: BatchSimulator) -> None:
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, sim: BatchSimulator, render_mode: str | None = None, render_envs: int = 1) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"HabVecEnv: render_mode {render_mode!r} is not None or 'rgb_array'")
+        if not 1 <= render_envs <= sim.n:
+            raise ValueError(f"HabVecEnv: render_envs={render_envs} must be between 1 and the {sim.n} envs")
         self.sim = sim
+        self.render_mode = render_mode
+        self.render_envs = int(render_envs)
+        self._tracks: list[list[tuple[float, float, float, float]]] = [[] for _ in range(self.render_envs)]
+        self._figures: list[Any] = []
         observation_space = gym.spaces.Box(sim.obs_low, sim.obs_high, dtype=np.float32)
         super().__init__(sim.n, observation_space, gym.spaces.Discrete(3))
         self._actions = np.ones(sim.n, dtype=np.int64)
@@ -45,7 +60,11 @@ class HabVecEnv(VecEnv):
         self._reset_seeds()
         self._reset_options()
         self._t_start = time.time()
-        return self.sim.reset()
+        obs = self.sim.reset()
+        if self.render_mode is not None:
+            self._tracks = [[] for _ in range(self.render_envs)]
+            self._record()
+        return obs
 
     def step_async(self, actions: NDArray) -> None:
         """Store the actions (N,) for `step_wait`."""
@@ -69,15 +88,26 @@ class HabVecEnv(VecEnv):
                     "twr75": float(info["twr75"][i]),
                 }
             obs[ended] = self.sim.reset(ended)[ended]
+            if self.render_mode is not None:
+                for i in ended[ended < self.render_envs]:
+                    self._tracks[i] = []
+        if self.render_mode is not None:
+            self._record()
         return obs, reward.astype(np.float32), done.copy(), infos
 
+    def _record(self) -> None:
+        s = self.sim
+        for i, track in enumerate(self._tracks):
+            track.append((float(s.t[i]), float(s.lat[i]), float(s.lon[i]), float(s.alt[i])))
+
     def close(self) -> None:
-        """Nothing to release (the cubes are plain arrays)."""
+        """Release the render figures (the cubes are plain arrays)."""
+        self._figures = []
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The simulator's attribute, once per selected env (there is one simulator); render_mode is None."""
+        """The simulator's attribute, once per selected env (there is one simulator); render_mode is the VecEnv's."""
         if attr_name == "render_mode":
-            return [None for _ in self._get_indices(indices)]
+            return [self.render_mode for _ in self._get_indices(indices)]
         return [getattr(self.sim, attr_name) for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
@@ -93,9 +123,18 @@ class HabVecEnv(VecEnv):
         """No env is wrapped (the Monitor bookkeeping is built in)."""
         return [False for _ in self._get_indices(indices)]
 
-    def get_images(self) -> Sequence[NDArray | None]:
-        """Not rendered per env: use `hab.sim.render` on the simulator's trajectory."""
-        return [None for _ in range(self.num_envs)]
+    def get_images(self) -> Sequence[NDArray[np.uint8]]:
+        """RGB frames (H, W, 3 uint8) of the first `render_envs` balloons' episodes so far
+        (empty without `render_mode="rgb_array"`)."""
+        if self.render_mode is None:
+            return []
+        from hab.sim import render
+
+        while len(self._figures) < self.render_envs:
+            self._figures.append(render.new_figure())
+        return [render.figure_rgb(render.episode_figure(np.asarray(track, dtype=np.float64), self.sim, i,
+                                                        self.sim.cfg, fig=self._figures[i]))
+                for i, track in enumerate(self._tracks)]
 
 
 def make_vec_env(
@@ -106,14 +145,19 @@ def make_vec_env(
     results_dir: str | Path = "results",
     episodes: Episodes | None = None,
     winds: tuple[SyntheticWinds, ForecastWinds] | None = None,
+    threads: int | None = None,
+    render_mode: str | None = None,
+    render_envs: int = 1,
 ) -> HabVecEnv:
     """An SB3 VecEnv of `n_envs` balloons on `month`'s cubes (loaded unless `winds` is given).
 
     The simulator's generator is `hab.rng.generator(seed, "vec_env", month)`; with `episodes`
-    the balloons draw their episodes uniformly from that pool.
+    the balloons draw their episodes uniformly from that pool. `threads` numba threads (default
+    the config's sim.threads; above 1 the parallel kernel, same results) step the balloons.
     """
     cfg = resolve_config(config)
     month = resolve_month(month, cfg)
     synthetic, forecast = winds if winds is not None else load_winds(month, cfg, results_dir)
-    sim = BatchSimulator(synthetic, forecast, cfg.sim, n_envs, generator(seed, "vec_env", month), episodes=episodes)
-    return HabVecEnv(sim)
+    sim = build_simulator(synthetic, forecast, cfg, n_envs, generator(seed, "vec_env", month), episodes=episodes,
+                          threads=threads)
+    return HabVecEnv(sim, render_mode=render_mode, render_envs=render_envs)
