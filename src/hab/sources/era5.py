@@ -16,6 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 import xarray as xr
+from numpy.typing import ArrayLike, NDArray
 
 from hab.config import Config, ConfigError
 from hab.io import atomic_path
@@ -235,7 +236,86 @@ def canonicalize(ds: xr.Dataset, levels_hpa: Sequence[float] | None = None, name
     out["u"].attrs["standard_name"] = "eastward_wind"
     out["v"].attrs["standard_name"] = "northward_wind"
     out["z"].attrs["standard_name"] = "geopotential"
+    check_plausible(out, name)
     return out
+
+
+# --------------------------------------------------------------------------- plausibility
+
+G0 = 9.80665  # m s-2, standard gravity: geopotential height = z / G0
+MAX_WIND_MS = 150.0  # |u|, |v| above this are no upper-air wind (jet cores reach ~110 m/s)
+FILL_THRESHOLD = 1e19  # netCDF/GRIB fill values (9.999e20) that no _FillValue attribute masked
+# The ICAO standard atmosphere: geopotential height (m) at pressure (hPa), interpolated in log p.
+_ISA_HPA = np.array([1013.25, 898.75, 795.0, 701.1, 616.4, 540.2, 472.2, 411.05, 356.5, 308.0, 265.0,
+                     226.32, 193.99, 165.8, 141.7, 121.1, 103.5, 88.5, 75.65, 64.67, 55.29, 47.29, 40.47,
+                     34.67, 29.72, 25.49, 21.88, 18.8, 16.16, 13.9, 11.97, 10.2, 5.75, 2.87, 1.49, 1.0])
+_ISA_M = np.array([0, 1000, 2000, 3000, 4000, 5000, 6000, 7000, 8000, 9000, 10000, 11000, 12000, 13000, 14000,
+                   15000, 16000, 17000, 18000, 19000, 20000, 21000, 22000, 23000, 24000, 25000, 26000, 27000,
+                   28000, 29000, 30000, 31000, 35000, 40000, 45000, 47800], dtype=float)
+
+
+def standard_height_m(pressure_hpa: ArrayLike) -> NDArray[np.float64]:
+    """Geopotential height (m) of pressure levels (hPa) in the ICAO standard atmosphere (to 1 hPa)."""
+    lp = np.log(np.asarray(pressure_hpa, dtype=float))
+    return np.interp(-lp, -np.log(_ISA_HPA), _ISA_M)
+
+
+def plausible_height_range_m(pressure_hpa: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Bounds (m) of any real geopotential height at pressure levels (hPa): the standard height +-25 % +-1.5 km.
+
+    Real heights stay within a few per cent of the standard (50 hPa: 19.5-21 km); a z written in
+    metres but labelled m2 s-2 is 9.8 times too small (50 hPa: ~2.1 km) and falls far outside.
+    """
+    h = standard_height_m(pressure_hpa)
+    return 0.75 * h - 1500.0, 1.25 * h + 1500.0
+
+
+def check_plausible(ds: xr.Dataset, name: str = "dataset") -> None:
+    """Refuse a canonical ERA5 dataset whose values cannot be real; `Era5Error` names file, variable and level.
+
+    Checked: no fill values left unmasked (9.999e20 without a `_FillValue` attribute), no missing
+    (NaN) values, |u| and |v| below `MAX_WIND_MS`, z / 9.80665 within `plausible_height_range_m`
+    of each level (catches z in metres labelled m2 s-2), and z rising as pressure falls.
+    """
+    levels = ds["level"].to_numpy().astype(float)
+    for var in ("u", "v", "z"):
+        a = ds[var].to_numpy()
+        for k, lev in enumerate(levels):
+            x = a[:, k]
+            fill = np.abs(x) > FILL_THRESHOLD
+            if fill.any():
+                raise Era5Error(
+                    f"{name}: variable {var} at {lev:g} hPa holds {int(fill.sum())} fill value(s) "
+                    f"({float(x[fill][0]):.4g}) that no _FillValue attribute marks as missing; the file is "
+                    "incomplete or was written without its missing-value attributes")
+            nan = np.isnan(x)
+            if nan.any():
+                raise Era5Error(f"{name}: variable {var} at {lev:g} hPa has {int(nan.sum())} missing value(s) "
+                                f"of {x.size}; ERA5 on pressure levels has none (a partial download?)")
+            if var in ("u", "v"):
+                big = np.abs(x) >= MAX_WIND_MS
+                if big.any():
+                    raise Era5Error(
+                        f"{name}: variable {var} at {lev:g} hPa reaches {float(x[big][0]):.4g} m/s "
+                        f"({int(big.sum())} value(s) beyond +-{MAX_WIND_MS:g} m/s): no upper-air wind is that "
+                        "fast (wrong unit or a corrupt file?)")
+    lo, hi = plausible_height_range_m(levels)
+    h = ds["z"].to_numpy() / G0
+    for k, lev in enumerate(levels):
+        x = h[:, k]
+        bad = (x < lo[k]) | (x > hi[k])
+        if bad.any():
+            raise Era5Error(
+                f"{name}: variable z at {lev:g} hPa gives geopotential heights {float(x.min()):.0f}..{float(x.max()):.0f} m "
+                f"(z / {G0}); real ones lie in {lo[k]:.0f}..{hi[k]:.0f} m (standard {standard_height_m(lev):.0f} m). "
+                "Is z in metres (geopotential height) while labelled m2 s-2? It must be geopotential (m2 s-2)")
+    if levels.size > 1:
+        rise = np.diff(h, axis=1) > 0  # levels by decreasing pressure: height must increase
+        if not rise.all():
+            k = int(np.flatnonzero(~rise.all(axis=(0, 2, 3)))[0])
+            raise Era5Error(
+                f"{name}: variable z does not rise from {levels[k]:g} hPa to {levels[k + 1]:g} hPa at "
+                f"{int((~rise[:, k]).sum())} point(s): lower pressure must be higher up (levels mislabelled?)")
 
 
 def open_canonical(
