@@ -101,23 +101,81 @@ def write_cube(ds: xr.Dataset, path: str | Path) -> None:
         out.to_zarr(tmp, mode="w", consolidated=True, encoding=encoding)
 
 
-def open_cube(path: str | Path, kind: CubeKind | None = None, load: bool = True) -> xr.Dataset:
-    """Open a cube written by `write_cube`, validating its layout (and its kind, when given).
+def missing_chunks(path: str | Path) -> dict[str, tuple[int, int, tuple[int, ...] | None]]:
+    """Arrays of the Zarr store at `path` with chunks absent: name -> (missing, total, first missing chunk index).
 
-    With `load` (default) the arrays are read into memory and the store is closed.
+    A missing chunk reads back as the fill value (NaN), so a damaged store would be used with
+    holes; this lists the store once (no data is read).
+    """
+    import zarr
+
+    group = zarr.open_group(str(path), mode="r")
+    out: dict[str, tuple[int, int, tuple[int, ...] | None]] = {}
+    for name, arr in group.arrays():
+        total, have = int(arr.nchunks), int(arr.nchunks_initialized)
+        if have < total:
+            first = None
+            encode = getattr(arr.metadata, "encode_chunk_key", None)
+            if encode is not None:
+                base = Path(path) / arr.path
+                first = next((idx for idx in np.ndindex(*arr.cdata_shape) if not (base / encode(idx)).exists()), None)
+            out[name] = (total - have, total, first)
+    return out
+
+
+def read_store(path: str | Path, load: bool = True) -> xr.Dataset:
+    """Open the Zarr store at `path` as a Dataset after checking that every chunk of every array is present.
+
+    FileNotFoundError if there is no store; CubeLayoutError naming the store, the array and the
+    first missing chunk otherwise. With `load` the arrays are read into memory and the store closed.
     """
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"wind cube {path} does not exist")
+        raise FileNotFoundError(f"wind cube {path} does not exist (build it with the winds stage)")
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
         try:
             ds = xr.open_zarr(path, consolidated=None, chunks=None)
+            holes = missing_chunks(path)
         except Exception as exc:  # zarr raises several types for a store that is not one
             raise CubeLayoutError(f"{path}: not a readable Zarr store ({exc})") from exc
-    validate_cube(ds, str(path), kind)
+    if holes:
+        name, (n, total, first) = next(iter(sorted(holes.items())))
+        at = "" if first is None else f", the first at chunk {first} (one chunk per time step: time index {first[0]})"
+        others = f"; also {sorted(holes)[1:]}" if len(holes) > 1 else ""
+        ds.close()
+        raise CubeLayoutError(f"{path}: variable {name!r} lacks {n} of its {total} chunk(s){at}{others}: the store "
+                              "is incomplete (copied or written only in part); rebuild it with the winds stage")
     if load:
         loaded = ds.load()
         ds.close()
         return loaded
     return ds
+
+
+def open_cube(path: str | Path, kind: CubeKind | None = None, load: bool = True) -> xr.Dataset:
+    """Open a cube written by `write_cube`, validating its layout (and its kind, when given).
+
+    Every chunk must be present (`read_store`). With `load` (default) the arrays are read into
+    memory, checked to hold no NaN or infinite wind value, and the store is closed.
+    """
+    path = Path(path)
+    ds = read_store(path, load=False)
+    validate_cube(ds, str(path), kind)
+    if load:
+        loaded = ds.load()
+        ds.close()
+        check_finite(loaded, str(path))
+        return loaded
+    return ds
+
+
+def check_finite(ds: xr.Dataset, where: str = "cube") -> None:
+    """CubeLayoutError naming `where`, the variable and the first time index if a wind variable holds NaN/inf."""
+    for name in VARIABLES[cube_kind(ds, where)]:
+        values = ds[name].values
+        bad = ~np.isfinite(values)
+        if bad.any():
+            t = int(np.argwhere(bad)[0][0])
+            raise CubeLayoutError(f"{where}: variable {name!r} has {int(bad.sum())} non-finite value(s), the first at "
+                                  f"time index {t}; a cube must be complete (rebuild it with the winds stage)")

@@ -240,11 +240,10 @@ def _require(ds: xr.Dataset, names: tuple[str, ...], dims: tuple[str, ...], wher
 
 
 def _open_zarr(path: str | Path) -> xr.Dataset:
-    p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"wind cube {p} does not exist (build it with the winds stage)")
-    with xr.open_zarr(p) as ds:
-        return ds.load()
+    """The store at `path` in memory, through the cube reader's check that no chunk is missing."""
+    from hab.winds.cube import read_store
+
+    return read_store(path)
 
 
 class SyntheticWinds:
