@@ -25,6 +25,8 @@ era5:
   grid_deg: 0.25
   retries: 5
   backoff_s: 30.0
+  # ERA5 files you already hold, month -> path (either CDS layout): checked, never downloaded
+  files: {}
 
 soundings:
   hours_utc: [0, 12]
@@ -32,6 +34,10 @@ soundings:
   retries: 4
   backoff_s: 10.0
   refetch_missing: false
+  # upper-air service of real soundings: uwyo | iastate | igra2 (docs/soundings-services.md)
+  service: uwyo
+  # IGRA2 ids where "USM000" + WMO number is not the id (ICAO id -> 11-character IGRA2 id)
+  igra2_ids: {}
 
 # Radiosonde sites of the region: ICAO id, WMO number, name, coordinates (deg) and
 # station elevation (m above sea level).

@@ -50,6 +50,11 @@ properties:
       grid_deg: {$ref: "#/$defs/positive"}
       retries: {type: integer, minimum: 0}
       backoff_s: {$ref: "#/$defs/nonneg"}
+      files:
+        type: object
+        description: ERA5 netCDF files already held (month YYYY-MM -> path); such a month is checked, not downloaded
+        propertyNames: {pattern: "^[0-9]{4}-(0[1-9]|1[0-2])$"}
+        additionalProperties: {type: string, minLength: 1}
 
   soundings:
     type: object
@@ -64,6 +69,13 @@ properties:
       retries: {type: integer, minimum: 0}
       backoff_s: {$ref: "#/$defs/nonneg"}
       refetch_missing: {type: boolean}
+      service:
+        enum: [uwyo, iastate, igra2]
+        description: the upper-air service of real soundings (University of Wyoming, Iowa State RAOB, NOAA IGRA2)
+      igra2_ids:
+        type: object
+        description: IGRA2 station ids (ICAO id -> 11-character id) where USM000 + WMO number is not the id
+        additionalProperties: {type: string, pattern: "^[A-Z0-9]{11}$"}
 
   stations:
     type: array

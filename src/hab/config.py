@@ -57,6 +57,8 @@ class Era5Config:
     grid_deg: float = 0.25
     retries: int = 5
     backoff_s: float = 30.0
+    # ERA5 files the user already holds (month YYYY-MM -> path): checked and used, not downloaded
+    files: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,10 @@ class SoundingsConfig:
     retries: int = 4
     backoff_s: float = 10.0
     refetch_missing: bool = False
+    # where real soundings come from: uwyo | iastate | igra2 (docs/soundings-services.md)
+    service: Literal["uwyo", "iastate", "igra2"] = "uwyo"
+    # IGRA2 ids of stations (ICAO id -> e.g. USM00072274) where "USM000" + WMO is not the id
+    igra2_ids: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
