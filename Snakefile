@@ -27,6 +27,7 @@ wildcard_constraints:
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/report.smk"
 include: "workflow/rules/raw.smk"
 include: "workflow/rules/winds.smk"
 include: "workflow/rules/score.smk"
@@ -45,3 +46,4 @@ rule all:
         "results/figures/forecast_score_distribution.png",
         rules.learning_curves.input,
         rules.evaluation.input,
+        rules.report_tables.input,
