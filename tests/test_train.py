@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +17,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from test_callbacks import LayerVecEnv
 
 from hab.agents.pool import EpisodePool, build_pool, lowest_threshold, threshold_at
-from hab.agents.train import CheckpointStore, dqn_kwargs, load_month, train, train_month, training_fingerprint
+from hab.agents.train import (CheckpointStore, TrainingLocked, dqn_kwargs, load_month, run_json_path, train,
+                               train_month, training_fingerprint)
 from hab.agents.tune import validation_objective
 from hab.config import ConfigError
 
@@ -153,7 +157,8 @@ def test_killed_run_resumes_keeps_the_best_and_finishes(cfg, toy_results, tmp_pa
     assert not paths["out_model"].exists()
     ckpt = CheckpointStore(paths["checkpoint_dir"], training_fingerprint(cfg, MONTH)).latest()
     assert ckpt is not None and ckpt.steps == 2000
-    before = pd.read_csv(paths["curve_csv"])
+    assert not paths["curve_csv"].exists()  # the curve's final path appears only at the end ...
+    before = pd.read_csv(paths["checkpoint_dir"] / CheckpointStore.PARTIAL_CURVE)  # ... its copy is here
     assert before["steps"].max() == 2400  # a row written after the checkpoint ...
     val_before = before.dropna(subset=["val_twr50"])
     assert val_before["steps"].tolist() == [1008, 2000]  # the checkpoints (1000 steps = 62.5 vec steps)
@@ -184,6 +189,10 @@ def test_killed_run_resumes_keeps_the_best_and_finishes(cfg, toy_results, tmp_pa
     assert model.observation_space.shape == (24,)
     assert validation_twr50(cfg, toy_results, paths["out_model"]) == pytest.approx(val["val_twr50"].max(), abs=1e-6)
     assert not paths["checkpoint_dir"].exists()  # cleared once the final model is written
+    run = json.loads(run_json_path(paths["out_model"]).read_text())
+    assert run["resumed"] is True and run["resumed_from"] == [2000] and run["steps"] == 4000
+    assert [(h["start_steps"], h["end_steps"]) for h in run["segments"]] == [(0, 2000), (2000, 4000)]
+    assert run["best"]["steps"] == best_steps and run["wall_s"] > 0
     assert list((tmp_path / "tb").iterdir())
     pool = pd.read_csv(tmp_path / "training" / "episode_pool.csv")
     assert len(pool) == 300 and "fs_forecast" in pool
@@ -253,6 +262,36 @@ def test_checkpoint_of_another_config_is_ignored(cfg, tmp_path):
     rec = Record()
     train(changed, make_env, **paths, run_key="toy", callbacks=[rec], progress=False)
     assert rec.start_steps == 0
+
+
+def test_a_second_trainer_of_the_folder_stops_naming_the_holder_and_touches_nothing(cfg, tmp_path):
+    cfg = tiny(cfg, total_timesteps=800, checkpoint_every_steps=400, select_best=False)
+    ck = tmp_path / "ck"
+    ck.mkdir()
+    (ck / "model_400.zip").write_bytes(b"the holder's checkpoint")
+    paths = dict(out_model=tmp_path / "dqn.zip", curve_csv=tmp_path / "curve.csv", checkpoint_dir=ck)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from hab.agents.train import CheckpointStore; "
+         f"CheckpointStore({str(ck)!r}, 'other').lock(); print('locked', flush=True); sys.stdin.read()"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+
+        def make_env(seed: int) -> LayerVecEnv:
+            return LayerVecEnv(n_envs=8, length=40, seed=seed)
+
+        with pytest.raises(TrainingLocked, match=rf"{ck} is in use by another training run \(pid {holder.pid},"):
+            train(cfg, make_env, **paths, run_key="toy", progress=False)
+        assert sorted(p.name for p in ck.iterdir()) == [".lock", "model_400.zip"]
+        assert (ck / "model_400.zip").read_bytes() == b"the holder's checkpoint"
+        assert not paths["out_model"].exists() and not paths["curve_csv"].exists()
+    finally:
+        holder.communicate("", timeout=60)  # the holder ends, its lock goes with it
+    train(cfg, make_env, **paths, run_key="toy", progress=False)
+    assert DQN.load(paths["out_model"]).num_timesteps == 800 and paths["curve_csv"].exists()
+    run = json.loads(run_json_path(paths["out_model"]).read_text())
+    assert run["resumed"] is False and run["resumed_from"] == [] and run["steps"] == 800
+    assert not ck.exists()
 
 
 @pytest.mark.slow

@@ -34,12 +34,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `hab` console script."""
     from hab.config import ConfigError
+    from hab.errors import HabError
 
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ConfigError, FileNotFoundError, ValueError) as exc:
+    except (ConfigError, HabError, FileNotFoundError, ValueError) as exc:
         print(f"hab {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

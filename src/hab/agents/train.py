@@ -24,10 +24,14 @@ the written final model is the best one (the earliest on ties), not the last sna
 
 from __future__ import annotations
 
+import datetime
+import fcntl
 import inspect
 import json
 import logging
+import os
 import shutil
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +45,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from hab.agents.callbacks import LearningCurve, LearningCurveCallback, PeriodicCallback, TqdmCallback
 from hab.config import Config, ConfigError
+from hab.errors import HabError
 from hab.io import atomic_path, write_text_atomic
 from hab.rng import generator
 
@@ -99,25 +104,72 @@ class Checkpoint:
     replay_buffer: Path
     curve: Path
     best: Best | None = None
+    # the run's segments so far: one per process (start, end steps, wall seconds), see `run_record`
+    history: tuple[dict[str, Any], ...] = ()
+
+
+class TrainingLocked(HabError, RuntimeError):
+    """Another process is training into the same checkpoint directory (the message names it and its pid)."""
 
 
 class CheckpointStore:
-    """Checkpoints of one training run in a directory, tagged with the run's fingerprint."""
+    """Checkpoints of one training run in a directory, tagged with the run's fingerprint.
+
+    `lock()` takes an exclusive `fcntl.flock` on `.lock` in the directory, held until `unlock()`
+    (or the process ends): a second trainer of the same folder stops with `TrainingLocked` before
+    it reads or writes anything there. The learning curve so far is kept here as
+    `learning_curve.partial.csv`; the curve's final path is written once, at the end.
+    """
 
     STATE = "state.json"
+    LOCK = ".lock"
+    PARTIAL_CURVE = "learning_curve.partial.csv"
 
     def __init__(self, directory: str | Path, fingerprint: str) -> None:
         self.directory = Path(directory)
         self.fingerprint = fingerprint
+        self._lock_fd: int | None = None
+
+    @property
+    def partial_curve(self) -> Path:
+        """Where the learning curve so far is rewritten during training (beside the checkpoints)."""
+        return self.directory / self.PARTIAL_CURVE
+
+    def lock(self) -> None:
+        """Take the directory's training lock (non-blocking); TrainingLocked naming the holder's pid if held."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        path = self.directory / self.LOCK
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise TrainingLocked(
+                f"{self.directory} is in use by another training run (pid {holder}, lock {path}); nothing was "
+                "changed. Wait for it to finish (or stop that process), then rerun to resume from its checkpoints"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self._lock_fd = fd
+
+    def unlock(self) -> None:
+        """Release the training lock (if held)."""
+        if self._lock_fd is not None:
+            fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
+            os.close(self._lock_fd)
+            self._lock_fd = None
 
     def best_path(self, steps: int) -> Path:
         """Where the best model found at `steps` env steps is kept."""
         return self.directory / f"best_model_{steps}.zip"
 
-    def save(self, model: DQN, curve: LearningCurve, best: Best | None = None) -> Checkpoint:
+    def save(self, model: DQN, curve: LearningCurve, best: Best | None = None,
+             history: Sequence[dict[str, Any]] = ()) -> Checkpoint:
         """Write model, replay buffer and curve at `model.num_timesteps`, then the state naming them.
 
-        `best` (its model file already written, in this directory) is recorded in the state.
+        `best` (its model file already written, in this directory) and the run's `history`
+        (segments, see `run_record`) are recorded in the state.
         """
         steps = int(model.num_timesteps)
         ckpt = Checkpoint(
@@ -126,6 +178,7 @@ class CheckpointStore:
             replay_buffer=self.directory / f"replay_buffer_{steps}.pkl",
             curve=self.directory / f"learning_curve_{steps}.csv",
             best=best,
+            history=tuple(history),
         )
         with atomic_path(ckpt.model) as tmp:
             model.save(tmp)
@@ -136,6 +189,7 @@ class CheckpointStore:
                  "replay_buffer": ckpt.replay_buffer.name, "curve": ckpt.curve.name}
         if best is not None:
             state["best"] = {"steps": best.steps, "score": best.score, "model": best.model.name}
+        state["history"] = [dict(h) for h in history]
         write_text_atomic(self.directory / self.STATE, json.dumps(state, indent=1))
         self._remove_except(ckpt)
         log.info("checkpoint at %d steps in %s", steps, self.directory)
@@ -151,7 +205,8 @@ class CheckpointStore:
             b = state.get("best")
             best = None if b is None else Best(int(b["steps"]), float(b["score"]), self.directory / b["model"])
             ckpt = Checkpoint(int(state["steps"]), self.directory / state["model"],
-                              self.directory / state["replay_buffer"], self.directory / state["curve"], best)
+                              self.directory / state["replay_buffer"], self.directory / state["curve"], best,
+                              tuple(dict(h) for h in state.get("history", [])))
         except (ValueError, KeyError, TypeError) as exc:
             log.warning("ignoring unreadable checkpoint state %s: %s", path, exc)
             return None
@@ -169,7 +224,7 @@ class CheckpointStore:
         shutil.rmtree(self.directory, ignore_errors=True)
 
     def _remove_except(self, keep: Checkpoint) -> None:
-        keep_names = {keep.model.name, keep.replay_buffer.name, keep.curve.name, self.STATE}
+        keep_names = {keep.model.name, keep.replay_buffer.name, keep.curve.name, self.STATE, self.PARTIAL_CURVE}
         if keep.best is not None:
             keep_names.add(keep.best.model.name)
         for p in self.directory.iterdir():
@@ -242,6 +297,35 @@ def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) ->
     )
 
 
+def run_record(run_key: str, fingerprint: str, total_timesteps: int, steps: int,
+               history: Sequence[dict[str, Any]], best: Best | None, model: Path) -> dict[str, Any]:
+    """The metadata of a finished run (written beside the model as `<model stem>.run.json`).
+
+    `history` has one segment per process that trained: ``start_steps``, ``end_steps``,
+    ``wall_s`` (seconds) and ``started_at`` (ISO 8601 UTC); more than one segment means the run
+    was resumed from a checkpoint (`resumed_from`: the step counts it resumed at).
+    """
+    segments = [dict(h) for h in history]
+    return {
+        "run_key": run_key,
+        "fingerprint": fingerprint,
+        "model": model.name,
+        "total_timesteps": int(total_timesteps),
+        "steps": int(steps),
+        "resumed": len(segments) > 1,
+        "resumed_from": [int(h["start_steps"]) for h in segments[1:]],
+        "segments": segments,
+        "wall_s": round(sum(float(h["wall_s"]) for h in segments), 3),
+        "best": None if best is None else {"steps": best.steps, "val_twr50": best.score},
+    }
+
+
+def run_json_path(out_model: str | Path) -> Path:
+    """Where the run metadata of `out_model` is written: `<stem>.run.json` beside it."""
+    out_model = Path(out_model)
+    return out_model.with_name(f"{out_model.stem}.run.json")
+
+
 def train(
     cfg: Config,
     make_env: Callable[[int], VecEnv],
@@ -260,14 +344,32 @@ def train(
     `run_key` names the run in seeds and checkpoints (the month). With `cfg.train.select_best`
     and `validate` (`model -> mean validation TWR50`, 0-1), the model is scored at every
     checkpoint and at the end and the best one is written. Returns `out_model`.
+
+    The checkpoint directory is locked for the whole run (`CheckpointStore.lock`: a second
+    trainer of it stops with `TrainingLocked`, touching nothing). During training the curve is
+    kept beside the checkpoints; `curve_csv`, `out_model` and its `run_json_path` appear only
+    at the end, each atomically.
     """
     tc = cfg.train
-    torch.set_num_threads(tc.torch_threads)
     out_model, curve_csv = Path(out_model), Path(curve_csv)
     store = CheckpointStore(checkpoint_dir, training_fingerprint(cfg, run_key))
+    store.lock()
+    try:
+        return _train_locked(cfg, tc, make_env, out_model, curve_csv, store, run_key=run_key, tb_dir=tb_dir,
+                             callbacks=callbacks, progress=progress, validate=validate)
+    finally:
+        store.unlock()
+
+
+def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_model: Path, curve_csv: Path,
+                  store: CheckpointStore, *, run_key: str, tb_dir: str | Path | None,
+                  callbacks: Sequence[BaseCallback], progress: bool, validate: Callable[[DQN], float] | None) -> Path:
+    """`train` once the store's lock is held."""
+    torch.set_num_threads(tc.torch_threads)
     ckpt = store.latest()
     select = tc.select_best and validate is not None
     best: Best | None = None
+    history: list[dict[str, Any]] = []
     if ckpt is None:
         env = make_env(run_seed(cfg, run_key, "env", 0))
         model = new_model(cfg, env, run_seed(cfg, run_key, "model"), tb_dir)
@@ -284,10 +386,20 @@ def train(
         curve = LearningCurve.read_csv(ckpt.curve)
         curve.truncate(start)
         best = ckpt.best
+        history = [dict(h) for h in ckpt.history]
         if model.num_timesteps != start:
             raise RuntimeError(f"checkpoint {ckpt.model}: holds {model.num_timesteps} steps, state says {start}")
-    curve.write_csv(curve_csv)
-    curve_cb = LearningCurveCallback(curve, curve_csv, tc.curve_every_steps, tc.curve_window_episodes)
+    t0 = time.monotonic()
+    segment = {"start_steps": start, "end_steps": start, "wall_s": 0.0,
+               "started_at": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
+
+    def segments(steps: int) -> list[dict[str, Any]]:
+        segment.update(end_steps=int(steps), wall_s=round(time.monotonic() - t0, 3))
+        return [*history, dict(segment)]
+
+    partial = store.partial_curve
+    curve.write_csv(partial)
+    curve_cb = LearningCurveCallback(curve, partial, tc.curve_every_steps, tc.curve_window_episodes)
 
     def score(m: DQN) -> float:
         assert validate is not None
@@ -295,7 +407,7 @@ def train(
         curve_cb.add_row(force=True)  # the training metrics beside the validation score
         value = float(validate(m))
         curve.set_validation(steps, value, float(getattr(m, "exploration_rate", np.nan)))
-        curve.write_csv(curve_csv)
+        curve.write_csv(partial)
         m.logger.record("eval/val_twr50", value)
         prev = "none" if best is None else f"{best.score:.3f} at {best.steps}"
         log.info("%s: validation TWR50 %.3f at %d steps (best so far %s)", run_key, value, steps, prev)
@@ -310,7 +422,7 @@ def train(
                 with atomic_path(path) as tmp:
                     m.save(tmp)
                 best = Best(int(m.num_timesteps), value, path)
-        store.save(m, curve, best if select else None)
+        store.save(m, curve, best if select else None, segments(int(m.num_timesteps)))
 
     ckpt_cb = PeriodicCallback(tc.checkpoint_every_steps, checkpoint)
     cbs: list[BaseCallback] = [curve_cb, ckpt_cb]
@@ -342,6 +454,9 @@ def train(
         with atomic_path(out_model) as tmp:
             model.save(tmp)
     curve.write_csv(curve_csv)
+    record = run_record(run_key, store.fingerprint, tc.total_timesteps, int(model.num_timesteps),
+                        segments(int(model.num_timesteps)), best if select else None, out_model)
+    write_text_atomic(run_json_path(out_model), json.dumps(record, indent=1) + "\n")
     store.clear()
     return out_model
 
