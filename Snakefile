@@ -3,7 +3,7 @@
 import sys
 from pathlib import Path
 
-from snakemake.utils import min_version, validate
+from snakemake.utils import min_version
 
 from hab.config import from_dict
 
@@ -14,8 +14,8 @@ min_version("8.20")
 configfile: str(Path(workflow.basedir) / "config" / "config.yaml")
 
 
-validate(config, str(Path(workflow.basedir) / "config" / "schema.yaml"))
-CFG = from_dict(config, validate=False)
+# validated against config/schema.yaml and the cross-field rules; an error names the key and the rule
+CFG = from_dict(config)
 MONTHS = list(CFG.months)
 
 
