@@ -12,6 +12,7 @@ stations:
 score:
   samples: 500
 train:
+  seeds: 2
   total_timesteps: 12000
   n_envs: 16
   checkpoint_every_steps: 6000

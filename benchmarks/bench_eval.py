@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_eval.py 2023-07 [--results results] [--episodes 512]
 
-Needs the month's cubes (and results/models/{month}/dqn.zip for the dqn row). Each policy runs
+Needs the month's cubes (and results/models/{month}/seed0/dqn.zip for the dqn row). Each policy runs
 once after a warm-up batch (numba compilation and the torch import are not timed). Prints
 seconds, balloon-steps per second of the policy's own episodes, and mean TWR50.
 """
@@ -16,6 +16,7 @@ from pathlib import Path
 
 from hab.config import load_config
 from hab.evaluate import MonthData, evaluate_policy
+from hab.layout import Layout
 from hab.sim.loading import cube_paths
 
 
@@ -30,7 +31,7 @@ def main() -> None:
     if args.episodes:
         cfg = dataclasses.replace(cfg, eval=dataclasses.replace(cfg.eval, episodes=args.episodes))
     data = MonthData.load(args.month, *cube_paths(args.month, args.results))
-    model = Path(args.results) / "models" / args.month / "dqn.zip"
+    model = Layout(args.results).model(args.month, 0)
     warm = dataclasses.replace(cfg, eval=dataclasses.replace(cfg.eval, episodes=4, batch_size=4),
                                sim=dataclasses.replace(cfg.sim, steps=300))
     print(f"{'policy':8s} {'seconds':>8s} {'balloon-steps/s':>16s} {'TWR50':>6s}")

@@ -87,7 +87,12 @@ winds:
   bin_m: 250.0
   grid_deg: 0.25
   smoothing_sigma_km: 60.0
+  # sigma in grid cells instead (the authors: 12 cells of 0.25 deg, about 330 km); null: use km
+  smoothing_sigma_cells: null
   timewarp_hours: 3.0
+  # how the simulator reads both cubes between snapshots: linear in time, or `previous` (the
+  # snapshot in effect, piecewise constant, as the authors' simulator)
+  time_interpolation: linear
 
 score:
   n_bins: 8
@@ -95,6 +100,12 @@ score:
   samples: 10000
   window_hours: 20.0
   edge_km: 75.0
+  # a window's score: null = every snapshot in it; a list = lookups at these hours after its
+  # start, the snapshot in effect at each (the authors: [0, 6, 12, 18])
+  lookup_hours: null
+  # Table 4's means: `each` score over its own samples above 0, or all three over the samples
+  # whose forecast score is above 0 (`forecast`, the authors' code)
+  table_filter: each
 
 sim:
   dt_s: 60.0
@@ -109,14 +120,24 @@ sim:
   reward: piecewise
   c_cliff: 0.4
   tau_km: 100.0
+  # the cliff beyond radius_km is c_cliff * cliff_base ** (-(d - radius_km) / tau_km)
+  cliff_base: 2.0
   # Reward radii (paper Eqs. 1-3): rho = radius_km, the inner 2.0 zone of the piecewise reward.
   radius_km: 50.0
   inner_radius_km: 25.0
+  # the 20 h limit: `truncate` (Gymnasium's truncated; SB3 bootstraps the value past it) or
+  # `terminate` (the authors' environment returns terminated, so no bootstrap)
+  time_limit: truncate
   # numba threads of the vector envs' step kernel (hab.sim.make_vec_env); 1 = the serial kernel,
   # which leaves the other cores to the learner. 2 threads: see docs/simulator.md for the measured gain.
   threads: 1
 
 train:
+  # training seeds per month: one model each, all evaluated on the same episodes (the tables give
+  # the mean over seeds with a 95 % interval)
+  seeds: 3
+  # dqn (stable-baselines3) or qrdqn (sb3-contrib's quantile-regression DQN)
+  algorithm: dqn
   # Demo profile: ~18 s per month at ~57 k env steps/s on one quiet core (minutes when the machine
   # is loaded). Offline 2023-07 evaluation TWR50 with best-model selection: DQN 0.88, greedy 0.87,
   # random 0.17; in the other months the DQN stays 0.01-0.05 below greedy at this budget
@@ -164,7 +185,15 @@ tune:
   startup_trials: 4
 
 eval:
+  # Episodes per month that count: a month's seeded evaluation stream is drawn until this many
+  # have a forecast score above score_threshold (the paper's Table 5 protocol). With
+  # all_episodes the others drawn on the way are flown too, for the all-episode columns.
   episodes: 512
+  score_threshold: 0.0
+  all_episodes: true
+  # the DQN's evaluation actions: 0 = greedy; > 0 = epsilon-greedy (the authors evaluate with
+  # SB3's deterministic=False, i.e. at the final exploration rate)
+  dqn_epsilon: 0.0
   policies: [dqn, stay, random, greedy, oracle]
   batch_size: 512
   # greedy: stay once within this many metres of the chosen level's altitude.

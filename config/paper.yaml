@@ -1,13 +1,15 @@
 # The paper's scale, merged over config/config.yaml:
-#   snakemake --configfile config/paper.yaml results/tables/twr50.csv
+#   snakemake -c4 --configfile config/paper.yaml results/tables/twr50.csv
 # Real data (ERA5 from the CDS, UWyo soundings), 150 M training steps per month on 100 parallel
 # balloons with a large MLP and one gradient step of batch 512 per vec step of 100 envs, the
 # exploration schedule of the paper (0.5 -> 0.1 linearly over the first third of training),
 # a learning rate inside the paper's best range (1e-5 .. 1e-4), device auto (GPU when present),
-# and 5 000 evaluation episodes per month.
+# and 5 000 evaluation episodes per month that count (forecast score > 0, the paper's Table 5
+# protocol; the score-0 episodes drawn on the way are flown too, for the all-episode columns).
 source: real
 
 train:
+  seeds: 3
   total_timesteps: 150000000
   n_envs: 100
   # "decent wind diversity": only forecast windows with at least this Forecast Score
@@ -42,3 +44,5 @@ tune:
 
 eval:
   episodes: 5000
+  score_threshold: 0.0
+  all_episodes: true

@@ -121,7 +121,14 @@ properties:
       bin_m: {$ref: "#/$defs/positive"}
       grid_deg: {$ref: "#/$defs/positive"}
       smoothing_sigma_km: {$ref: "#/$defs/nonneg"}
+      smoothing_sigma_cells:
+        type: [number, "null"]
+        minimum: 0
+        description: Gaussian sigma in grid cells (the authors' 12 cells of 0.25 deg); overrides smoothing_sigma_km
       timewarp_hours: {$ref: "#/$defs/positive"}
+      time_interpolation:
+        enum: [linear, previous]
+        description: simulator lookups between snapshots, linear in time or the snapshot in effect (piecewise constant)
 
   score:
     type: object
@@ -132,6 +139,14 @@ properties:
       samples: {type: integer, minimum: 1}
       window_hours: {$ref: "#/$defs/positive"}
       edge_km: {$ref: "#/$defs/nonneg"}
+      lookup_hours:
+        type: [array, "null"]
+        minItems: 1
+        items: {type: number, minimum: 0}
+        description: a window's (episode's or sample's) score from lookups at these hours after its start (the authors' 0, 6, 12, 18); null = every snapshot of the window
+      table_filter:
+        enum: [each, forecast]
+        description: Table 4's means over samples with each column's own score > 0, or all columns filtered on the forecast's score > 0
 
   sim:
     type: object
@@ -149,14 +164,18 @@ properties:
       reward: {enum: [piecewise, google, euclidean]}
       c_cliff: {$ref: "#/$defs/nonneg"}
       tau_km: {$ref: "#/$defs/positive"}
+      cliff_base: {type: number, exclusiveMinimum: 1, description: "base b of the cliff term c_cliff * b ** (-(d - rho) / tau)"}
       radius_km: {$ref: "#/$defs/positive"}
       inner_radius_km: {$ref: "#/$defs/positive"}
+      time_limit: {enum: [truncate, terminate], description: "the episode's end: truncated (bootstrapped) or terminated"}
       threads: {type: integer, minimum: 1, description: "numba threads of the vector envs' step kernel"}
 
   train:
     type: object
     additionalProperties: false
     properties:
+      seeds: {type: integer, minimum: 1, description: "training seeds per month (one model each)"}
+      algorithm: {enum: [dqn, qrdqn], description: "stable-baselines3 DQN or sb3-contrib QR-DQN"}
       total_timesteps: {type: integer, minimum: 1}
       n_envs: {type: integer, minimum: 1}
       score_threshold: {type: number, minimum: 0, maximum: 1}
@@ -203,7 +222,10 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      episodes: {type: integer, minimum: 1}
+      episodes: {type: integer, minimum: 1, description: "episodes that count (forecast score > score_threshold) per month"}
+      score_threshold: {type: number, minimum: 0, maximum: 1}
+      all_episodes: {type: boolean, description: "also fly the drawn episodes that do not count (the all-episode columns)"}
+      dqn_epsilon: {type: number, minimum: 0, maximum: 1, description: "0: greedy DQN actions at evaluation"}
       policies:
         type: array
         minItems: 1

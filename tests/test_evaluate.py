@@ -10,11 +10,9 @@ from hab.evaluate import (
     EVAL_COLUMNS,
     EpisodeStats,
     batch_slices,
-    policies_table,
     read_eval,
     real_start_times,
     time_within,
-    twr50_table,
     write_eval,
 )
 
@@ -58,24 +56,7 @@ def test_batch_slices_cover_once():
         batch_slices(3, 0)
 
 
-def _frame(n: int, twr50, fs) -> pd.DataFrame:
-    return pd.DataFrame(
-        {
-            "seed": np.arange(n),
-            "lat": np.full(n, 35.0),
-            "lon": np.full(n, -110.0),
-            "start_time": pd.date_range("2023-07-01", periods=n, freq="h"),
-            "initial_altitude_m": np.full(n, 20000.0),
-            "fs_forecast": np.asarray(fs, float),
-            "fs_synthetic": np.asarray(fs, float),
-            "twr25": np.asarray(twr50, float) / 2,
-            "twr50": np.asarray(twr50, float),
-            "twr75": np.minimum(1.0, np.asarray(twr50, float) * 1.5),
-            "total_reward": np.arange(n, dtype=float),
-            "final_distance_km": np.full(n, 40.0),
-            "max_distance_km": np.full(n, 90.0),
-        }
-    )
+from test_tables import eval_frame as _frame  # noqa: E402
 
 
 def test_eval_csv_round_trip(tmp_path):
@@ -88,29 +69,6 @@ def test_eval_csv_round_trip(tmp_path):
     np.testing.assert_allclose(back["twr50"], df["twr50"])
     with pytest.raises(ValueError, match="lacks columns"):
         write_eval(df.drop(columns="twr50"), tmp_path / "bad.csv")
-
-
-def test_twr50_table_hand_values():
-    df = _frame(4, [0.0, 0.5, 0.5, 1.0], [0.0, 0.0, 0.4, 0.8])
-    t = twr50_table({"2023-07": df}).iloc[0]
-    assert t["episodes"] == 4
-    assert t["twr50_mean"] == pytest.approx(0.5)
-    assert t["twr50_sd"] == pytest.approx(np.std([0, 0.5, 0.5, 1.0], ddof=1))
-    assert t["fs_mean"] == pytest.approx(0.3)
-    assert t["episodes_fs_gt0"] == 2
-    assert t["fs_gt0_mean"] == pytest.approx(0.6)
-
-
-def test_policies_table_per_month_and_policy():
-    frames = {
-        ("2023-01", "stay"): _frame(3, [0.0, 0.3, 0.6], [0.1] * 3),
-        ("2023-01", "dqn"): _frame(2, [0.4, 0.8], [0.1] * 2),
-    }
-    t = policies_table(frames).set_index(["month", "policy"])
-    assert t.loc[("2023-01", "stay"), "twr50_mean"] == pytest.approx(0.3)
-    assert t.loc[("2023-01", "dqn"), "twr25_mean"] == pytest.approx(0.3)
-    assert t.loc[("2023-01", "dqn"), "episodes"] == 2
-    assert {f"twr{r}_{s}" for r in (25, 50, 75) for s in ("mean", "sd")} <= set(t.columns)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -197,11 +155,11 @@ def test_dqn_policy_matches_sb3_predict(tmp_path):
 
 def test_metrics_agree_with_the_simulators_counters(two_layer, small):
     from hab.agents.policies import RandomPolicy
-    from hab.evaluate import evaluation_episodes, run_batch
+    from hab.evaluate import evaluation_set, run_batch
     from hab.rng import generator
     from hab.sim import BatchSimulator
 
-    ep = evaluation_episodes("2023-07", small, two_layer.synthetic).take(np.arange(8))
+    ep = evaluation_set("2023-07", small, two_layer).episodes.take(np.arange(8))
     sim = BatchSimulator(two_layer.synthetic, two_layer.forecast, small.sim, 8, generator(0, "t"))
     out, tracks = run_batch(RandomPolicy(generator(1, "t")), sim, ep, record=True)
     for r in (25, 50, 75):

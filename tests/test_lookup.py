@@ -134,3 +134,36 @@ def test_from_zarr_roundtrip(tmp_path) -> None:  # noqa: ANN001
         SyntheticWinds.from_zarr(tmp_path / "missing.zarr")
     with pytest.raises(ValueError, match="altitude"):
         ForecastWinds.from_dataset(ds.rename(altitude="level"), source="fc.zarr")
+
+
+def test_piecewise_constant_time_reads_the_snapshot_in_effect() -> None:
+    from hab.sim import dynamics  # noqa: F401  (the kernels inline the lookups: keep them compiled together)
+    from hab.winds.lookup import set_time_interpolation
+
+    t = np.array([0.0, 10800.0, 21600.0])
+    z = np.array([15000.0, 16000.0])
+    y = np.array([30.0, 31.0])
+    x = np.array([-110.0, -109.0])
+    # u is 0, 10, 20 m/s at the three snapshots, everywhere in space
+    u = np.broadcast_to(np.array([0.0, 10.0, 20.0])[:, None, None, None], (3, 2, 2, 2)).astype(np.float32)
+    w = SyntheticWinds(t, z, y, x, u, -u)
+    times = np.array([0.0, 5400.0, 10799.0, 10800.0, 16200.0, 21600.0, 30000.0])
+    lin, _ = w.wind(times, 15500.0, 30.5, -109.5)
+    np.testing.assert_allclose(lin, [0, 5, 10799 / 1080, 10, 15, 20, 20], atol=1e-4)
+    set_time_interpolation(w, "previous")
+    prev, vprev = w.wind(times, 15500.0, 30.5, -109.5)
+    np.testing.assert_allclose(prev, [0, 0, 0, 10, 10, 20, 20], atol=1e-6)
+    np.testing.assert_allclose(vprev, -prev, atol=1e-6)
+    # the forecast column too
+    lev = np.array([100.0, 50.0])
+    alt = np.broadcast_to(np.array([16000.0, 20000.0])[None, :, None, None], (3, 2, 2, 2))
+    uf = np.broadcast_to(np.array([0.0, 10.0, 20.0])[:, None, None, None], (3, 2, 2, 2))
+    f = ForecastWinds(t, lev, y, x, uf, uf, alt)
+    set_time_interpolation(f, "previous")
+    cu, _, ca = f.column(np.array([5400.0, 16200.0]), 30.5, -109.5)
+    np.testing.assert_allclose(cu, [[0, 0], [10, 10]], atol=1e-6)
+    np.testing.assert_allclose(ca, [[16000, 20000], [16000, 20000]], atol=1e-3)
+    set_time_interpolation(w, "linear")
+    np.testing.assert_allclose(w.wind(times, 15500.0, 30.5, -109.5)[0], lin, atol=1e-6)
+    with pytest.raises(ValueError, match="unknown time interpolation"):
+        set_time_interpolation(w, "cubic")

@@ -383,3 +383,53 @@ def test_filtered_histogram_and_figure(tmp_path):
     scores["2023-10"] = pd.DataFrame({"fs_forecast": np.zeros(20), "fs_synthetic": np.zeros(20)})
     plot_distributions(scores, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _column_cube(step_h: float, columns: list[tuple[list[float], list[float]]]):
+    """A 7-level forecast-layout cube whose every grid column at snapshot k is `columns[k]` (u, v)."""
+    n = len(columns)
+    times = pd.Timestamp("2023-07-01") + pd.to_timedelta(np.arange(n) * step_h, "h")
+    lat, lon = np.array([30.0, 30.25]), np.array([-110.0, -109.75])
+    u = np.empty((n, 7, 2, 2), "float32")
+    v = np.empty_like(u)
+    for k, (cu, cv) in enumerate(columns):
+        u[k] = np.asarray(cu, "float32")[:, None, None]
+        v[k] = np.asarray(cv, "float32")[:, None, None]
+    dims = ("time", "level", "latitude", "longitude")
+    return xr.Dataset({"u": (dims, u), "v": (dims, v)},
+                      coords={"time": times, "level": np.linspace(150.0, 20.0, 7), "latitude": lat, "longitude": lon})
+
+
+def test_four_lookups_differ_from_every_snapshot(cfg):
+    from hab.score import episode_scores, lookup_scores
+
+    east = ([5.0] * 7, [0.0] * 7)                      # all one way: score 0
+    pair = ([5.0, -5.0] + [5.0] * 5, [0.0] * 7)         # one level opposing the six others: all 7 count
+    # 3 h snapshots, as the cubes' warped time: 0 h pair, then 3..18 h all east, 21 h pair
+    ds = _column_cube(3.0, [pair, east, east, east, east, east, east, pair, east])
+    start = ds.time.values[0]
+    every = episode_scores(ds, 30.0, -110.0, start, 20.0, cfg.score)
+    # every snapshot at 0, 3, ..., 18 h (the one in effect at the end, 18 h): 1 of 7 scores 1
+    assert every[0] == pytest.approx(1 / 7)
+    authors = dataclasses.replace(cfg.score, lookup_hours=(0.0, 6.0, 12.0, 18.0))
+    four = episode_scores(ds, 30.0, -110.0, start, 20.0, authors)
+    # lookups at 0, 6, 12, 18 h: one of four finds 7 opposing levels -> 7 / (7 x 4)
+    assert four[0] == pytest.approx(7 / 28)
+    assert four[0] != pytest.approx(every[0])
+    # a lookup between snapshots takes the one in effect (here 19.5 h -> 18 h, 22 h -> 21 h)
+    assert lookup_scores(ds, 30.0, -110.0, start, [19.5], cfg.score)[0] == 0.0
+    assert lookup_scores(ds, 30.0, -110.0, start, [22.0], cfg.score)[0] == pytest.approx(1.0)
+    # an episode starting between snapshots is scored from the snapshot in effect at its start
+    late = episode_scores(ds, 30.0, -110.0, start + np.timedelta64(90, "m"), 1.0, cfg.score)
+    assert late[0] == pytest.approx(1.0)
+
+
+def test_table4_filter_on_the_forecast_score():
+    df = pd.DataFrame({"fs_forecast": [0.0, 0.2, 0.4, 0.0], "fs_synthetic": [0.5, 0.3, 0.7, 0.0]})
+    each = mean_table({"m": df}, "each").iloc[0]
+    fc = mean_table({"m": df}, "forecast").iloc[0]
+    assert each["synthetic_n"] == 3 and each["synthetic_mean"] == pytest.approx(0.5)
+    assert fc["synthetic_n"] == 2 and fc["synthetic_mean"] == pytest.approx(0.5)
+    assert fc["difference_mean"] == pytest.approx(0.2)
+    with pytest.raises(ValueError, match="unknown table filter"):
+        mean_table({"m": df}, "both")

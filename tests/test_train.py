@@ -340,3 +340,37 @@ def test_pool_rejects_mismatched_scores(cfg, toy_results):
     pool = build_pool(short_sim(cfg), MONTH, (data.synthetic, data.forecast), data.forecast_ds, n=5)
     with pytest.raises(ValueError, match="3 scores for 5 episodes"):
         EpisodePool(pool.episodes, pool.scores[:3])
+
+
+def test_qrdqn_trains_on_the_vec_env_and_loads_with_its_library(cfg, toy_results, tmp_path):
+    import dataclasses
+
+    from sb3_contrib import QRDQN
+
+    from hab.agents.policies import DQNPolicy
+
+    cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=300, total_timesteps=3000, checkpoint_every_steps=1500,
+                         curve_every_steps=480, select_best=False), steps=30)
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, algorithm="qrdqn"))
+    out = tmp_path / "qrdqn.zip"
+    train_month(cfg, MONTH, out, tmp_path / "curve.csv", tmp_path / "ck", results_dir=toy_results, progress=False)
+    model = QRDQN.load(out)
+    assert model.num_timesteps == 3008  # 188 vec steps of 16 balloons
+    pol = DQNPolicy.load(out, algorithm="qrdqn")
+    obs = np.random.default_rng(0).uniform(-1, 1, (5, 24)).astype(np.float32)
+    expected, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(pol.act(obs, None), expected)
+
+
+def test_two_seeds_give_two_different_models(cfg, toy_results, tmp_path):
+    cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=300, total_timesteps=1000, checkpoint_every_steps=1000,
+                         curve_every_steps=480, select_best=False), steps=30)
+    outs = []
+    for k in (0, 1):
+        out = tmp_path / f"seed{k}" / "dqn.zip"
+        train_month(cfg, MONTH, out, tmp_path / f"seed{k}" / "curve.csv", tmp_path / f"seed{k}" / "ck",
+                    results_dir=toy_results, progress=False, seed_index=k)
+        outs.append(DQN.load(out))
+    w0 = [p.detach().numpy() for p in outs[0].q_net.parameters()]
+    w1 = [p.detach().numpy() for p in outs[1].q_net.parameters()]
+    assert any(not np.array_equal(a, b) for a, b in zip(w0, w1, strict=True))

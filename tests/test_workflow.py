@@ -38,6 +38,11 @@ def test_integration_config_runs_end_to_end(tmp_path):
     twr = pd.read_csv(tmp_path / "results/tables/twr50.csv")
     assert list(twr["month"]) == ["2023-07"]
     assert twr.notna().all().all()
+    # two training seeds: two models, one table with an interval over the seeds
+    assert twr["seeds"].tolist() == [2] and twr["ci_method"].tolist() == ["t over seed means"]
+    assert (tmp_path / "results/models/2023-07/seed1/dqn.zip").is_file()
+    assert twr["counted_episodes"].tolist() == [32] and (twr["all_episodes"] >= 32).all()
+    assert (twr["counted_twr50_ci_lo"] <= twr["counted_twr50_mean"]).all()
     pol = pd.read_csv(tmp_path / "results/tables/policies.csv")
     assert {"dqn", "stay", "random", "greedy", "oracle"} <= set(pol["policy"])
     again = _snakemake(tmp_path, "results/tables/twr50.csv", "-n")

@@ -111,7 +111,11 @@ class WindsConfig:
     bin_m: float = 250.0
     grid_deg: float = 0.25
     smoothing_sigma_km: float = 60.0
+    # the authors' smoothing: sigma in grid cells (overrides smoothing_sigma_km when set)
+    smoothing_sigma_cells: float | None = None
     timewarp_hours: float = 3.0
+    # how the simulator reads both cubes between snapshots: linear, or the snapshot in effect
+    time_interpolation: Literal["linear", "previous"] = "linear"
 
 
 @dataclass(frozen=True)
@@ -121,6 +125,10 @@ class ScoreConfig:
     samples: int = 10000
     window_hours: float = 20.0
     edge_km: float = 75.0
+    # a window's score: every snapshot in it (None), or lookups at these hours after its start
+    lookup_hours: tuple[float, ...] | None = None
+    # Table 4's filter: each column on its own score > 0, or all three on the forecast's
+    table_filter: Literal["each", "forecast"] = "each"
 
 
 @dataclass(frozen=True)
@@ -145,14 +153,21 @@ class SimConfig:
     reward: Literal["piecewise", "google", "euclidean"] = "piecewise"
     c_cliff: float = 0.4
     tau_km: float = 100.0
+    cliff_base: float = 2.0
     radius_km: float = 50.0
     inner_radius_km: float = 25.0
+    # the episode's time limit: a truncation (learners bootstrap past it) or a termination
+    time_limit: Literal["truncate", "terminate"] = "truncate"
     # numba threads of the vector envs' step kernel (1: the serial kernel, leaving cores to the learner)
     threads: int = 1
 
 
 @dataclass(frozen=True)
 class TrainConfig:
+    # training seeds per month: one model each, all evaluated on the same episodes
+    seeds: int = 1
+    # the learner: stable-baselines3's DQN or sb3-contrib's QR-DQN (distributional)
+    algorithm: Literal["dqn", "qrdqn"] = "dqn"
     total_timesteps: int = 1_000_000
     n_envs: int = 64
     score_threshold: float = 0.0
@@ -196,6 +211,12 @@ class OracleConfig:
 @dataclass(frozen=True)
 class EvalConfig:
     episodes: int = 512
+    # the episodes that count (the paper's Table 5): forecast score above this
+    score_threshold: float = 0.0
+    # also fly the drawn episodes that do not count (the all-episode columns of the tables)
+    all_episodes: bool = True
+    # the DQN's evaluation actions: greedy (0) or epsilon-greedy with this epsilon
+    dqn_epsilon: float = 0.0
     policies: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle")
     batch_size: int = 512
     greedy_tolerance_m: float = 150.0
@@ -286,7 +307,10 @@ def _build(tp: Any, value: Any, where: str) -> Any:
             raise ConfigError(f"config {where}: {value!r} is not one of {typing.get_args(tp)}")
         return value
     if origin in (typing.Union, types.UnionType):
-        return value
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None or len(args) != 1:
+            return value
+        return _build(args[0], value, where)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"config {where}: expected a number, got {value!r}")

@@ -1,7 +1,9 @@
-"""Evaluation: fixed seeded episodes -> per-episode results of every policy -> the paper's tables.
+"""Evaluation: a month's seeded evaluation set -> per-episode results of every policy.
 
-For a month, `evaluation_episodes` draws `cfg.eval.episodes` episodes from
-`hab.rng.generator(cfg.seed, "eval", month)`: the same episodes for every policy. They run in
+For a month, `evaluation_set` draws episodes from `hab.rng.generator(cfg.seed, "eval", month)`
+until `cfg.eval.episodes` of them have a forecast score above `cfg.eval.score_threshold` (the
+episodes the paper's Table 5 counts), keeping the others before the last for the all-episode
+view: the same episodes for every policy. The tables are in `hab.tables`. They run in
 batches of `cfg.eval.batch_size` through the batched simulator, one policy call per step for the
 whole batch. The simulator's vertical-speed noise of batch `b` comes from
 `hab.rng.generator(cfg.seed, "eval", month, "sim", b)` (and a random policy's draws from
@@ -25,15 +27,14 @@ import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
 from hab.config import Config
-from hab.io import atomic_path, write_table_atomic
+from hab.io import write_table_atomic
 from hab.rng import generator
 
 TWR_RADII_KM: tuple[float, ...] = (25.0, 50.0, 75.0)
 EVAL_COLUMNS: tuple[str, ...] = (
-    "seed", "lat", "lon", "start_time", "initial_altitude_m", "fs_forecast", "fs_synthetic",
+    "seed", "lat", "lon", "start_time", "initial_altitude_m", "fs_forecast", "fs_synthetic", "counted",
     "twr25", "twr50", "twr75", "total_reward", "final_distance_km", "max_distance_km",
 )
-METRICS: tuple[str, ...] = ("twr25", "twr50", "twr75")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -193,31 +194,69 @@ def simulate_policy(
 # ---------------------------------------------------------------------------------------------
 
 
-def evaluation_episodes(month: str, cfg: Config, synthetic: Any) -> Any:
-    """The month's fixed evaluation episodes (`cfg.eval.episodes`, seeded by (seed, "eval", month))."""
+# Candidates drawn per round from a month's evaluation stream: a constant, so that the stream (and
+# so every episode's identity) does not depend on eval.episodes; 5 000 counted episodes extend 512.
+EVAL_CHUNK = 1024
+# Give up (naming the month) when this many candidates per wanted episode have been drawn.
+MAX_CANDIDATES_PER_EPISODE = 200
+
+
+@dataclass(frozen=True)
+class EvaluationSet:
+    """A month's evaluation episodes (in stream order) with their forecast scores.
+
+    `counted` marks the episodes of the paper's protocol (forecast score above
+    `eval.score_threshold`: Table 5); there are exactly `eval.episodes` of them. With
+    `eval.all_episodes` the set also holds every episode of the stream before the last counted
+    one that does not count, so that the same flights give the all-episode statistics; `index`
+    is each episode's position in the month's stream (its identity across policies and runs).
+    """
+
+    episodes: Any
+    index: NDArray[np.int64]
+    fs_forecast: NDArray[np.float64]
+    fs_synthetic: NDArray[np.float64]
+    counted: NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return len(self.episodes)
+
+
+def evaluation_set(month: str, cfg: Config, data: MonthData) -> EvaluationSet:
+    """Draw the month's seeded evaluation stream (`generator(seed, "eval", month)`) until it holds
+    `cfg.eval.episodes` episodes whose forecast score is above `cfg.eval.score_threshold`, and
+    keep the prefix up to the last of them (only those with `eval.all_episodes` false).
+
+    This is what the authors' resets do (a score-0 episode is drawn again), with the rejected
+    episodes kept aside for the all-episode view. ValueError naming the month when the forecast
+    hardly ever scores above the threshold.
+    """
+    from hab.agents.pool import score_episodes
     from hab.sim import Episodes
 
-    return Episodes.sample(synthetic, cfg.sim, cfg.eval.episodes, generator(cfg.seed, "eval", month))
-
-
-def episode_window_hours(cfg: Config) -> float:
-    """Simulated length of an episode (h): steps * dt."""
-    return cfg.sim.steps * cfg.sim.dt_s / 3600.0
-
-
-def episode_scores(
-    episodes: Any, synthetic: Any, forecast_ds: Any, synthetic_ds: Any, cfg: Config
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Forecast Score of each episode on the forecast and the synthetic cube, over the episode's
-    window (warped time, `episode_window_hours`) at its target."""
-    from hab.score import window_scores
-
-    start = warped_start_times(episodes, synthetic)
-    hours = episode_window_hours(cfg)
-    lat, lon = np.asarray(episodes.target_lat), np.asarray(episodes.target_lon)
-    fs_f = window_scores(forecast_ds, lat, lon, start, hours, cfg.score)
-    fs_s = window_scores(synthetic_ds, lat, lon, start, hours, cfg.score)
-    return fs_f, fs_s
+    want, thr = cfg.eval.episodes, cfg.eval.score_threshold
+    rng = generator(cfg.seed, "eval", month)
+    parts, scores = [], []
+    n_counted = drawn = 0
+    while n_counted < want:
+        if drawn >= want * MAX_CANDIDATES_PER_EPISODE:
+            raise ValueError(f"{month}: only {n_counted} of {drawn} drawn evaluation episodes have a forecast score "
+                             f"above eval.score_threshold={thr}; {want} wanted (lower eval.episodes or the threshold)")
+        ep = Episodes.sample((data.synthetic, data.forecast), cfg.sim, EVAL_CHUNK, rng)
+        fs = score_episodes(data.forecast_ds, ep, cfg)
+        parts.append(ep)
+        scores.append(fs)
+        drawn += EVAL_CHUNK
+        with np.errstate(invalid="ignore"):
+            n_counted += int((fs > thr).sum())
+    fs_all = np.concatenate(scores)
+    with np.errstate(invalid="ignore"):
+        ok = fs_all > thr
+    last = int(np.flatnonzero(ok)[want - 1])
+    keep = np.arange(last + 1) if cfg.eval.all_episodes else np.flatnonzero(ok[: last + 1])
+    episodes = Episodes.concat(parts).take(keep)
+    fs_syn = score_episodes(data.synthetic_ds, episodes, cfg)
+    return EvaluationSet(episodes, keep.astype(np.int64), fs_all[keep], fs_syn, ok[keep])
 
 
 def warped_start_times(episodes: Any, synthetic: Any) -> NDArray[np.datetime64]:
@@ -240,8 +279,10 @@ def episode_frame(
     fs_forecast: ArrayLike,
     fs_synthetic: ArrayLike,
     seeds: ArrayLike | None = None,
+    counted: ArrayLike | None = None,
 ) -> pd.DataFrame:
-    """The per-episode table of docs/formats.md (columns `EVAL_COLUMNS`)."""
+    """The per-episode table of docs/formats.md (columns `EVAL_COLUMNS`); `counted` (default: a
+    forecast score above 0) marks the episodes of the paper's protocol."""
     n = len(episodes)
     df = pd.DataFrame(
         {
@@ -252,6 +293,7 @@ def episode_frame(
             "initial_altitude_m": np.asarray(episodes.alt0_m, dtype=np.float64),
             "fs_forecast": np.asarray(fs_forecast, dtype=np.float64),
             "fs_synthetic": np.asarray(fs_synthetic, dtype=np.float64),
+            "counted": np.asarray(fs_forecast, dtype=np.float64) > 0 if counted is None else np.asarray(counted, bool),
         }
     )
     for k in ("twr25", "twr50", "twr75", "total_reward", "final_distance_km", "max_distance_km"):
@@ -278,82 +320,6 @@ def read_eval(path: str | Path) -> pd.DataFrame:
 
 
 # ---------------------------------------------------------------------------------------------
-# Tables (pure)
-# ---------------------------------------------------------------------------------------------
-
-
-def _sd(x: pd.Series) -> float:
-    """Sample standard deviation (ddof = 1; NaN for one value)."""
-    return float(x.std(ddof=1)) if len(x) > 1 else float("nan")
-
-
-def twr50_table(frames: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
-    """The paper's Table 6 from the DQN's per-episode frames by month: episodes, mean and SD of
-    TWR50 and of the forecast score (forecast cube), over all episodes, plus the same score
-    statistics over the episodes with a score above 0 (the paper's filtered view)."""
-    rows = []
-    for month, df in frames.items():
-        fs = df["fs_forecast"].astype(float)
-        pos = fs[fs > 0]
-        rows.append(
-            {
-                "month": month,
-                "episodes": len(df),
-                "twr50_mean": float(df["twr50"].mean()),
-                "twr50_sd": _sd(df["twr50"]),
-                "fs_mean": float(fs.mean()),
-                "fs_sd": _sd(fs),
-                "episodes_fs_gt0": len(pos),
-                "fs_gt0_mean": float(pos.mean()) if len(pos) else float("nan"),
-                "fs_gt0_sd": _sd(pos),
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-def policies_table(frames: Mapping[tuple[str, str], pd.DataFrame]) -> pd.DataFrame:
-    """Per (month, policy): episodes, mean and SD of TWR25/50/75, mean total reward and mean
-    final distance (km)."""
-    rows = []
-    for (month, policy), df in frames.items():
-        row: dict[str, Any] = {"month": month, "policy": policy, "episodes": len(df)}
-        for m in METRICS:
-            row[f"{m}_mean"] = float(df[m].mean())
-            row[f"{m}_sd"] = _sd(df[m])
-        row["total_reward_mean"] = float(df["total_reward"].mean())
-        row["final_distance_km_mean"] = float(df["final_distance_km"].mean())
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def write_table(df: pd.DataFrame, path: str | Path) -> None:
-    """Write a results table to CSV atomically."""
-    with atomic_path(path) as tmp:
-        df.to_csv(tmp, index=False, float_format="%.4f")
-
-
-def _month_policy(path: Path) -> tuple[str, str]:
-    """(month, policy) of `results/eval/{month}/{policy}.csv`."""
-    return path.parent.name, path.stem
-
-
-def run_twr50_table(eval_paths: Sequence[str | Path], out_path: str | Path) -> pd.DataFrame:
-    """Read the DQN's `results/eval/{month}/dqn.csv` files and write Table 6."""
-    frames = {_month_policy(Path(p))[0]: read_eval(p) for p in eval_paths}
-    table = twr50_table(frames)
-    write_table(table, out_path)
-    return table
-
-
-def run_policies_table(eval_paths: Sequence[str | Path], out_path: str | Path) -> pd.DataFrame:
-    """Read every `results/eval/{month}/{policy}.csv` and write the per-policy table."""
-    frames = {_month_policy(Path(p)): read_eval(p) for p in eval_paths}
-    table = policies_table(frames)
-    write_table(table, out_path)
-    return table
-
-
-# ---------------------------------------------------------------------------------------------
 # Stage entry points (thin I/O around the above)
 # ---------------------------------------------------------------------------------------------
 
@@ -366,8 +332,11 @@ def make_policy_factory(
 
     if name == "dqn":
         if model_path is None:
-            raise ValueError(f"policy dqn for {month} needs a model path (results/models/{month}/dqn.zip)")
-        dqn = P.DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads)
+            raise ValueError(f"policy dqn for {month} needs a model path (results/models/{month}/seed<k>/dqn.zip)")
+        dqn = P.DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
+        eps = cfg.eval.dqn_epsilon
+        if eps > 0.0:
+            return lambda b: dqn.exploring(eps, generator(cfg.seed, "eval", month, "policy", "dqn", b))
         return lambda b: dqn
     if name == "stay":
         return lambda b: P.StayPolicy()
@@ -395,31 +364,33 @@ class MonthData:
     forecast_ds: Any
 
     @classmethod
-    def load(cls, month: str, synthetic_path: str | Path, forecast_path: str | Path) -> MonthData:
-        """Read both cubes of `month` (FileNotFoundError / CubeLayoutError naming the file)."""
+    def load(
+        cls, month: str, synthetic_path: str | Path, forecast_path: str | Path, time_interpolation: str = "linear"
+    ) -> MonthData:
+        """Read both cubes of `month` (FileNotFoundError / CubeLayoutError naming the file); the
+        simulator reads them in time as `time_interpolation` says (`winds.time_interpolation`)."""
         from hab.winds.cube import open_cube
-        from hab.winds.lookup import ForecastWinds, SyntheticWinds
+        from hab.winds.lookup import ForecastWinds, SyntheticWinds, set_time_interpolation
 
         syn_ds = open_cube(synthetic_path, kind="synthetic")
         fc_ds = open_cube(forecast_path, kind="forecast")
-        return cls(
-            month,
-            SyntheticWinds.from_dataset(syn_ds, source=str(synthetic_path)),
-            ForecastWinds.from_dataset(fc_ds, source=str(forecast_path)),
-            syn_ds,
-            fc_ds,
-        )
+        syn = SyntheticWinds.from_dataset(syn_ds, source=str(synthetic_path))
+        fc = ForecastWinds.from_dataset(fc_ds, source=str(forecast_path))
+        for w in (syn, fc):
+            set_time_interpolation(w, time_interpolation)
+        return cls(month, syn, fc, syn_ds, fc_ds)
 
 
 def evaluate_policy(
     policy: str, data: MonthData, cfg: Config, model_path: str | Path | None = None, progress: bool = False
 ) -> pd.DataFrame:
-    """The per-episode frame of `policy` on the month's fixed evaluation episodes."""
-    episodes = evaluation_episodes(data.month, cfg, data.synthetic)
+    """The per-episode frame of `policy` on the month's evaluation set (`evaluation_set`)."""
+    es = evaluation_set(data.month, cfg, data)
     factory = make_policy_factory(policy, data.month, cfg, data.synthetic, data.forecast, model_path)
-    metrics, _ = simulate_policy(factory, data.synthetic, data.forecast, episodes, cfg, data.month, progress=progress)
-    fs_f, fs_s = episode_scores(episodes, data.synthetic, data.forecast_ds, data.synthetic_ds, cfg)
-    return episode_frame(episodes, metrics, episode_start_times(episodes, data.synthetic), fs_f, fs_s)
+    metrics, _ = simulate_policy(factory, data.synthetic, data.forecast, es.episodes, cfg, data.month,
+                                 progress=progress)
+    return episode_frame(es.episodes, metrics, episode_start_times(es.episodes, data.synthetic), es.fs_forecast,
+                         es.fs_synthetic, seeds=es.index, counted=es.counted)
 
 
 def run_evaluate(
@@ -433,7 +404,7 @@ def run_evaluate(
     progress: bool = True,
 ) -> pd.DataFrame:
     """Evaluate `policy` on `month` and write `results/eval/{month}/{policy}.csv`."""
-    data = MonthData.load(month, synthetic_path, forecast_path)
+    data = MonthData.load(month, synthetic_path, forecast_path, cfg.winds.time_interpolation)
     df = evaluate_policy(policy, data, cfg, model_path, progress=progress)
     write_eval(df, out_path)
     return df
@@ -445,7 +416,7 @@ def record_flights(
     """Rerun the batches holding evaluation episodes `rows` (positions in the month's episode
     list) with `policy`, recording positions; return one single-episode `Tracks` per row (in
     order) and the rerun's metrics of those rows (equal to the evaluation's)."""
-    episodes = evaluation_episodes(data.month, cfg, data.synthetic)
+    episodes = evaluation_set(data.month, cfg, data).episodes
     factory = make_policy_factory(policy, data.month, cfg, data.synthetic, data.forecast, model_path)
     bs = cfg.eval.batch_size
     rows = [int(r) for r in rows]

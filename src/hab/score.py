@@ -232,6 +232,89 @@ def window_scores(
     return out
 
 
+def snapshot_in_effect(times: ArrayLike, t: ArrayLike) -> NDArray[np.datetime64]:
+    """The snapshot of `times` in effect at each `t` (the last one at or before it; the first for
+    times before the axis)."""
+    ax = np.asarray(times).astype("datetime64[ns]")
+    tt = np.asarray(t).astype("datetime64[ns]")
+    return ax[np.clip(np.searchsorted(ax, tt, side="right") - 1, 0, ax.size - 1)]
+
+
+def lookup_scores(
+    ds: xr.Dataset,
+    lat: ArrayLike,
+    lon: ArrayLike,
+    start_time: ArrayLike,
+    offsets_h: Sequence[float],
+    cfg: ScoreConfig,
+) -> NDArray[np.float64]:
+    """Forecast Score as the mean of single-snapshot scores looked up at `start + offset` for each
+    of `offsets_h` (h), each lookup taking the snapshot in effect (piecewise constant in time).
+
+    This is the authors' sampling (lookups at 0, 6, 12 and 18 h of an episode, the total of
+    opposing levels divided by levels x lookups); a snapshot hit by two lookups counts twice.
+    Returns N scores in [0, 1] (NaN where every lookup has no data).
+    """
+    if len(offsets_h) == 0:
+        raise ValueError("lookup_scores: offsets_h must hold at least one offset (h)")
+    start = np.atleast_1d(np.asarray(start_time).astype("datetime64[ns]"))
+    times = ds["time"].to_numpy()
+    total = np.zeros(np.broadcast(np.asarray(lat), start).shape, dtype=np.float64).ravel()
+    n_valid = np.zeros_like(total)
+    for off in offsets_h:
+        t = start + np.timedelta64(int(round(float(off) * 3600e9)), "ns")
+        s = window_scores(ds, lat, lon, snapshot_in_effect(times, t), 0.0, cfg)
+        ok = np.isfinite(s)
+        total += np.where(ok, s, 0.0)
+        n_valid += ok
+    return np.where(n_valid > 0, total / np.maximum(n_valid, 1), np.nan)
+
+
+def sample_scores(
+    ds: xr.Dataset, lat: ArrayLike, lon: ArrayLike, start_time: ArrayLike, window_hours: float, cfg: ScoreConfig
+) -> NDArray[np.float64]:
+    """Forecast Score of sampled windows (Tables 3 and 4): every snapshot of the window
+    (`window_scores`) or, with `cfg.lookup_hours`, the authors' lookups (`lookup_scores`)."""
+    if cfg.lookup_hours is not None:
+        return lookup_scores(ds, lat, lon, start_time, cfg.lookup_hours, cfg)
+    return window_scores(ds, lat, lon, start_time, window_hours, cfg)
+
+
+def episode_scores(
+    ds: xr.Dataset,
+    lat: ArrayLike,
+    lon: ArrayLike,
+    start_time: ArrayLike,
+    episode_hours: float,
+    cfg: ScoreConfig,
+) -> NDArray[np.float64]:
+    """The Forecast Score of episodes: the one definition that training pools and evaluation use.
+
+    Episodes start at `start_time` (datetime64 on `ds.time`) at target (`lat`, `lon`) (deg) and
+    last `episode_hours` (h). With `cfg.lookup_hours` unset, the score is the mean over every
+    snapshot from the one in effect at the start (the last one at or before it) to the episode's
+    end (`window_scores`), so an episode shorter than the snapshot spacing is still scored on the
+    forecast it flies in. With `cfg.lookup_hours` (e.g. the authors' 0, 6, 12, 18 h) it is the
+    mean of lookups at those offsets (`lookup_scores`). Returns N scores in [0, 1].
+    """
+    if cfg.lookup_hours is not None:
+        return lookup_scores(ds, lat, lon, start_time, cfg.lookup_hours, cfg)
+    lat_a, lon_a, start = np.broadcast_arrays(
+        np.asarray(lat, dtype=np.float64), np.asarray(lon, dtype=np.float64),
+        np.asarray(start_time).astype("datetime64[ns]"),
+    )
+    lat_a, lon_a, start = lat_a.ravel(), lon_a.ravel(), start.ravel()
+    times = ds["time"].to_numpy()
+    first = snapshot_in_effect(times, start)
+    end = start + np.timedelta64(int(round(episode_hours * 3600e9)), "ns")
+    span_h = (snapshot_in_effect(times, end) - first) / np.timedelta64(1, "h")
+    out = np.empty(start.size, dtype=np.float64)
+    for h in np.unique(span_h):  # window_scores takes one length: one call per distinct span
+        sel = span_h == h
+        out[sel] = window_scores(ds, lat_a[sel], lon_a[sel], first[sel], float(h), cfg)
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # Sampling
 # --------------------------------------------------------------------------------------------
@@ -328,8 +411,8 @@ def score_month(
     samples = sample_windows(forecast_ds, cfg.score.samples, cfg, rng)
     args = (samples["lat"].to_numpy(), samples["lon"].to_numpy(), samples["start_time"].to_numpy())
     out = samples.copy()
-    out["fs_forecast"] = window_scores(forecast_ds, *args, cfg.score.window_hours, cfg.score)
-    out["fs_synthetic"] = window_scores(synthetic_ds, *args, cfg.score.window_hours, cfg.score)
+    out["fs_forecast"] = sample_scores(forecast_ds, *args, cfg.score.window_hours, cfg.score)
+    out["fs_synthetic"] = sample_scores(synthetic_ds, *args, cfg.score.window_hours, cfg.score)
     return out
 
 
@@ -357,18 +440,26 @@ def zero_table(scores: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["month", "samples", "forecast_zero_pct", "synthetic_zero_pct"])
 
 
-def mean_table(scores: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
-    """Per month, mean and SD (ddof=1) of each score over the samples where it is above 0, and
-    of the difference fs_synthetic - fs_forecast over the samples where both are above 0.
+def mean_table(scores: Mapping[str, pd.DataFrame], table_filter: str = "each") -> pd.DataFrame:
+    """Per month, mean and SD (ddof=1) of each score and of the difference fs_synthetic - fs_forecast
+    over the samples that pass the filter (the paper's Table 4).
 
-    `difference_of_means` (synthetic_mean - forecast_mean) is given too: it is what the paper's
-    "score difference" mean equals.
+    `table_filter` "each" (hab's default): each score over the samples where it is above 0, the
+    difference where both are; "forecast" (the authors' code): all three over the samples whose
+    forecast score is above 0. `difference_of_means` (synthetic_mean - forecast_mean) is given too:
+    it is what the paper's "score difference" mean equals.
     """
+    if table_filter not in ("each", "forecast"):
+        raise ValueError(f"unknown table filter {table_filter!r}; choose each or forecast")
     rows = []
     for month, df in scores.items():
         f, s = df["fs_forecast"], df["fs_synthetic"]
-        fp, sp = f[f > 0], s[s > 0]
-        both = (f > 0) & (s > 0)
+        if table_filter == "each":
+            fp, sp = f[f > 0], s[s > 0]
+            both = (f > 0) & (s > 0)
+        else:
+            both = f > 0
+            fp, sp = f[both], s[both]
         d = (s - f)[both]
         rows.append(
             {
@@ -427,10 +518,13 @@ def generator_for(cfg: Config, month: str) -> np.random.Generator:
     return generator(cfg.seed, "score", month)
 
 
-def run_tables(score_paths: Mapping[str, str | Path], zero_path: str | Path, mean_path: str | Path) -> None:
-    """Write the zero-score (Table 3) and mean-score (Table 4) tables from monthly score CSVs."""
+def run_tables(
+    score_paths: Mapping[str, str | Path], zero_path: str | Path, mean_path: str | Path, table_filter: str = "each"
+) -> None:
+    """Write the zero-score (Table 3) and mean-score (Table 4, filtered by `table_filter`) tables
+    from monthly score CSVs."""
     scores = {month: read_scores(p) for month, p in score_paths.items()}
-    for table, path in ((zero_table(scores), zero_path), (mean_table(scores), mean_path)):
+    for table, path in ((zero_table(scores), zero_path), (mean_table(scores, table_filter), mean_path)):
         with atomic_path(path) as tmp:
             table.to_csv(tmp, index=False, float_format="%.4f")
 

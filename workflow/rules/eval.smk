@@ -1,25 +1,58 @@
-# Evaluation (issue 7): every policy on each month's fixed, seeded evaluation episodes, the paper's
-# Table 6 (twr50.csv), the per-policy table, Fig. 6 (TWR50 vs forecast score) and Fig. 7
-# (trajectories). Only the dqn job needs the month's model, so the baselines do not wait for training.
+# Evaluation (the paper's section 4.2): every policy on each month's seeded evaluation set, the
+# paper's Table 5 (twr50.csv), the per-policy table, Fig. 6 (TWR50 vs forecast score), Fig. 7
+# (trajectories) and Fig. 1 (simulator snapshot). Learned policies have one model and one
+# evaluation file per training seed; only their jobs wait for training.
 
-# The twr50 table and the figures need dqn, so it is always a valid policy.
-EVAL_POLICIES = sorted(set(CFG.eval.policies) | {"dqn"})
+EVAL_KEYS = (
+    "seed", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours", "winds.time_interpolation",
+    "eval.episodes", "eval.score_threshold", "eval.all_episodes", "eval.batch_size", "eval.dqn_epsilon",
+    "eval.greedy_tolerance_m", "eval.oracle",
+)
+# The tables and figures need the DQN, so it is always evaluated.
+EVAL_POLICIES = list(dict.fromkeys(["dqn", *CFG.eval.policies]))
 
 
-rule evaluate:
+rule evaluate_baseline:
+    """Fly one baseline policy (stay, random, greedy, oracle) on one month's evaluation set."""
     input:
-        synthetic="results/winds/synthetic/{month}.zarr",
-        forecast="results/winds/forecast/{month}.zarr",
-        # only the dqn job needs (and waits for) the month's model
-        model=lambda wc: f"results/models/{wc.month}/dqn.zip" if wc.policy == "dqn" else [],
+        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
+        forecast=str(LAYOUT.cube("forecast", "{month}")),
     output:
-        "results/eval/{month}/{policy}.csv",
+        str(LAYOUT.evaluation("{month}", "{policy}")),
     wildcard_constraints:
-        policy="|".join(EVAL_POLICIES),
+        policy="|".join(BASELINES),
     params:
-        provenance=CFG.hash("seed", "source", "sim", "score", "eval"),
+        config=config_keys(*EVAL_KEYS),
     log:
         "logs/eval/{month}/{policy}.log",
+    benchmark:
+        "results/benchmarks/rules/eval/{month}/{policy}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/eval_policy.py"
+
+
+rule evaluate_learned:
+    """Fly one month's trained model of one training seed on the month's evaluation set."""
+    input:
+        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
+        forecast=str(LAYOUT.cube("forecast", "{month}")),
+        model=str(LAYOUT.model("{month}", "{seed}")),
+    output:
+        str(LAYOUT.evaluation("{month}", "dqn", "{seed}")),
+    wildcard_constraints:
+        seed=r"\d+",
+    params:
+        config=config_keys(*EVAL_KEYS),
+    log:
+        "logs/eval/{month}/dqn_seed{seed}.log",
+    benchmark:
+        "results/benchmarks/rules/eval/{month}/dqn_seed{seed}.tsv"
     threads: 1
     resources:
         mem_mb=3000,
@@ -31,15 +64,18 @@ rule evaluate:
 
 
 rule twr50_table:
+    """The paper's Table 5: the DQN's TWR50 and forecast score per month, counted and all episodes."""
     input:
-        expand("results/eval/{month}/dqn.csv", month=MONTHS),
+        [f for m in MONTHS for f in eval_files("dqn", m)],
     output:
         report(
-            "results/tables/twr50.csv",
+            str(LAYOUT.table("twr50")),
             caption="../report/twr50.rst",
-            category="Evaluation",
+            category="4.2 Forecast score and TWR evaluation",
             subcategory="Tables",
         ),
+    params:
+        files={m: eval_files("dqn", m) for m in MONTHS},
     log:
         "logs/eval/twr50_table.log",
     conda:
@@ -49,15 +85,18 @@ rule twr50_table:
 
 
 rule policies_table:
+    """Every policy per month: TWR25/50/75 with CIs, paired difference to greedy, gap to the oracle closed."""
     input:
-        expand("results/eval/{month}/{policy}.csv", month=MONTHS, policy=list(CFG.eval.policies)),
+        [f for m in MONTHS for p in EVAL_POLICIES for f in eval_files(p, m)],
     output:
         report(
-            "results/tables/policies.csv",
+            str(LAYOUT.table("policies")),
             caption="../report/policies.rst",
-            category="Evaluation",
+            category="4.2 Forecast score and TWR evaluation",
             subcategory="Tables",
         ),
+    params:
+        files=[[m, p, eval_files(p, m)] for m in MONTHS for p in EVAL_POLICIES],
     log:
         "logs/eval/policies_table.log",
     conda:
@@ -66,16 +105,39 @@ rule policies_table:
         "../scripts/eval_policies_table.py"
 
 
-rule twr50_heatmaps:
+rule policies_figure:
+    """TWR50 per month and policy with 95 % intervals, on the counted episodes."""
     input:
-        expand("results/eval/{month}/dqn.csv", month=MONTHS),
+        str(LAYOUT.table("policies")),
     output:
         report(
-            "results/figures/twr50_vs_forecast_score.png",
-            caption="../report/twr50_vs_forecast_score.rst",
-            category="Evaluation",
+            str(LAYOUT.figure("policies")),
+            caption="../report/policies_figure.rst",
+            category="4.2 Forecast score and TWR evaluation",
             subcategory="Figures",
         ),
+    log:
+        "logs/eval/policies_figure.log",
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/eval_policies_figure.py"
+
+
+rule twr50_heatmaps:
+    """Fig. 6: TWR50 against forecast score of the first seed's DQN episodes with a score above 0."""
+    input:
+        [str(LAYOUT.evaluation(m, "dqn", 0)) for m in MONTHS],
+    output:
+        report(
+            str(LAYOUT.figure("twr50_vs_forecast_score")),
+            caption="../report/twr50_vs_forecast_score.rst",
+            category="4.2 Forecast score and TWR evaluation",
+            subcategory="Figures",
+        ),
+    params:
+        months=MONTHS,
+        config=config_keys("eval.heatmap_bins", "eval.heatmap_min_count"),
     log:
         "logs/eval/twr50_heatmaps.log",
     conda:
@@ -85,20 +147,22 @@ rule twr50_heatmaps:
 
 
 rule trajectories:
+    """Fig. 7: the first seed's DQN flights with the highest TWR50 per month, rerun and drawn."""
     input:
-        evals=expand("results/eval/{month}/dqn.csv", month=MONTHS),
-        models=expand("results/models/{month}/dqn.zip", month=MONTHS),
-        synthetic=expand("results/winds/synthetic/{month}.zarr", month=MONTHS),
-        forecast=expand("results/winds/forecast/{month}.zarr", month=MONTHS),
+        evals=[str(LAYOUT.evaluation(m, "dqn", 0)) for m in MONTHS],
+        models=[str(LAYOUT.model(m, 0)) for m in MONTHS],
+        synthetic=[str(LAYOUT.cube("synthetic", m)) for m in MONTHS],
+        forecast=[str(LAYOUT.cube("forecast", m)) for m in MONTHS],
     output:
         report(
-            "results/figures/trajectories.png",
+            str(LAYOUT.figure("trajectories")),
             caption="../report/trajectories.rst",
-            category="Evaluation",
+            category="4.2 Forecast score and TWR evaluation",
             subcategory="Figures",
         ),
     params:
         months=MONTHS,
+        config=config_keys(*EVAL_KEYS, "eval.trajectories"),
     log:
         "logs/eval/trajectories.log",
     conda:
@@ -108,20 +172,22 @@ rule trajectories:
 
 
 rule simulator_snapshot:
+    """Fig. 1: the simulator's view of the best first-seed DQN episode over all months."""
     input:
-        evals=expand("results/eval/{month}/dqn.csv", month=MONTHS),
-        models=expand("results/models/{month}/dqn.zip", month=MONTHS),
-        synthetic=expand("results/winds/synthetic/{month}.zarr", month=MONTHS),
-        forecast=expand("results/winds/forecast/{month}.zarr", month=MONTHS),
+        evals=[str(LAYOUT.evaluation(m, "dqn", 0)) for m in MONTHS],
+        models=[str(LAYOUT.model(m, 0)) for m in MONTHS],
+        synthetic=[str(LAYOUT.cube("synthetic", m)) for m in MONTHS],
+        forecast=[str(LAYOUT.cube("forecast", m)) for m in MONTHS],
     output:
         report(
-            "results/figures/simulator_snapshot.png",
+            str(LAYOUT.figure("simulator_snapshot")),
             caption="../report/simulator_snapshot.rst",
-            category="Evaluation",
+            category="2 Station keeping with DQN",
             subcategory="Figures",
         ),
     params:
         months=MONTHS,
+        config=config_keys(*EVAL_KEYS),
     log:
         "logs/eval/simulator_snapshot.log",
     conda:
@@ -130,11 +196,12 @@ rule simulator_snapshot:
         "../scripts/eval_snapshot.py"
 
 
-# Every table and figure of the evaluation stage.
 rule evaluation:
+    """Every table and figure of the evaluation stage."""
     input:
-        "results/tables/twr50.csv",
-        "results/tables/policies.csv",
-        "results/figures/twr50_vs_forecast_score.png",
-        "results/figures/trajectories.png",
-        "results/figures/simulator_snapshot.png",
+        rules.twr50_table.output,
+        rules.policies_table.output,
+        rules.policies_figure.output,
+        rules.twr50_heatmaps.output,
+        rules.trajectories.output,
+        rules.simulator_snapshot.output,

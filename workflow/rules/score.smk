@@ -36,6 +36,7 @@ rule forecast_score_tables:
         ),
     params:
         months=MONTHS,
+        table_filter=CFG.score.table_filter,
     log:
         "logs/score/tables.log",
     conda:

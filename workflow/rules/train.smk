@@ -1,26 +1,38 @@
-# Training (issue 6): one DQN per month on its cubes, the learning curve (paper Fig. 3), Optuna tuning.
-# Checkpoints (model + replay buffer) live in results/training/{month}/checkpoints and are
-# deliberately NOT declared outputs: Snakemake deletes a job's outputs before rerunning it, and a
-# killed training must resume from them. They are removed once dqn.zip is written.
+# Training (the paper's section 2.6): one model per month and training seed on the month's cubes,
+# the learning curves (the paper's Fig. 2), Optuna tuning. Checkpoints (model + replay buffer)
+# live in the run's training folder and are deliberately NOT declared outputs: Snakemake deletes
+# a job's outputs before rerunning it, and a killed training must resume from them. They are
+# removed once the model is written.
+
+TRAIN_KEYS = (
+    "seed", "source", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours",
+    "winds.time_interpolation", "train",
+)
 
 
 rule train:
+    """Train (or resume) one month's model of one training seed (train.algorithm, train.total_timesteps)."""
     input:
-        synthetic="results/winds/synthetic/{month}.zarr",
-        forecast="results/winds/forecast/{month}.zarr",
+        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
+        forecast=str(LAYOUT.cube("forecast", "{month}")),
     output:
-        model="results/models/{month}/dqn.zip",
-        curve="results/training/{month}/learning_curve.csv",
+        model=str(LAYOUT.model("{month}", "{seed}")),
+        curve=str(LAYOUT.curve("{month}", "{seed}")),
+    wildcard_constraints:
+        seed=r"\d+",
     params:
-        checkpoints=lambda wc: f"results/training/{wc.month}/checkpoints",
-        tensorboard=lambda wc: f"results/training/{wc.month}/tb",
-        provenance=CFG.hash("seed", "source", "sim", "score", "train"),
+        checkpoints=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed) / "checkpoints"),
+        tensorboard=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed) / "tb"),
+        config=config_keys(*TRAIN_KEYS),
     log:
-        month_logs("train"),
+        "logs/train/{month}/seed{seed}.log",
+    benchmark:
+        "results/benchmarks/rules/train/{month}/seed{seed}.tsv"
     threads: CFG.train.torch_threads
     resources:
         mem_mb=4000,
         runtime=60,
+        gpu=1 if CFG.train.device != "cpu" else 0,
     conda:
         "../envs/hab.yaml"
     script:
@@ -28,10 +40,16 @@ rule train:
 
 
 rule learning_curve_figure:
+    """Fig. 2: one month's learning curves, every training seed."""
     input:
-        "results/training/{month}/learning_curve.csv",
+        [str(LAYOUT.curve("{month}", k)) for k in SEEDS],
     output:
-        report("results/figures/learning_curve_{month}.png", category="Training"),
+        report(
+            str(LAYOUT.figure("learning_curve_{month}")),
+            caption="../report/learning_curve.rst",
+            category="2 Station keeping with DQN",
+            subcategory="Learning curves",
+        ),
     log:
         month_logs("learning_curve_figure"),
     conda:
@@ -41,20 +59,23 @@ rule learning_curve_figure:
 
 
 rule learning_curves:
+    """Every month's learning-curve figure."""
     input:
-        expand("results/figures/learning_curve_{month}.png", month=MONTHS),
+        expand(str(LAYOUT.figure("learning_curve_{month}")), month=MONTHS),
 
 
 rule tune:
+    """A small Optuna study of one month (tune.*); the best trial's DQN settings as YAML."""
     input:
-        synthetic="results/winds/synthetic/{month}.zarr",
-        forecast="results/winds/forecast/{month}.zarr",
+        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
+        forecast=str(LAYOUT.cube("forecast", "{month}")),
     output:
         "results/tuning/{month}/best.yaml",
     params:
         storage=CFG.tune.storage,
         study=lambda wc: f"hab-dqn-{wc.month}",
         trials=CFG.tune.trials,
+        config=config_keys(*TRAIN_KEYS, "tune"),
     log:
         month_logs("tune"),
     threads: CFG.train.torch_threads

@@ -1,4 +1,4 @@
-"""Snakemake: evaluate one policy on one month's evaluation episodes (rule evaluate)."""
+"""Snakemake: evaluate one policy (a baseline, or one seed's trained model) on one month (rules evaluate_*)."""
 
 import contextlib
 
@@ -6,13 +6,16 @@ from hab.config import from_dict
 from hab.evaluate import run_evaluate
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+    policy = snakemake.wildcards.get("policy", "dqn")
     df = run_evaluate(
         snakemake.wildcards.month,
-        snakemake.wildcards.policy,
+        policy,
         from_dict(snakemake.config),
         snakemake.input.synthetic,
         snakemake.input.forecast,
         snakemake.output[0],
         model_path=snakemake.input.get("model") or None,
     )
-    print(f"{len(df)} episodes, mean TWR50 {df['twr50'].mean():.3f} -> {snakemake.output[0]}")
+    counted = df["counted"].to_numpy(bool)
+    print(f"{len(df)} episodes ({counted.sum()} counted), mean TWR50 {df['twr50'][counted].mean():.3f} counted, "
+          f"{df['twr50'].mean():.3f} all -> {snakemake.output[0]}")

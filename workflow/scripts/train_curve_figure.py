@@ -1,8 +1,8 @@
-"""Snakemake: the learning-curve figure of one month (rule learning_curve_figure)."""
+"""Snakemake: the learning-curve figure of one month, every training seed (rule learning_curve_figure)."""
 
 import contextlib
 
-from hab.plots.training import plot_learning_curve_file
+from hab.plots.training import plot_learning_curve_files
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-    plot_learning_curve_file(snakemake.input[0], snakemake.output[0], snakemake.wildcards.month)
+    plot_learning_curve_files(list(snakemake.input), snakemake.output[0], snakemake.wildcards.month)

@@ -1,9 +1,8 @@
-"""Snakemake: train (or resume) one month's DQN (rule train)."""
+"""Snakemake: train (or resume) one month's model of one training seed (rule train)."""
 
 import contextlib
 import dataclasses
 import logging
-from pathlib import Path
 
 from hab.agents.train import train_month
 from hab.config import from_dict
@@ -18,6 +17,7 @@ with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contex
         snakemake.output.model,
         snakemake.output.curve,
         snakemake.params.checkpoints,
-        results_dir=Path(snakemake.input.synthetic).parents[2],
         tb_dir=snakemake.params.tensorboard,
+        seed_index=int(snakemake.wildcards.seed),
+        cubes=(snakemake.input.synthetic, snakemake.input.forecast),
     )

@@ -153,7 +153,8 @@ class GreedyPolicy:
 
 
 class DQNPolicy:
-    """A trained stable-baselines3 DQN, greedy (deterministic) on the whole batch at once.
+    """A trained stable-baselines3 DQN, greedy (deterministic) on the whole batch at once, or
+    epsilon-greedy (`exploring`).
 
     `act` evaluates the Q-network once on the (N, obs_dim) batch and takes the argmax, exactly
     what `model.predict(obs, deterministic=True)` returns, without its per-call overhead.
@@ -161,24 +162,38 @@ class DQNPolicy:
 
     name = "dqn"
 
-    def __init__(self, model: Any, source: str = "<model>") -> None:
+    def __init__(
+        self, model: Any, source: str = "<model>", epsilon: float = 0.0, rng: np.random.Generator | None = None
+    ) -> None:
+        if not 0.0 <= epsilon <= 1.0:
+            raise ValueError(f"DQN policy {source}: epsilon must be in [0, 1], got {epsilon}")
+        if epsilon > 0.0 and rng is None:
+            raise ValueError(f"DQN policy {source}: an epsilon-greedy policy needs a seeded generator")
         self.model = model
         self.source = source
+        self.epsilon = float(epsilon)
+        self.rng = rng
         shape = model.observation_space.shape
         self.obs_dim = int(shape[0]) if shape else None
 
+    def exploring(self, epsilon: float, rng: np.random.Generator) -> DQNPolicy:
+        """The same network acting epsilon-greedily: a uniformly random action with probability
+        `epsilon` per balloon and step, drawn from `rng`."""
+        return DQNPolicy(self.model, self.source, epsilon, rng)
+
     @classmethod
-    def load(cls, path: str | Path, torch_threads: int = 1) -> DQNPolicy:
-        """Load `path` (an SB3 DQN zip) on the CPU."""
+    def load(cls, path: str | Path, torch_threads: int = 1, algorithm: str = "dqn") -> DQNPolicy:
+        """Load `path` (an SB3 DQN zip, or an sb3-contrib QR-DQN zip for `algorithm` qrdqn) on the CPU."""
         import torch
+        from sb3_contrib import QRDQN
         from stable_baselines3 import DQN
 
         path = Path(path)
         if not path.is_file():
-            raise FileNotFoundError(f"DQN model {path} does not exist (train it first: results/models/<month>/dqn.zip)")
+            raise FileNotFoundError(f"DQN model {path} does not exist (train it first: results/models/<month>/seed<k>/dqn.zip)")
         torch.set_num_threads(max(1, int(torch_threads)))
         try:
-            model = DQN.load(path, device="cpu")
+            model = (QRDQN if algorithm == "qrdqn" else DQN).load(path, device="cpu")
         except Exception as exc:  # noqa: BLE001 - name the file whatever SB3 raised
             raise ValueError(f"cannot load DQN model {path}: {exc}") from exc
         return cls(model, source=str(path))
@@ -197,5 +212,11 @@ class DQNPolicy:
                 f"the simulator gives {obs.shape[1:] if obs.ndim == 2 else obs.shape}"
             )
         with torch.no_grad():
-            q = self.model.q_net(torch.as_tensor(obs, device=self.model.device))
-        return q.argmax(dim=1).cpu().numpy().astype(np.int64)
+            x = torch.as_tensor(obs, device=self.model.device)
+            q = self.model.q_net(x) if hasattr(self.model, "q_net") else self.model.quantile_net(x).mean(dim=1)
+        actions = q.argmax(dim=1).cpu().numpy().astype(np.int64)
+        if self.epsilon > 0.0:
+            assert self.rng is not None
+            explore = self.rng.random(actions.shape[0]) < self.epsilon
+            actions[explore] = self.rng.integers(0, 3, int(explore.sum()))
+        return actions

@@ -2,8 +2,8 @@
 
 The paper trained "only on forecasts with decent wind diversity". A pool is a seeded sample of
 candidate episodes (`hab.sim.Episodes.sample`), each scored with the Forecast Score
-(`hab.score.window_scores`) of the forecast cube over the episode's own window
-(`sim.steps * sim.dt_s`) at its target; training resets draw from the candidates whose score
+(`hab.score.episode_scores`, the same function evaluation uses) of the forecast cube over the
+episode's own window (`sim.steps * sim.dt_s`) at its target; training resets draw from the candidates whose score
 exceeds `train.score_threshold`. With a curriculum (`train.curriculum_final_threshold`) the
 threshold falls linearly to the final one over the first `train.curriculum_fraction` of
 training, so the agent first sees the easier (more diverse) winds.
@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from hab.config import Config, TrainConfig
 from hab.rng import generator
-from hab.score import window_scores
+from hab.score import episode_scores
 from hab.sim.episodes import Episodes
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
@@ -68,18 +68,12 @@ def episode_start_times(forecast: xr.Dataset, episodes: Episodes) -> NDArray[np.
     return t0 + np.round(episodes.t0_s * 1e9).astype("timedelta64[ns]")
 
 
-def score_episodes(forecast: xr.Dataset, episodes: Episodes, cfg: Config) -> NDArray[np.float64]:
-    """Forecast Score (0-1) of each episode: the forecast cube's column at its target over its window.
-
-    The window starts at the snapshot in effect at the episode's start (the last one at or
-    before it) and lasts the episode (`sim.steps * sim.dt_s`), so even an episode shorter than
-    the snapshot spacing is scored on the forecast it flies in.
-    """
-    window_h = cfg.sim.steps * cfg.sim.dt_s / 3600.0
-    times = forecast["time"].to_numpy().astype("datetime64[ns]")
-    start = episode_start_times(forecast, episodes)
-    in_effect = times[np.clip(np.searchsorted(times, start, side="right") - 1, 0, times.size - 1)]
-    return window_scores(forecast, episodes.target_lat, episodes.target_lon, in_effect, window_h, cfg.score)
+def score_episodes(ds: xr.Dataset, episodes: Episodes, cfg: Config) -> NDArray[np.float64]:
+    """Forecast Score (0-1) of each episode on the cube `ds` (`hab.score.episode_scores`: the one
+    definition training pools and evaluation share) at its target over its `sim.steps * sim.dt_s`."""
+    hours = cfg.sim.steps * cfg.sim.dt_s / 3600.0
+    return episode_scores(ds, episodes.target_lat, episodes.target_lon, episode_start_times(ds, episodes), hours,
+                          cfg.score)
 
 
 def build_pool(

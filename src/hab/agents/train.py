@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
@@ -61,13 +62,15 @@ def run_seed(cfg: Config, month: str, *keys: object) -> int:
 
 
 def dqn_kwargs(cfg: Config) -> dict[str, Any]:
-    """The keyword arguments of `stable_baselines3.DQN` from `cfg.train.dqn` (net_arch -> policy_kwargs)."""
+    """The keyword arguments of the learner (`stable_baselines3.DQN`, or `sb3_contrib.QRDQN` for
+    `train.algorithm: qrdqn`) from `cfg.train.dqn` (net_arch -> policy_kwargs)."""
     kwargs = dict(cfg.train.dqn)
     net_arch = kwargs.pop("net_arch", None)
-    allowed = set(inspect.signature(DQN.__init__).parameters) - {"self", "policy", "env"}
+    cls = QRDQN if cfg.train.algorithm == "qrdqn" else DQN
+    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
     unknown = sorted(set(kwargs) - allowed)
     if unknown:
-        raise ConfigError(f"config train.dqn: unknown DQN argument(s) {unknown}")
+        raise ConfigError(f"config train.dqn: unknown {cls.__name__} argument(s) {unknown}")
     policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
     if net_arch is not None:
         policy_kwargs["net_arch"] = [int(n) for n in net_arch]
@@ -232,26 +235,30 @@ class CheckpointStore:
                 p.unlink()
 
 
-class HabDQN(DQN):
-    """stable-baselines3's DQN with a batched action selection for many parallel envs.
+class _BatchedActions:
+    """Batched action selection for many parallel envs, shared by the DQN and QR-DQN learners.
 
-    `predict` on an (N, obs_dim) batch evaluates the Q-network once and, when exploring, takes
-    a random action for each env independently with probability `exploration_rate` (SB3 draws
-    one coin for the whole batch), from a generator seeded by `set_random_seed`. It skips
-    SB3's per-call `set_training_mode` walk over the modules (the MLP has no dropout or batch
-    norm, so the mode changes nothing). `_update_info_buffer` reads only the finished envs'
-    infos. The saved zip is a plain DQN's (`DQN.load` reads it).
+    `predict` on an (N, obs_dim) batch evaluates the network once and, when exploring, takes a
+    random action for each env independently with probability `exploration_rate` (SB3 draws one
+    coin for the whole batch), from a generator seeded by `set_random_seed`. It skips SB3's
+    per-call `set_training_mode` walk over the modules (the MLP has no dropout or batch norm, so
+    the mode changes nothing). `_update_info_buffer` reads only the finished envs' infos. The
+    saved zip is the plain algorithm's (`DQN.load` / `QRDQN.load` read it).
     """
 
     _eps_rng: np.random.Generator | None = None
 
+    def q_values(self, obs: torch.Tensor) -> torch.Tensor:
+        """(N, n_actions) action values of an observation batch."""
+        raise NotImplementedError
+
     def set_random_seed(self, seed: int | None = None) -> None:
         """Seed SB3 (python, numpy, torch, the env) and this model's exploration generator."""
-        super().set_random_seed(seed)
+        super().set_random_seed(seed)  # type: ignore[misc]
         self._eps_rng = generator(0 if seed is None else seed, "explore")
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_eps_rng"]
+        return [*super()._excluded_save_params(), "_eps_rng"]  # type: ignore[misc]
 
     def predict(
         self,
@@ -262,10 +269,10 @@ class HabDQN(DQN):
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """Greedy actions for an observation batch, epsilon-greedy per env unless `deterministic`."""
         if isinstance(observation, dict) or np.ndim(observation) != 2:
-            return super().predict(observation, state, episode_start, deterministic)
+            return super().predict(observation, state, episode_start, deterministic)  # type: ignore[misc]
         with torch.no_grad():
             obs = torch.as_tensor(observation, device=self.device, dtype=torch.float32)
-            actions = self.q_net(obs).argmax(dim=1).cpu().numpy()
+            actions = self.q_values(obs).argmax(dim=1).cpu().numpy()
         if not deterministic and self.exploration_rate > 0.0:
             if self._eps_rng is None:
                 self._eps_rng = generator(0 if self.seed is None else self.seed, "explore")
@@ -277,16 +284,41 @@ class HabDQN(DQN):
 
     def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
         if dones is None:
-            super()._update_info_buffer(infos, dones)
+            super()._update_info_buffer(infos, dones)  # type: ignore[misc]
             return
         ended = np.flatnonzero(dones)
         if ended.size:
-            super()._update_info_buffer([infos[i] for i in ended], np.asarray(dones)[ended])
+            super()._update_info_buffer([infos[i] for i in ended], np.asarray(dones)[ended])  # type: ignore[misc]
+
+
+class HabDQN(_BatchedActions, DQN):
+    """stable-baselines3's DQN with batched action selection (`_BatchedActions`)."""
+
+    def q_values(self, obs: torch.Tensor) -> torch.Tensor:
+        """The Q-network's values."""
+        return self.q_net(obs)
+
+
+class HabQRDQN(_BatchedActions, QRDQN):
+    """sb3-contrib's QR-DQN (quantile regression, the distributional learner Loon flew) with
+    batched action selection; an action's value is the mean of its quantiles."""
+
+    def q_values(self, obs: torch.Tensor) -> torch.Tensor:
+        """The mean over quantiles of the quantile network: (N, n_quantiles, n_actions) -> (N, n_actions)."""
+        return self.quantile_net(obs).mean(dim=1)
+
+
+LEARNERS: dict[str, type] = {"dqn": HabDQN, "qrdqn": HabQRDQN}
+
+
+def learner_class(cfg: Config) -> type:
+    """The learner of `cfg.train.algorithm` (HabDQN or HabQRDQN)."""
+    return LEARNERS[cfg.train.algorithm]
 
 
 def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) -> DQN:
-    """A fresh DQN (`HabDQN`) with the configured hyperparameters on `env`."""
-    return HabDQN(
+    """A fresh learner (`train.algorithm`) with the configured hyperparameters on `env`."""
+    return learner_class(cfg)(
         "MlpPolicy",
         env,
         seed=seed,
@@ -379,7 +411,7 @@ def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_m
         start = ckpt.steps
         log.info("resuming %s from the checkpoint at %d steps", run_key, start)
         env = make_env(run_seed(cfg, run_key, "env", start))
-        model = HabDQN.load(ckpt.model, env=env, device=tc.device,
+        model = learner_class(cfg).load(ckpt.model, env=env, device=tc.device,
                          tensorboard_log=None if tb_dir is None else str(tb_dir))
         model.load_replay_buffer(ckpt.replay_buffer)
         model.set_random_seed(run_seed(cfg, run_key, "model", start))
@@ -466,12 +498,14 @@ def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_m
 # ---------------------------------------------------------------------------------------------
 
 
-def load_month(month: str, results_dir: str | Path = "results") -> Any:
-    """The month's cubes (`hab.evaluate.MonthData`: fast readers and datasets), read once."""
+def load_month(month: str, results_dir: str | Path = "results", cfg: Config | None = None) -> Any:
+    """The month's cubes (`hab.evaluate.MonthData`: fast readers and datasets), read once; with
+    `cfg`, read in time as `winds.time_interpolation` says."""
     from hab.evaluate import MonthData
     from hab.sim.loading import cube_paths
 
-    return MonthData.load(month, *cube_paths(month, results_dir))
+    mode = "linear" if cfg is None else cfg.winds.time_interpolation
+    return MonthData.load(month, *cube_paths(month, results_dir), time_interpolation=mode)
 
 
 def month_env_factory(
@@ -538,10 +572,17 @@ def train_month(
     results_dir: str | Path = "results",
     tb_dir: str | Path | None = None,
     *,
+    seed_index: int = 0,
+    cubes: tuple[str | Path, str | Path] | None = None,
     callbacks: Sequence[BaseCallback] = (),
     progress: bool = True,
 ) -> Path:
-    """Train (or resume) the DQN of `month` on its cubes in `results_dir`; returns `out_model`.
+    """Train (or resume) the DQN of `month`, training seed `seed_index` (0, 1, ...), on its cubes
+    (`cubes` = (synthetic, forecast) paths, else those in `results_dir`); returns `out_model`.
+
+    Seeds differ in the network's initialisation, the exploration and the simulator's noise (all
+    from `run_seed(cfg, run_key, ...)`, run_key the month for seed 0 and "MONTH-seedK" for seed K);
+    the episode pool and the validation episodes are the month's, shared by every seed.
 
     With `train.select_best` the written model is the best on `train.validation_episodes`
     validation episodes (see the module docstring). Resets draw from the month's episode pool above `train.score_threshold` (lowered by the
@@ -550,7 +591,12 @@ def train_month(
     """
     from hab.agents.pool import build_pool, lowest_threshold, threshold_at
 
-    data = load_month(month, results_dir)
+    if cubes is None:
+        data = load_month(month, results_dir, cfg)
+    else:
+        from hab.evaluate import MonthData
+
+        data = MonthData.load(month, *cubes, time_interpolation=cfg.winds.time_interpolation)
     winds = (data.synthetic, data.forecast)
     pool = build_pool(cfg, month, winds, data.forecast_ds)
     pool.above(lowest_threshold(cfg.train))  # fail early, naming the month, if nothing qualifies
@@ -569,5 +615,6 @@ def train_month(
         from hab.agents.tune import validation_objective
 
         validate = validation_objective(cfg, month, data, cfg.train.validation_episodes, stream="validation")
-    return train(cfg, make_env, out_model, curve_csv, checkpoint_dir, run_key=month, tb_dir=tb_dir,
+    run_key = month if seed_index == 0 else f"{month}-seed{seed_index}"
+    return train(cfg, make_env, out_model, curve_csv, checkpoint_dir, run_key=run_key, tb_dir=tb_dir,
                  callbacks=cbs, progress=progress, validate=validate)

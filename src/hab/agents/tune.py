@@ -240,7 +240,7 @@ def tune_month(
     out_yaml: str | Path | None = None,
 ) -> optuna.Study:
     """Tune `month`'s DQN on its cubes in `results_dir`; write best.yaml to `out_yaml` when given."""
-    data = load_month(month, results_dir)
+    data = load_month(month, results_dir, cfg)
     winds = (data.synthetic, data.forecast)
     train_pool = build_pool(cfg, month, winds, data.forecast_ds)
     objective = validation_objective(cfg, month, data, cfg.tune.validation_episodes, stream="tune")

@@ -6,40 +6,47 @@ import argparse
 from pathlib import Path
 
 from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
-
-POLICIES = ("dqn", "stay", "random", "greedy", "oracle")
-
+from hab.layout import POLICIES
 
 def _run(args: argparse.Namespace) -> int:
     from hab.evaluate import run_evaluate
+    from hab.layout import LEARNED, Layout
 
     cfg = config_from_args(args)
-    root = Path(args.results)
-    model = args.model or (root / "models" / args.month / "dqn.zip" if args.policy == "dqn" else None)
-    out = Path(args.out or root / "eval" / args.month / f"{args.policy}.csv")
-    df = run_evaluate(
-        args.month, args.policy, cfg,
-        root / "winds" / "synthetic" / f"{args.month}.zarr",
-        root / "winds" / "forecast" / f"{args.month}.zarr",
-        out, model_path=model,
-    )
+    lay = Layout(args.results)
+    learned = args.policy in LEARNED
+    model = args.model or (lay.model(args.month, args.seed) if learned else None)
+    out = Path(args.out or lay.evaluation(args.month, args.policy, args.seed if learned else None))
+    df = run_evaluate(args.month, args.policy, cfg, *lay.cubes(args.month), out, model_path=model)
     cols = ["twr25", "twr50", "twr75", "total_reward", "final_distance_km"]
-    print(f"{args.policy} on {args.month}: {len(df)} episodes -> {out}")
-    print(df[cols].agg(["mean", "std"]).to_string(float_format=lambda x: f"{x:.3f}"))
+    counted = df["counted"].to_numpy(bool)
+    print(f"{args.policy} on {args.month}: {len(df)} episodes, {counted.sum()} with a forecast score above "
+          f"{cfg.eval.score_threshold} -> {out}")
+    for name, rows in (("counted episodes (Table 5)", df[counted]), ("all episodes", df)):
+        print(name)
+        print(rows[cols].agg(["mean", "std"]).to_string(float_format=lambda x: f"{x:.3f}"))
     return 0
 
 
 def _tables(args: argparse.Namespace) -> int:
-    from hab.evaluate import run_policies_table, run_twr50_table
+    from hab.layout import LEARNED, POLICIES, Layout
+    from hab.tables import run_policies_table, run_twr50_table
 
-    root = Path(args.results)
-    paths = sorted((root / "eval").glob("*/*.csv"))
+    lay = Layout(args.results)
+    months = sorted(p.name for p in (lay.root / "eval").glob("*") if p.is_dir())
+    paths: dict[tuple[str, str], list[Path]] = {}
+    for m in months:
+        for pol in POLICIES:
+            found = (sorted((lay.root / "eval" / m / pol).glob("seed*.csv")) if pol in LEARNED
+                     else [q for q in [lay.evaluation(m, pol)] if q.is_file()])
+            if found:
+                paths[(m, pol)] = found
     if not paths:
-        raise FileNotFoundError(f"no evaluation files under {root / 'eval'} (run `hab evaluate run` first)")
-    dqn = [p for p in paths if p.stem == "dqn"]
+        raise FileNotFoundError(f"no evaluation files under {lay.root / 'eval'} (run `hab evaluate run` first)")
+    dqn = {m: ps for (m, pol), ps in paths.items() if pol == "dqn"}
     if dqn:
-        print(run_twr50_table(dqn, root / "tables" / "twr50.csv").to_string(index=False))
-    print(run_policies_table(paths, root / "tables" / "policies.csv").to_string(index=False))
+        print(run_twr50_table(dqn, lay.table("twr50")).to_string(index=False))
+    print(run_policies_table(paths, lay.table("policies")).to_string(index=False))
     return 0
 
 
@@ -59,15 +66,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     run.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     run.add_argument("policy", choices=POLICIES, help="policy to evaluate")
+    run.add_argument("--seed", type=int, default=0, metavar="K", help="training seed of a learned policy (default 0)")
     add_results_arg(run)
-    run.add_argument("--model", default=None, metavar="ZIP", help="DQN model (default RESULTS/models/MONTH/dqn.zip)")
-    run.add_argument("--out", default=None, metavar="CSV", help="output (default RESULTS/eval/MONTH/POLICY.csv)")
+    run.add_argument("--model", default=None, metavar="ZIP",
+                     help="DQN model (default RESULTS/models/MONTH/seedK/dqn.zip)")
+    run.add_argument("--out", default=None, metavar="CSV",
+                     help="output (default RESULTS/eval/MONTH/POLICY.csv, or RESULTS/eval/MONTH/dqn/seedK.csv)")
     add_config_arg(run)
     run.set_defaults(func=_run)
 
     tab = sub.add_parser(
         "tables", help="build twr50.csv and policies.csv from the evaluation files",
-        description="Read every RESULTS/eval/*/*.csv and write RESULTS/tables/twr50.csv (DQN, paper Table 6) "
+        description="Read every evaluation file under RESULTS/eval and write RESULTS/tables/twr50.csv (DQN, the "
+                    "paper's Table 5) "
                     "and RESULTS/tables/policies.csv.",
     )
     add_results_arg(tab)

@@ -194,11 +194,13 @@ def plot_trajectories(
 # ---------------------------------------------------------------------------------------------
 
 
-def run_heatmaps(eval_paths: Sequence[str | Path], out_path: str | Path, cfg: Config) -> dict[str, Heatmap]:
-    """Fig. 6 from the DQN's `results/eval/{month}/dqn.csv` files."""
+def run_heatmaps(
+    months: Sequence[str], eval_paths: Sequence[str | Path], out_path: str | Path, cfg: Config
+) -> dict[str, Heatmap]:
+    """Fig. 6 from one DQN evaluation file per month (in the order of `months`)."""
     from hab.evaluate import read_eval
 
-    frames = {Path(p).parent.name: read_eval(p) for p in eval_paths}
+    frames = {m: read_eval(p) for m, p in zip(months, eval_paths, strict=True)}
     return plot_twr50_vs_score(frames, out_path, cfg.eval.heatmap_bins, cfg.eval.heatmap_min_count, cfg.source)
 
 
@@ -238,7 +240,7 @@ def run_trajectories(
     flights = {}
     for m, e, mp, s, f in zip(months, eval_paths, model_paths, synthetic_paths, forecast_paths, strict=True):
         df = read_eval(e)
-        data = MonthData.load(m, s, f)
+        data = MonthData.load(m, s, f, cfg.winds.time_interpolation)
         flights[m] = month_trajectories(data, df, cfg, mp, choose_trajectories(df, cfg.eval.trajectories))
     s = cfg.sim
     plot_trajectories(flights, out_path, s.radius_km, s.arena_km, (s.altitude_min_m, s.altitude_max_m), cfg.source)
@@ -265,7 +267,7 @@ def run_snapshot(
     )
     month, row, df = best
     k = list(months).index(month)
-    data = MonthData.load(month, synthetic_paths[k], forecast_paths[k])
+    data = MonthData.load(month, synthetic_paths[k], forecast_paths[k], cfg.winds.time_interpolation)
     (tr,) = month_trajectories(data, df, cfg, model_paths[k], [row])
     draw_snapshot(data, tr, cfg, out_path, f"DQN, {month}, episode {tr.seed} ({cfg.source} data)")
     return tr
@@ -280,3 +282,37 @@ def draw_snapshot(data: MonthData, tr: Trajectory, cfg: Config, out_path: str | 
     draw_episode(fig, traj, (tr.target_lat, tr.target_lon), data.synthetic, data.forecast, cfg.sim, title=title)
     with atomic_path(out_path) as tmp:
         fig.savefig(tmp, format="png")
+
+
+def plot_policies(table: pd.DataFrame, out_path: str | Path, source: str = "") -> None:
+    """TWR50 per month and policy on the counted episodes (the paper's protocol), with the 95 %
+    intervals of `hab.tables.policies_table`, to the PNG `out_path`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    months = list(dict.fromkeys(table["month"]))
+    policies = list(dict.fromkeys(table["policy"]))
+    fig, ax = plt.subplots(figsize=(1.6 + 1.5 * len(months), 3.8))
+    width = 0.8 / max(len(policies), 1)
+    for j, pol in enumerate(policies):
+        sub = table[table["policy"] == pol].set_index("month").reindex(months)
+        x = np.arange(len(months)) + (j - (len(policies) - 1) / 2) * width
+        mean = sub["counted_twr50_mean"].to_numpy(dtype=float)
+        lo = mean - sub["counted_twr50_ci_lo"].to_numpy(dtype=float)
+        hi = sub["counted_twr50_ci_hi"].to_numpy(dtype=float) - mean
+        ax.bar(x, mean, width, label=pol, yerr=np.vstack([np.nan_to_num(lo), np.nan_to_num(hi)]), capsize=2)
+    ax.set_xticks(np.arange(len(months)), months)
+    ax.set_ylim(0.0, 1.0)
+    ax.set_ylabel("mean TWR50, episodes with forecast score > 0")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=7, ncols=min(len(policies), 6), loc="upper left")
+    if source:
+        ax.set_title(f"Station keeping per month and policy ({source} data; 95 % intervals)", fontsize=9)
+    _save(fig, out_path)
+
+
+def plot_policies_file(table_csv: str | Path, out_path: str | Path, source: str = "") -> None:
+    """Read `results/tables/policies.csv` and draw `plot_policies`."""
+    plot_policies(pd.read_csv(table_csv), out_path, source)

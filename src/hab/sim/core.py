@@ -17,7 +17,7 @@ from hab.config import SimConfig
 from hab.sim import dynamics as dyn
 from hab.sim.episodes import Episodes, extent
 from hab.sim.observation import obs_bounds, obs_names
-from hab.sim.reward import reward_code
+from hab.sim.reward import cliff_tau_km, reward_code
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
 
@@ -92,7 +92,7 @@ class BatchSimulator:
         par[dyn.P_MAX_STEPS] = cfg.steps
         par[dyn.P_HALF_ARENA] = cfg.arena_km / 2.0
         par[dyn.P_C_CLIFF] = cfg.c_cliff
-        par[dyn.P_TAU] = cfg.tau_km
+        par[dyn.P_TAU] = cliff_tau_km(cfg.tau_km, cfg.cliff_base)
         par[dyn.P_R_IN] = cfg.inner_radius_km
         par[dyn.P_R_OUT] = cfg.radius_km
         par[dyn.P_REWARD] = reward_code(cfg.reward)

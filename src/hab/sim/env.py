@@ -89,7 +89,10 @@ class StationKeepingEnv(gym.Env):
         }
         if done[0]:
             out.update(twr25=float(info["twr25"][0]), twr50=float(info["twr50"][0]), twr75=float(info["twr75"][0]))
-        return obs[0], float(reward[0]), False, bool(done[0]), out
+        ended = bool(done[0])
+        if self.sim.cfg.time_limit == "terminate":  # the authors' environment: the limit ends the episode
+            return obs[0], float(reward[0]), ended, False, out
+        return obs[0], float(reward[0]), False, ended, out
 
     def _reset_info(self) -> dict[str, Any]:
         s = self.sim

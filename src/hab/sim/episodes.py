@@ -68,6 +68,13 @@ class Episodes:
         i = np.asarray(idx)
         return Episodes(*(getattr(self, k)[i] for k in _FIELDS))
 
+    @classmethod
+    def concat(cls, parts: list[Episodes]) -> Episodes:
+        """The episodes of `parts`, in order (ValueError for no part)."""
+        if not parts:
+            raise ValueError("Episodes.concat: nothing to concatenate")
+        return cls(*(np.concatenate([getattr(p, k) for p in parts]) for k in _FIELDS))
+
     def to_frame(self) -> pd.DataFrame:
         """One row per episode, columns named as the fields."""
         return pd.DataFrame({k: getattr(self, k) for k in _FIELDS})

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from hab.config import REPO_ROOT, Config, ConfigError, load_config
 from hab.months import parse_month
-from hab.winds.lookup import ForecastWinds, SyntheticWinds
+from hab.winds.lookup import ForecastWinds, SyntheticWinds, set_time_interpolation
 
 ConfigArg = Config | str | Path | None
 
@@ -57,4 +57,7 @@ def load_winds(month: str, cfg: Config | None = None, results_dir: str | Path = 
     if cfg is not None and sorted(fc.level_hpa.tolist()) != sorted(float(x) for x in cfg.era5.pressure_levels_hpa):
         raise ValueError(f"{fc_path}: levels {fc.level_hpa.tolist()} hPa differ from the config's "
                          f"era5.pressure_levels_hpa {list(cfg.era5.pressure_levels_hpa)}")
+    if cfg is not None:
+        for w in (syn, fc):
+            set_time_interpolation(w, cfg.winds.time_interpolation)
     return syn, fc

@@ -16,7 +16,7 @@ from scipy.interpolate import RegularGridInterpolator
 from hab import geo
 from hab.config import SimConfig
 from hab.sim.observation import DISTANCE_CLIP, LEVEL_ALT_CLIP, SPEED_CLIP, SPEED_SCALE_MS
-from hab.sim.reward import reward
+from hab.sim.reward import cliff_tau_km, reward
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
 
@@ -101,7 +101,8 @@ class ScalarReference:
         self.t += dt
         self.u, self.v = self._wind(self.t, self.alt, self.lat, self.lon)
         obs = self.observe()
-        r = float(reward(self.distance_km, cfg.reward, cfg.c_cliff, cfg.tau_km, cfg.inner_radius_km, cfg.radius_km))
+        r = float(reward(self.distance_km, cfg.reward, cfg.c_cliff, cliff_tau_km(cfg.tau_km, cfg.cliff_base),
+                          cfg.inner_radius_km, cfg.radius_km))
         self.steps += 1
         self.total += r
         return obs, r, self.steps >= cfg.steps, {"distance_km": self.distance_km}

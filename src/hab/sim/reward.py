@@ -52,6 +52,17 @@ def _reward_many(d, kind, c_cliff, tau_km, inner_km, radius_km, out):  # noqa: A
         out[i] = reward_at(d[i], kind, c_cliff, tau_km, inner_km, radius_km)
 
 
+def cliff_tau_km(tau_km: float, base: float = 2.0) -> float:
+    """The base-2 decay length (km) equal to a cliff `base ** (-(d - rho) / tau_km)`.
+
+    The kernels compute `2 ** (-(d - rho) / tau)`; any other base b is the same curve with
+    tau / log2(b), so a configured base (`sim.cliff_base`) costs nothing in the hot path.
+    """
+    if base <= 1.0:
+        raise ValueError(f"cliff base must be above 1, got {base}")
+    return float(tau_km) / float(np.log2(base))
+
+
 def reward(
     distance_km: ArrayLike,
     kind: str = "piecewise",

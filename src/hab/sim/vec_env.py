@@ -81,7 +81,9 @@ class HabVecEnv(VecEnv):
             for i in ended:
                 infos[i] = {
                     "terminal_observation": obs[i].copy(),
-                    "TimeLimit.truncated": True,
+                    # the 20 h limit is a truncation (SB3 bootstraps past it) unless sim.time_limit
+                    # says terminate (the authors' environment: no bootstrap)
+                    "TimeLimit.truncated": self.sim.cfg.time_limit == "truncate",
                     "episode": {"r": float(info["total_reward"][i]), "l": int(info["steps"][i]), "t": elapsed},
                     "twr25": float(info["twr25"][i]),
                     "twr50": float(info["twr50"][i]),

@@ -57,9 +57,10 @@ def _check_field(values: ArrayLike, name: str, shape: tuple[int, ...], where: st
 
 def axis_params(axes: list[NDArray[np.float64]]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The axes for the kernels: all of them concatenated, and per axis a row
-    `(first value, 1/spacing, offset in the concatenation, length)`, the spacing term 0 where
-    the axis is not equally spaced (located by binary search)."""
-    prm = np.zeros((len(axes), 4), dtype=np.float64)
+    `(first value, 1/spacing, offset in the concatenation, length, step)`, the spacing term 0
+    where the axis is not equally spaced (located by binary search); `step` 1 makes the axis
+    piecewise constant (the point at or below is read with full weight), 0 linear (the default)."""
+    prm = np.zeros((len(axes), 5), dtype=np.float64)
     off = 0
     for k, a in enumerate(axes):
         prm[k, 0] = a[0]
@@ -99,6 +100,8 @@ def _locate(x: float, ax: NDArray, prm: NDArray, k: int) -> tuple[int, float]:
     if f >= n - 1:
         return n - 2, 1.0
     i = int(f)
+    if prm[k, 4] > 0.0:  # piecewise constant: the point at or below
+        return i, 0.0
     return i, f - i
 
 
@@ -399,3 +402,15 @@ class ForecastWinds:
 
     def __repr__(self) -> str:
         return f"ForecastWinds({self.source!r}, shape={self.u.shape})"
+
+
+TIME_INTERPOLATIONS = ("linear", "previous")
+
+
+def set_time_interpolation(winds: SyntheticWinds | ForecastWinds, mode: str) -> None:
+    """Make the kernels read `winds` between snapshots linearly in time (`linear`) or from the
+    snapshot in effect, the last one at or before the time (`previous`: piecewise constant, the
+    authors' simulator). The numpy baseline (`wind_numpy`, `column_numpy`) is always linear."""
+    if mode not in TIME_INTERPOLATIONS:
+        raise ValueError(f"{winds.source}: unknown time interpolation {mode!r}; choose one of {TIME_INTERPOLATIONS}")
+    winds.prm[0, 4] = 1.0 if mode == "previous" else 0.0

@@ -138,7 +138,10 @@ def _cube_from_binned(
             f"{w.altitude_min_m:.0f}..{w.altitude_max_m:.0f} m"
         )
     src, from_prev, from_next = fill_missing_snapshots(usable)
-    sig = sigma_cells(w.smoothing_sigma_km, w.grid_deg, 0.5 * (cfg.region.lat_min + cfg.region.lat_max))
+    if w.smoothing_sigma_cells is not None:  # the authors' form: the same number of cells on both axes
+        sig = (float(w.smoothing_sigma_cells), float(w.smoothing_sigma_cells))
+    else:
+        sig = sigma_cells(w.smoothing_sigma_km, w.grid_deg, 0.5 * (cfg.region.lat_min + cfg.region.lat_max))
 
     order = station_order(st_lat, st_lon, lat, lon)
     shape = (len(times), levels.size, lat.size, lon.size)
@@ -184,6 +187,7 @@ def _cube_from_binned(
         "levels_extrapolated": json.dumps(extrapolated),
         "timewarp_hours": float(w.timewarp_hours),
         "smoothing_sigma_km": float(w.smoothing_sigma_km),
+        "smoothing_sigma_cells": json.dumps([float(sig[0]), float(sig[1])]),
         "config_hash": cfg.hash(*SYNTHETIC_HASH_SECTIONS),
     }
     return xr.Dataset(

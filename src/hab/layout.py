@@ -1,0 +1,64 @@
+"""Where every result lives: one object owns the results folder's layout.
+
+The Snakemake rules build their patterns from `Layout("results")` (wildcards left in braces) and
+the command line from `Layout(--results)`, so a path is spelled once. Learned policies (the DQN)
+have one model and one evaluation file per training seed; the baselines have one evaluation file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+# Every evaluation policy; the learned ones are trained per month and seed.
+POLICIES: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle")
+LEARNED: tuple[str, ...] = ("dqn",)
+BASELINES: tuple[str, ...] = tuple(p for p in POLICIES if p not in LEARNED)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Paths under the results folder `root`; arguments may be wildcards such as "{month}"."""
+
+    root: Path = Path("results")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "root", Path(self.root))
+
+    def cube(self, kind: str, month: str) -> Path:
+        """A wind cube (Zarr folder): kind synthetic or forecast."""
+        if kind not in ("synthetic", "forecast"):
+            raise ValueError(f"unknown cube kind {kind!r}; choose synthetic or forecast")
+        return self.root / "winds" / kind / f"{month}.zarr"
+
+    def cubes(self, month: str) -> tuple[Path, Path]:
+        """The month's (synthetic, forecast) cubes."""
+        return self.cube("synthetic", month), self.cube("forecast", month)
+
+    def training_dir(self, month: str, seed: int | str) -> Path:
+        """A training run's folder: learning curve, episode pool, checkpoints, run metadata."""
+        return self.root / "training" / str(month) / f"seed{seed}"
+
+    def model(self, month: str, seed: int | str) -> Path:
+        """The trained model (SB3 zip) of a month and training seed."""
+        return self.root / "models" / str(month) / f"seed{seed}" / "dqn.zip"
+
+    def curve(self, month: str, seed: int | str) -> Path:
+        """The learning curve CSV of a month and training seed."""
+        return self.training_dir(month, seed) / "learning_curve.csv"
+
+    def evaluation(self, month: str, policy: str, seed: int | str | None = None) -> Path:
+        """A policy's per-episode evaluation CSV (learned policies: one per training seed)."""
+        if policy in LEARNED:
+            if seed is None:
+                raise ValueError(f"policy {policy} is learned: its evaluation file needs a training seed")
+            return self.root / "eval" / str(month) / policy / f"seed{seed}.csv"
+        return self.root / "eval" / str(month) / f"{policy}.csv"
+
+    def table(self, name: str) -> Path:
+        """A results table (CSV)."""
+        return self.root / "tables" / f"{name}.csv"
+
+    def figure(self, name: str) -> Path:
+        """A results figure (PNG)."""
+        return self.root / "figures" / f"{name}.png"
