@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
 import shutil
 import sys
 import types
@@ -12,8 +14,10 @@ import pandas as pd
 import pytest
 import xarray as xr
 
+from hab.months import month_times
 from hab.sources import raw, soundings
 from hab.sources.era5 import Era5Error, open_canonical
+from hab.sources.retry import DownloadError
 from hab.sources.soundings import NoSounding, canonical_frame
 
 MONTH = "2023-02"  # 28 days x 2 hours = 56 ascents per station
@@ -88,7 +92,8 @@ def test_a_month_of_soundings_with_manifest_and_summary(small, tmp_path, capsys)
 def test_an_interrupted_month_resumes_without_asking_again(small, tmp_path):
     out = tmp_path / MONTH
     broken = Fetch(fail_at=70)
-    with pytest.raises(raw.SoundingFetchError, match=r"sounding FGZ \(72376\) 2023-02-07 12Z: network unreachable"):
+    # ascents are asked time by time, all stations of a time together: call 70 is FGZ on the 18th at 00Z
+    with pytest.raises(raw.SoundingFetchError, match=r"sounding FGZ \(72376\) 2023-02-18 00Z: network unreachable"):
         raw.build_soundings_month(small, MONTH, out, broken, progress=False)
     assert not (out / "manifest.csv").exists()  # the month is not marked done
     done = list(out.glob("*/*.csv")) + list(out.glob("*/*.missing"))
@@ -96,7 +101,7 @@ def test_an_interrupted_month_resumes_without_asking_again(small, tmp_path):
     assert not [p for p in out.rglob(".*") if p.name != "provenance.txt" and p.name.startswith(".")]
     again = Fetch()
     manifest = raw.build_soundings_month(small, MONTH, out, again, progress=False)
-    assert len(again.calls) == 2 * 56 - 69 and again.calls[0] == ("FGZ", pd.Timestamp("2023-02-07 12:00"))
+    assert len(again.calls) == 2 * 56 - 69 and again.calls[0] == ("FGZ", pd.Timestamp("2023-02-18 00:00"))
     assert len(manifest) == 112 and (manifest["status"] == "ok").sum() == 110
     third = Fetch()
     raw.build_soundings_month(small, MONTH, out, third, progress=False)
@@ -183,6 +188,148 @@ def test_offline_era5_month_is_checked_before_it_gets_its_name(small, fixtures_d
     assert not out2.exists() and sorted(p.name for p in out2.parent.iterdir()) == [f"{MONTH}.nc"]
 
 
+class CopyingCds:
+    """A CDS client object (what `era5.download_month` accepts): writes a real netCDF for the request.
+
+    The file is the recorded euroc ERA5 fixture cut to the requested levels; `fail` makes every
+    call raise as an unreachable CDS would (so a test sees whether the service was asked).
+    """
+
+    def __init__(self, source, fail: bool = False):
+        self.source, self.fail, self.calls = source, fail, []
+
+    def retrieve(self, name, request, target=None):
+        self.calls.append((name, request))
+        if self.fail:
+            raise ConnectionError("the CDS is unreachable")
+        levels = [float(p) for p in request["pressure_level"]]
+        with xr.open_dataset(self.source) as ds:
+            ds.sel(pressure_level=levels).to_netcdf(target)
+
+
+def test_a_download_survives_a_changed_seed_and_a_rerun_with_a_failing_service(small, fixtures_dir, tmp_path):
+    """The store keeps the CDS file; the declared output is re-derived, the CDS not asked again."""
+    real = dataclasses.replace(small, source="real")
+    euroc = fixtures_dir / "era5/euroc_2022_all_windows.nc"
+    out = tmp_path / "data/raw/era5" / f"{MONTH}.nc"
+    store_root = tmp_path / "data/raw/store"
+    first = CopyingCds(euroc)
+    raw.build_era5_month(real, MONTH, out, client=first, store_root=store_root)
+    assert len(first.calls) == 1 and first.calls[0][1]["month"] == ["02"]
+    entry = raw.era5_store_entry(real, MONTH, store_root)
+    assert entry.parent == store_root / "era5" and os.path.samefile(entry, out)
+    assert json.loads(entry.with_name(entry.name + ".request.json").read_text()) == raw.era5_request(real, MONTH)
+    data = entry.read_bytes()
+
+    # what Snakemake does on a rerun (changed params, "Code has changed", --forcerun): delete the output
+    reseeded = dataclasses.replace(real, seed=real.seed + 1,
+                                   soundings=dataclasses.replace(real.soundings, request_delay_s=9.0))
+    assert raw.era5_params(reseeded, MONTH) == raw.era5_params(real, MONTH)  # the rule would not even rerun
+    out.unlink()
+    down = CopyingCds(euroc, fail=True)
+    raw.build_era5_month(reseeded, MONTH, out, client=down, store_root=store_root)
+    assert down.calls == [] and out.read_bytes() == data and entry.read_bytes() == data
+    raw.build_era5_month(reseeded, MONTH, out, client=down, store_root=store_root)  # output still there: re-derived
+    assert down.calls == [] and os.path.samefile(entry, out)
+
+    # a different request is a new entry; when its download fails nothing is left under any name
+    fewer = dataclasses.replace(real, era5=dataclasses.replace(real.era5, pressure_levels_hpa=(20, 30)))
+    assert raw.era5_params(fewer, MONTH) != raw.era5_params(real, MONTH)
+    fast_fail = dataclasses.replace(fewer, era5=dataclasses.replace(fewer.era5, retries=0))
+    with pytest.raises(DownloadError, match="ERA5 2023-02 from the CDS: giving up .*the CDS is unreachable"):
+        raw.build_era5_month(fast_fail, MONTH, tmp_path / "other.nc", client=down, store_root=store_root)
+    assert sorted(p.name for p in (store_root / "era5").iterdir()) == sorted([entry.name, entry.name + ".request.json",
+                                                                              raw.era5_store_entry(fewer, MONTH, store_root).name + ".request.json"])
+    assert not (tmp_path / "other.nc").exists() and entry.read_bytes() == data
+
+
+def test_soundings_params_ignore_spacing_and_seed_for_real_data(small):
+    real = dataclasses.replace(small, source="real")
+    slower = dataclasses.replace(real, seed=1, soundings=dataclasses.replace(real.soundings, request_delay_s=5.0, retries=9))
+    assert raw.soundings_params(slower) == raw.soundings_params(real)
+    other = dataclasses.replace(real, soundings=dataclasses.replace(real.soundings, service="iastate"))
+    assert raw.soundings_params(other) != raw.soundings_params(real)
+    assert raw.soundings_params(small) != raw.soundings_params(dataclasses.replace(small, seed=1))  # offline: an input
+
+
+def _complete_month(path, month="2020-02", hours=(0, 12), levels=(150, 125, 100, 70, 50, 30, 20), seed=7):
+    """A small ERA5 file in the OLD CDS layout (time, level) covering lat 35..36, lon -110..-109 every day."""
+    rng = np.random.default_rng(seed)
+    times = month_times(month, hours)
+    lat = np.arange(36.0, 34.99, -0.25)
+    lon = np.arange(-110.0, -108.99, 0.25)
+    shape = (len(times), len(levels), len(lat), len(lon))
+    height_m = -7200.0 * np.log(np.asarray(levels, dtype=float) / 1013.25)  # near the standard atmosphere's
+    z = (height_m[None, :, None, None] + rng.normal(0, 50, shape)) * 9.80665
+    ds = xr.Dataset(
+        {"u": (("time", "level", "latitude", "longitude"), rng.normal(10, 5, shape).astype("f4"), {"units": "m s**-1"}),
+         "v": (("time", "level", "latitude", "longitude"), rng.normal(0, 5, shape).astype("f4"), {"units": "m s**-1"}),
+         "z": (("time", "level", "latitude", "longitude"), z.astype("f4"), {"units": "m**2 s**-2"})},
+        coords={"time": times.values, "level": np.array(levels, dtype="i4"), "latitude": lat, "longitude": lon})
+    ds.to_netcdf(path)
+    return ds
+
+
+@pytest.fixture
+def held_cfg(small):
+    region = dataclasses.replace(small.region, lat_min=35.0, lat_max=36.0, lon_min=-110.0, lon_max=-109.0)
+    return dataclasses.replace(small, source="real", region=region, months=("2020-02",))
+
+
+def test_a_held_complete_file_is_used_not_downloaded(held_cfg, tmp_path):
+    held = tmp_path / "mine.nc"
+    _complete_month(held)
+    before = held.read_bytes()
+    cfg = dataclasses.replace(held_cfg, era5=dataclasses.replace(held_cfg.era5, files={"2020-02": str(held)}))
+    out = tmp_path / "data/raw/era5/2020-02.nc"
+    never = CopyingCds(held, fail=True)
+    raw.build_era5_month(cfg, "2020-02", out, client=never, store_root=tmp_path / "store")
+    assert never.calls == [] and held.read_bytes() == before and not (tmp_path / "store").exists()
+    got = open_canonical(out, cfg.era5.pressure_levels_hpa)
+    assert got.sizes == {"time": 58, "level": 7, "latitude": 5, "longitude": 5}
+    assert raw.era5_params(cfg, "2020-02").startswith(f"held {held} {len(before)} ")
+
+
+def _held_error(cfg, path, month, tmp_path):
+    cfg = dataclasses.replace(cfg, months=(month,), era5=dataclasses.replace(cfg.era5, files={month: str(path)}))
+    out = tmp_path / f"out-{month}.nc"
+    with pytest.raises(Era5Error) as info:
+        raw.build_era5_month(cfg, month, out)
+    assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    return str(info.value)
+
+
+def test_a_held_file_that_misses_a_level_a_day_or_an_hour_says_exactly_what(held_cfg, tmp_path):
+    full = tmp_path / "full.nc"
+    ds = _complete_month(full)
+    no20 = tmp_path / "no20.nc"
+    ds.sel(level=[150, 125, 100, 70, 50, 30]).to_netcdf(no20)
+    msg = _held_error(held_cfg, no20, "2020-02", tmp_path)
+    assert msg.startswith(f"era5.files[2020-02] {no20} does not cover 2020-02") and "levels: 20 hPa" in msg
+    holes = tmp_path / "holes.nc"
+    keep = [t for t in ds["time"].to_numpy() if pd.Timestamp(t).day not in (10, 11, 12, 20)
+            or pd.Timestamp(t) == pd.Timestamp("2020-02-20 00:00")]
+    ds.sel(time=keep).to_netcdf(holes)
+    msg = _held_error(held_cfg, holes, "2020-02", tmp_path)
+    assert "times: 3 of 29 days: 2020-02-10..12; 2020-02-20 at 12Z" in msg and "levels" not in msg
+
+
+def test_the_recorded_era5_files_are_clear_missing_cases(held_cfg, fixtures_dir, tmp_path):
+    """euroc: hourly windows on 2022-10-13..17 (12Z each day, no 00Z), 5x5 points at 39-40 N, 9-8 W; ndrt: 2020-02-23 16Z, 30-54 N, 100-75 W."""
+    euroc = fixtures_dir / "era5/euroc_2022_all_windows.nc"
+    wide = dataclasses.replace(held_cfg.region, lat_min=38.0, lat_max=41.0, lon_min=-10.0, lon_max=-6.0)
+    msg = _held_error(dataclasses.replace(held_cfg, region=wide), euroc, "2022-10", tmp_path)
+    assert ("times: 26 of 31 days: 2022-10-01..12, 2022-10-18..31; 2022-10-13 at 00Z; 2022-10-14 at 00Z; "
+            "2022-10-15 at 00Z; 2022-10-16 at 00Z; 2022-10-17 at 00Z") in msg
+    assert ("region: north of 40 N (region to 41 N); south of 39 N (region from 38 N); "
+            "west of -9 E (region from -10 E); east of -8 E (region to -6 E)") in msg
+    ndrt = fixtures_dir / "era5/ndrt_2020_weather_data_ERA5_new.nc"
+    west = dataclasses.replace(held_cfg.region, lat_min=30.0, lat_max=45.0, lon_min=-125.0, lon_max=-100.0)
+    msg = _held_error(dataclasses.replace(held_cfg, region=west), ndrt, "2020-02", tmp_path)
+    assert "times: 29 of 29 days: 2020-02-01..29" in msg and "west of -100 E (region from -125 E)" in msg
+    assert "levels" not in msg  # 37 levels, the configured seven among them
+
+
 # --------------------------------------------------------------------------- Snakemake
 
 
@@ -218,3 +365,43 @@ def test_snakemake_raw_target_builds_offline_then_has_nothing_to_do(tmp_path):
     rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr[-4000:]
     assert lost.read_bytes() == before
+
+
+@pytest.mark.slow
+def test_snakemake_reruns_of_a_real_era5_month_never_ask_the_cds_again(fixtures_dir, tmp_path):
+    """Downloaded once; then seed changed, script touched, forced rerun: all without CDS credentials."""
+    import subprocess
+
+    import yaml
+
+    from hab.config import DEFAULT_CONFIG, REPO_ROOT, from_dict
+
+    data = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    data.update(source="real", months=["2023-07"], stations=data["stations"][:1])
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
+    cfg = from_dict(data)
+    target = "data/raw/era5/2023-07.nc"
+    first = CopyingCds(fixtures_dir / "era5/euroc_2022_all_windows.nc")
+    raw.build_era5_month(cfg, "2023-07", tmp_path / "first.nc", client=first, store_root=tmp_path / "data/raw/store")
+    assert len(first.calls) == 1
+    entry = raw.era5_store_entry(cfg, "2023-07", tmp_path / "data/raw/store")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("CDSAPI")}
+    env["CDSAPI_RC"] = str(tmp_path / "no-cdsapirc")  # any CDS request would fail: no key
+
+    def snakemake(*extra, configfile="config.yaml"):
+        cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO_ROOT / "Snakefile"), "--directory", str(tmp_path),
+               "--configfile", str(tmp_path / configfile), "-c1", target, *extra]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+
+    run = snakemake()
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert os.path.samefile(tmp_path / target, entry)
+    data["seed"] += 1
+    data["soundings"]["request_delay_s"] = 7.5
+    (tmp_path / "reseeded.yaml").write_text(yaml.safe_dump(data))
+    dry = snakemake("-n", configfile="reseeded.yaml")
+    assert "Nothing to be done" in dry.stdout + dry.stderr
+    forced = snakemake("--forcerun", "era5", configfile="reseeded.yaml")  # as after "Code has changed"
+    assert forced.returncode == 0, forced.stderr[-3000:]
+    log = (tmp_path / "logs/era5/2023-07.log").read_text()
+    assert "already downloaded" in log and os.path.samefile(tmp_path / target, entry)

@@ -1,14 +1,21 @@
-# Raw data (issue 2): ERA5 per month and the month's soundings, from cfg.source (offline | real).
+# Raw data: ERA5 per month and the month's soundings, from cfg.source (offline | real).
 # The per-ascent CSVs are deliberately NOT declared outputs: Snakemake deletes a rule's outputs
 # before rerunning it, and the soundings rule must resume an interrupted month. The manifest,
 # written last, is the month's completion marker.
+# ERA5 downloads live in the download store data/raw/store/era5/<request key>.nc, which is no
+# rule's output (so never deleted by a rerun); data/raw/era5/{month}.nc is a hard link to (or
+# copy of) the entry. The params are the request itself (hab.sources.raw.era5_params), so a
+# changed seed or request spacing does not rerun the rule, and a rerun for a code change only
+# re-derives the link.
+
+from hab.sources.raw import era5_params, soundings_params
 
 
 rule era5:
     output:
         "data/raw/era5/{month}.nc",
     params:
-        provenance=CFG.hash("source", "seed", "region", "era5", "soundings", "offline"),
+        request=lambda w: era5_params(CFG, w.month),
     log:
         month_logs("era5"),
     conda:
@@ -21,7 +28,7 @@ rule soundings:
     output:
         "data/raw/soundings/{month}/manifest.csv",
     params:
-        provenance=CFG.hash("source", "seed", "region", "soundings", "stations", "offline"),
+        request=soundings_params(CFG),
     log:
         month_logs("soundings"),
     conda:
@@ -34,3 +41,14 @@ rule raw:
     input:
         expand("data/raw/era5/{month}.nc", month=MONTHS),
         expand("data/raw/soundings/{month}/manifest.csv", month=MONTHS),
+
+
+# What `raw` would ask of the services (requests, sizes, time at the configured spacing) and what
+# is already on disk; no network. Rerun it whenever you like: it only reads.
+rule raw_plan:
+    output:
+        "results/raw_plan.txt",
+    params:
+        config=config_keys("source", "months", "region", "era5", "soundings", "stations"),
+    script:
+        "../scripts/raw_plan.py"

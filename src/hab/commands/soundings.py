@@ -40,7 +40,7 @@ def _import(args: argparse.Namespace) -> int:
 def _fetch(args: argparse.Namespace) -> int:
     from hab.sources.raw import SoundingFetchError, build_soundings_month, fetcher_for
 
-    cfg = config_from_args(args)
+    cfg = config_from_args(args, overrides={"soundings": {"service": args.service}} if args.service else None)
     out = Path(args.out or f"data/raw/soundings/{args.month}")
     try:
         build_soundings_month(cfg, args.month, out, fetcher_for(cfg),
@@ -83,10 +83,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fetch = sub.add_parser(
         "fetch", help="fetch every station and sounding hour of a month (config's source)",
         description="Fetch every configured station at every sounding hour of MONTH from the configured "
-        "source (real: University of Wyoming through siphon's session; offline: the nature run), resuming "
+        "source (real: soundings.service -- University of Wyoming, Iowa State RAOB or NOAA IGRA2 -- "
+        "through siphon's session; offline: the nature run), resuming "
         "what is on disk, then write manifest.csv. Snakemake's `soundings` rule does the same.")
     fetch.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     fetch.add_argument("--out", metavar="DIR", help="default data/raw/soundings/MONTH")
     fetch.add_argument("--refetch-missing", action="store_true", help="ask again for ascents recorded as missing")
+    fetch.add_argument("--service", choices=["uwyo", "iastate", "igra2"],
+                       help="upper-air service of real soundings (default: the config's soundings.service)")
     add_config_arg(fetch)
     fetch.set_defaults(func=_fetch)

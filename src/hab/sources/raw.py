@@ -2,14 +2,18 @@
 
 `build_soundings_month` resumes: an ascent already on disk (``.csv`` or ``.missing``) is not
 fetched again, every file is written atomically, and the manifest -- the month's "done"
-marker that Snakemake tracks -- is written last.
+marker that Snakemake tracks -- is written last. `build_era5_month` keeps every CDS download
+in the download store (`hab.sources.store`), whose entries a Snakemake rerun never deletes,
+and derives the month's file from it; a month the user already holds (`era5.files`) is
+checked for coverage and taken from that file.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import pandas as pd
@@ -18,7 +22,7 @@ from tqdm import tqdm
 from hab.config import Config, Station
 from hab.io import atomic_path, write_text_atomic
 from hab.months import month_times
-from hab.sources import era5, soundings
+from hab.sources import era5, soundings, store
 from hab.sources.soundings import NoSounding
 
 Fetch = Callable[[Station, pd.Timestamp], pd.DataFrame]
@@ -43,20 +47,59 @@ def offline_fetcher(cfg: Config) -> Fetch:
     return fetch
 
 
-def fetcher_for(cfg: Config) -> Fetch:
-    """The sounding fetcher of `cfg.source`: UWyo through siphon's session, or the offline source."""
-    if cfg.source == "real":
-        from hab.sources.uwyo import UwyoFetcher
+SERVICES = {  # soundings.service -> the name recorded in a month's provenance.txt
+    "uwyo": "University of Wyoming upper-air service",
+    "iastate": "Iowa State RAOB archive",
+    "igra2": "NOAA IGRA2 period-of-record archive",
+}
 
-        return UwyoFetcher(cfg.soundings)
-    return offline_fetcher(cfg)
+
+def fetcher_for(cfg: Config, store_root: str | Path = store.STORE_DIR) -> Fetch:
+    """The sounding fetcher of `cfg.source` and `cfg.soundings.service`, or the offline source.
+
+    uwyo: one request per station and ascent; iastate: one request per ascent time for all
+    stations (the station's own request when only one is configured); igra2: one
+    period-of-record download per station, kept in the download store under `store_root`.
+    """
+    if cfg.source != "real":
+        return offline_fetcher(cfg)
+    service = cfg.soundings.service
+    if service == "iastate":
+        from hab.sources.iastate import IastateFetcher
+
+        return IastateFetcher(cfg.soundings, bulk=len(cfg.stations) > 1)
+    if service == "igra2":
+        from hab.sources.igra2 import Igra2Fetcher
+
+        return Igra2Fetcher(cfg.soundings, store_root=store_root)
+    from hab.sources.uwyo import UwyoFetcher
+
+    return UwyoFetcher(cfg.soundings)
 
 
 def provenance(cfg: Config) -> str:
-    """What determines the content of a month's ascents: the source, and for offline its inputs."""
+    """What determines the content of a month's ascents: the service (real), or the offline inputs.
+
+    Written to the month's ``provenance.txt``: the file-level record of which service the
+    ascents and manifest came from.
+    """
     if cfg.source == "real":
-        return "real: University of Wyoming upper-air service\n"
+        return f"real: {SERVICES[cfg.soundings.service]}\n"
     return f"offline: config hash {cfg.hash('source', 'seed', 'region', 'stations', 'offline')}\n"
+
+
+def soundings_params(cfg: Config) -> str:
+    """The soundings rule's Snakemake params: what changes the ascents asked for, nothing else.
+
+    Real: the service, the stations and the sounding hours (not request spacing, retries or
+    the seed, so changing those does not rerun the month); offline: the generator's inputs.
+    Either way a rerun deletes only the manifest: the ascents on disk are kept and reused.
+    """
+    if cfg.source == "real":
+        return "real " + store.request_key({"service": cfg.soundings.service, "hours": list(cfg.soundings.hours_utc),
+                                            "stations": [dataclasses.asdict(s) for s in cfg.stations],
+                                            "igra2_ids": dict(cfg.soundings.igra2_ids)})
+    return "offline " + cfg.hash("source", "seed", "region", "soundings", "stations", "offline")
 
 
 def _reset_if_stale(cfg: Config, out_dir: Path) -> None:
@@ -85,8 +128,11 @@ def build_soundings_month(
     fetch: Fetch,
     refetch_missing: bool | None = None,
     progress: bool = True,
+    times: Sequence[pd.Timestamp] | None = None,
 ) -> pd.DataFrame:
     """Fetch every station x sounding hour of `month` into `out_dir`; return and write the manifest.
+
+    `times` (UTC, inside `month`) replaces the month's sounding hours, e.g. to fetch a few days.
 
     Each ascent becomes ``{out_dir}/{station}/{YYYYMMDDHH}.csv`` (canonical, atomic) or, when
     `fetch` raises `NoSounding`, ``.missing`` with the reason. Ascents already on disk are
@@ -100,8 +146,12 @@ def build_soundings_month(
     out_dir.mkdir(parents=True, exist_ok=True)
     _reset_if_stale(cfg, out_dir)
     refetch = cfg.soundings.refetch_missing if refetch_missing is None else refetch_missing
-    times = month_times(month, cfg.soundings.hours_utc)
-    jobs = [(s, t) for s in cfg.stations for t in times]
+    times = month_times(month, cfg.soundings.hours_utc) if times is None else pd.DatetimeIndex(times)
+    outside = [t for t in times if f"{t:%Y-%m}" != month]
+    if outside:
+        raise SoundingFetchError(f"soundings {month}: time {outside[0]} is not in the month")
+    # time by time, all stations of one time together (Iowa State answers them in one request)
+    jobs = [(s, t) for t in times for s in cfg.stations]
     rows = []
     for station, time in tqdm(jobs, desc=f"soundings {month}", unit="ascent", disable=not progress,
                               file=sys.stderr, mininterval=2.0):
@@ -121,6 +171,8 @@ def build_soundings_month(
         elif csv.exists():
             df = soundings.read_canonical(csv)
         rows.append(_manifest_row(station, time, df, csv if df is not None else miss, out_dir))
+    order = {s.id: k for k, s in enumerate(cfg.stations)}
+    rows.sort(key=lambda r: (order[r["station"]], r["time"]))  # station by station, as listed
     manifest = pd.DataFrame(rows, columns=soundings.MANIFEST_COLUMNS)
     soundings.write_manifest(manifest, out_dir / "manifest.csv")
     print(summary(manifest, month))
@@ -144,15 +196,89 @@ def summary(manifest: pd.DataFrame, month: str) -> str:
     return "\n".join(lines)
 
 
-def build_era5_month(cfg: Config, month: str, out_path: str | Path) -> Path:
-    """Write ``data/raw/era5/{month}.nc``: downloaded from the CDS (real) or the offline product.
+def era5_params(cfg: Config, month: str) -> str:
+    """The era5 rule's Snakemake params for `month`: the request, and nothing that does not change it.
 
-    Either way the file is checked with `era5.open_canonical` (all configured levels present)
-    before it gets its final name.
+    A held file (`era5.files`): its path, size and modification time; real: the key of the CDS request (dataset and request
+    fields, `era5_request`); offline: the generator's inputs (seed, region, offline section)
+    and the request. Seed, soundings spacing or the offline section thus do not rerun a real
+    month, and a rerun for any reason only re-derives the output from the download store.
+    """
+    if month in cfg.era5.files:
+        held = Path(cfg.era5.files[month])
+        stat = held.stat() if held.is_file() else None  # a replaced file reruns the month
+        return f"held {held} {stat.st_size if stat else '-'} {stat.st_mtime_ns if stat else '-'}"
+    if cfg.source == "real":
+        return "real " + store.request_key(era5_request(cfg, month))
+    return "offline " + store.request_key({"request": era5_request(cfg, month), "seed": cfg.seed,
+                                           "region": dataclasses.asdict(cfg.region),
+                                           "offline": dataclasses.asdict(cfg.offline)})
+
+
+def era5_request(cfg: Config, month: str) -> dict:
+    """What is asked of the CDS for `month`: ``{"dataset": ..., "request": {...}}`` (`era5.request_for_month`)."""
+    return {"dataset": cfg.era5.dataset, "request": era5.request_for_month(cfg, month)}
+
+
+def era5_store_entry(cfg: Config, month: str, store_root: str | Path = store.STORE_DIR) -> Path:
+    """Where the CDS download of `month`'s request lives in the download store."""
+    return store.entry_path("era5", store.request_key(era5_request(cfg, month)), ".nc", store_root)
+
+
+def use_held_era5(cfg: Config, month: str, held: str | Path, out_path: str | Path) -> Path:
+    """Write `month`'s part of an ERA5 file the user holds to `out_path`, or say what it lacks.
+
+    The file (old or new CDS layout) is read with `era5.open_canonical`; it must hold the
+    configured levels, every day of the month at the sounding hours, and the region on the
+    configured grid (`hab.sources.coverage.gaps`). Otherwise an `Era5Error` names the file and
+    lists every missing level, day and part of the region, and nothing is written. The held
+    file itself is never modified.
+    """
+    from hab.sources import coverage
+
+    held, out_path = Path(held), Path(out_path)
+    name = f"era5.files[{month}] {held}"
+    times = month_times(month, cfg.soundings.hours_utc)
+    with era5.open_canonical(held, name=name) as ds:
+        found = coverage.gaps(ds, cfg.region, cfg.era5.pressure_levels_hpa, times, cfg.era5.grid_deg)
+        if any(found.values()):
+            lines = [f"{aspect}: {'; '.join(items)}" for aspect, items in found.items() if items]
+            raise era5.Era5Error(f"{name} does not cover {month} for this config; missing " + " | ".join(lines))
+        part = coverage.select(ds, cfg.region, cfg.era5.pressure_levels_hpa, times)
+        with atomic_path(out_path) as tmp:
+            part.to_netcdf(tmp, engine="netcdf4")
+            era5.open_canonical(tmp, cfg.era5.pressure_levels_hpa, name=f"{out_path} (from {held})").close()
+    print(f"ERA5 {month}: {out_path} from the held file {held}", file=sys.stderr)
+    return out_path
+
+
+def build_era5_month(
+    cfg: Config,
+    month: str,
+    out_path: str | Path,
+    client: era5.CdsClient | None = None,
+    store_root: str | Path = store.STORE_DIR,
+) -> Path:
+    """Write ``data/raw/era5/{month}.nc``: from a held file, the CDS (real) or the offline product.
+
+    A month in `cfg.era5.files` is taken from that file (`use_held_era5`), never downloaded.
+    Real: the download lands in the download store under the key of its request
+    (`era5_store_entry`, written once, atomically, never deleted) and `out_path` is derived from
+    it (hard link or copy), so a rerun -- a changed seed, a touched script -- re-derives the
+    output without asking the CDS again. `client` (a `cdsapi.Client` by default) is injectable.
+    Every file is checked with `era5.open_canonical` (all configured levels) before it gets its
+    final name.
     """
     out_path = Path(out_path)
+    if month in cfg.era5.files:
+        return use_held_era5(cfg, month, cfg.era5.files[month], out_path)
     if cfg.source == "real":
-        return era5.download_month(cfg, month, out_path)
+        entry = era5_store_entry(cfg, month, store_root)
+        _, fetched = store.fetch_once(entry, lambda tmp: era5.download_month(cfg, month, tmp, client=client),
+                                      request=era5_request(cfg, month))
+        if not fetched:
+            print(f"ERA5 {month}: already downloaded as {entry} (same request); not asking the CDS", file=sys.stderr)
+        return store.derive(entry, out_path)
     from hab.sources import offline
 
     with atomic_path(out_path) as tmp:

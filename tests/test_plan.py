@@ -1,0 +1,60 @@
+"""`hab raw plan`: CDS request sizes, sounding request counts per service, what is on disk; no network."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pandas as pd
+
+from hab.cli import main
+from hab.sources import plan, raw, soundings
+
+
+def test_request_counts_and_sizes_of_the_default_config(cfg, tmp_path):
+    p = plan.raw_plan(cfg, tmp_path)
+    assert p.months == ["2023-01", "2023-04", "2023-07", "2023-10"] and p.stations == 20
+    jan = p.era5[0]
+    assert jan.fields == 7 * 3 * 2 * 31 == 1302  # levels x variables x hours x days
+    assert jan.points == 61 * 101  # 15 deg x 25 deg at 0.25 deg, edges included
+    assert jan.megabytes == 1302 * 61 * 101 * 4 / 1e6 and jan.state == "to download"
+    assert p.era5[1].fields == 7 * 3 * 2 * 30
+    ascents = 62 + 60 + 62 + 62
+    by = {s.service: s for s in p.services}
+    assert by["uwyo"].requests == 20 * ascents and by["iastate"].requests == ascents and by["igra2"].requests == 20
+    assert by["uwyo"].hours == 20 * ascents * cfg.soundings.request_delay_s / 3600
+    assert all(r.fields < plan.CDS_FIELD_LIMIT for r in p.era5)
+
+
+def test_what_is_on_disk_is_counted(cfg, tmp_path):
+    month = "2023-07"
+    folder = tmp_path / "data/raw/soundings" / month
+    tus = cfg.stations[0]
+    soundings.write_missing(soundings.missing_path(folder, tus.id, pd.Timestamp("2023-07-01 00:00")), "none")
+    soundings.missing_path(folder, tus.id, pd.Timestamp("2023-07-01 12:00")).write_text("none\n")
+    (tmp_path / "data/raw/era5").mkdir(parents=True)
+    (tmp_path / "data/raw/era5/2023-01.nc").write_bytes(b"x")
+    entry = raw.era5_store_entry(cfg, "2023-04", tmp_path / "data/raw/store")
+    entry.parent.mkdir(parents=True)
+    entry.write_bytes(b"x")
+    held = dataclasses.replace(cfg, era5=dataclasses.replace(cfg.era5, files={"2023-10": "/data/era5-2023-10.nc"}))
+    p = plan.raw_plan(held, tmp_path)
+    assert [r.state for r in p.era5] == ["on disk", "in store", "to download", "held /data/era5-2023-10.nc"]
+    assert p.soundings_on_disk == {"2023-01": 0, "2023-04": 0, "2023-07": 2, "2023-10": 0}
+    text = plan.format_plan(p)
+    assert "  2023-07: 2 of 1240" in text and "1 month(s) to download" in text
+
+
+def test_a_request_over_the_cds_limit_is_flagged(cfg, tmp_path):
+    many = dataclasses.replace(cfg, era5=dataclasses.replace(cfg.era5, pressure_levels_hpa=tuple(range(1, 1001, 3))),
+                               soundings=dataclasses.replace(cfg.soundings, hours_utc=tuple(range(24))))
+    p = plan.raw_plan(many, tmp_path)
+    assert p.era5[0].fields == 334 * 3 * 24 * 31 > plan.CDS_FIELD_LIMIT
+    assert "OVER THE LIMIT: split the request" in plan.format_plan(p)
+
+
+def test_the_command_prints_and_writes_the_plan(tmp_path, capsys):
+    out = tmp_path / "results/raw_plan.txt"
+    assert main(["raw", "plan", "--root", str(tmp_path), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert printed == out.read_text()
+    assert "uwyo          4920" in printed and "iastate        246" in printed and "igra2           20" in printed
