@@ -200,6 +200,16 @@ def test_a_directory_imports_its_files_and_a_missing_path_is_named(fixtures_dir,
     no_traceback(proc)
 
 
+def test_pressure_rising_with_height_is_refused(fixtures_dir, tmp_path):
+    text = (fixtures_dir / "uwyo-csv" / "extracted" / "wyoming_sounding.csv").read_text()
+    bad = text.replace(" 925.0,  671,", " 935.0,  671,", 1)  # a mistyped pressure: 935 hPa above 931.3 hPa
+    path = tmp_path / "oun.csv"
+    path.write_text(bad)
+    with pytest.raises(SoundingError, match=r"oun\.csv: pressure_hpa rises with height at data rows 2-3 \(931\.3 hPa "
+                                            r"at 610 m, then 935 hPa at 671 m\)"):
+        uwyo.parse_file(path, station=uwyo.resolve_station([], station_id="OUN", wmo=72357))
+
+
 # --------------------------------------------------------------------------- wind cubes
 
 

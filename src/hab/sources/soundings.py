@@ -11,7 +11,8 @@ tables) ends in `canonical_frame`, so one set of rules decides what a valid asce
   with heights from two computations a few metres apart (the September 2019 Tucson month has
   87 such pairs, at most 30 m apart). Every other height that does not **strictly increase**
   (a duplicated height at a new pressure, a decrease) is an error naming the source and rows,
-  since it cannot be an ascent; the canonical files' heights strictly increase;
+  since it cannot be an ascent; the canonical files' heights strictly increase, and pressure never
+  rises with height;
 - winds are converted to m/s (1 knot = 0.514444 m/s); `u = -speed sin(dir)`,
   `v = -speed cos(dir)` (meteorological direction, the wind blows FROM `dir`);
 - speeds plainly in the wrong unit are errors: above `MAX_SPEED_MS` (faster than any observed
@@ -211,6 +212,13 @@ def validate(df: pd.DataFrame, source: str) -> None:
         raise SoundingError(
             f"{source}: {kind} height_m at data rows {i + 1}-{i + 2} ({h[i]:g} m then {h[i + 1]:g} m); "
             "heights of an ascent must strictly increase"
+        )
+    rising = np.diff(p) > 0
+    if rising.any():
+        i = int(np.flatnonzero(rising)[0])
+        raise SoundingError(
+            f"{source}: pressure_hpa rises with height at data rows {i + 1}-{i + 2} ({p[i]:g} hPa at {h[i]:g} m, "
+            f"then {p[i + 1]:g} hPa at {h[i + 1]:g} m); pressure cannot increase upward (mixed-up rows or columns?)"
         )
     s = df["speed_ms"].to_numpy(dtype=float)
     with np.errstate(invalid="ignore"):
