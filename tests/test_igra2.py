@@ -98,6 +98,8 @@ def test_a_month_is_one_download_kept_in_the_store(cfg, replay, fast, tmp_path):
         again = raw.fetcher_for(one, store_root=store_root)
         raw.build_soundings_month(one, "2010-06", out, again, progress=False, times=times)
     assert again.getter.requests_sent == 0 and (out / "BRW/2010060100.csv").is_file()
+    with pytest.raises(NoSounding, match="0 in 2011-01 in .*USM00070026-data.txt.zip, stored .*move it away"):
+        again(BRW, pd.Timestamp("2011-01-01 00:00"))
 
 
 def test_a_truncated_ascent_stops_the_month_naming_it(cfg, replay, fast, tmp_path):

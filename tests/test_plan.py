@@ -22,6 +22,7 @@ def test_request_counts_and_sizes_of_the_default_config(cfg, tmp_path):
     by = {s.service: s for s in p.services}
     assert by["uwyo"].requests == 20 * ascents and by["iastate"].requests == ascents and by["igra2"].requests == 20
     assert by["uwyo"].hours == 20 * ascents * cfg.soundings.request_delay_s / 3600
+    assert (by["uwyo"].per_month, by["iastate"].per_month, by["igra2"].per_month) == (1230, 62, 0)  # 246 / 4 = 61.5
     assert all(r.fields < plan.CDS_FIELD_LIMIT for r in p.era5)
 
 

@@ -264,6 +264,10 @@ class Igra2Fetcher:
         if ascents is None:
             raise NoSounding(f"{SERVICE} has no station {site_id} (HTTP 404 for {self._absent[site_id]})")
         if time not in ascents:
-            raise NoSounding(f"{SERVICE} {site_id} has no ascent at {time:%Y-%m-%d %HZ} "
-                             f"({len(ascents)} in {time:%Y-%m} in {self.entry(site_id)})")
+            entry = self.entry(site_id)
+            why = f"{len(ascents)} in {time:%Y-%m} in {entry}"
+            if not ascents:
+                stored = pd.Timestamp(entry.stat().st_mtime, unit="s")
+                why += f", stored {stored:%Y-%m-%d}: for a later month move it away to download a newer copy"
+            raise NoSounding(f"{SERVICE} {site_id} has no ascent at {time:%Y-%m-%d %HZ} ({why})")
         return ascent_frame(ascents[time], station, f"{SERVICE} {site_id} {time:%Y-%m-%d %HZ}")

@@ -52,7 +52,7 @@ class ServicePlan:
 
     service: str
     requests: int
-    per_month: int
+    per_month: int  # mean over the months (0: one download serves every month)
     hours: float
     note: str
 
@@ -128,10 +128,11 @@ def raw_plan(cfg: Config, root: str | Path = ".") -> RawPlan:
     n_st = len(cfg.stations)
     times = sum(per_month.values())
     d = cfg.soundings.request_delay_s
+    n_months = max(len(months), 1)
     services = [
-        ServicePlan("uwyo", n_st * times, n_st * (times // max(len(months), 1)), n_st * times * d / 3600,
+        ServicePlan("uwyo", n_st * times, round(n_st * times / n_months), n_st * times * d / 3600,
                     "one request per station and ascent"),
-        ServicePlan("iastate", times, times // max(len(months), 1), times * d / 3600,
+        ServicePlan("iastate", times, round(times / n_months), times * d / 3600,
                     "one request per ascent time, all stations in it"
                     + ("" if n_st > 1 else " (the station's own request: one station configured)")),
         ServicePlan("igra2", n_st, 0, n_st * d / 3600,
