@@ -122,7 +122,7 @@ sim:
   tau_km: 100.0
   # the cliff beyond radius_km is c_cliff * cliff_base ** (-(d - radius_km) / tau_km)
   cliff_base: 2.0
-  # Reward radii (paper Eqs. 1-3): rho = radius_km, the inner 2.0 zone of the piecewise reward.
+  # Reward radii (the paper's Eqs. 2-4): rho = radius_km, the inner 2.0 zone of the piecewise reward.
   radius_km: 50.0
   inner_radius_km: 25.0
   # the 20 h limit: `truncate` (Gymnasium's truncated; SB3 bootstraps the value past it) or

@@ -1,6 +1,6 @@
 """stable-baselines3 callbacks of the training loop: learning curve, checkpoints, progress.
 
-The learning curve is the paper's Figure 3: at regular step intervals, the mean episode reward
+The learning curve is the paper's Figure 2: at regular step intervals, the mean episode reward
 and the mean time within 25, 50 and 75 km (TWR, fraction of the episode's steps) of the
 episodes that finished most recently, read from the VecEnv's end-of-episode infos. Rows at a
 checkpoint may also hold `val_twr50`, the deterministic policy's mean TWR50 on the fixed

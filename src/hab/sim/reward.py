@@ -1,4 +1,4 @@
-"""Reward functions of the paper (Eqs. 1-3), as scalar numba kernels and a vectorised wrapper.
+"""Reward functions of the paper (Eqs. 2-4), as scalar numba kernels and a vectorised wrapper.
 
 With rho the station radius (`radius_km`, 50 km), the cliff beyond it is
 `c_cliff * 2 ** (-(d - rho) / tau)` in every variant, and inside it:
