@@ -102,3 +102,13 @@ def test_build_and_zarr_round_trip(era5_file, ndrt_cfg, tmp_path):
     assert np.allclose(back["altitude"].values, geopotential_altitude_m(
         open_canonical(era5_file)["z"].sel(level=fc["level"].values, latitude=fc["latitude"].values,
                                            longitude=fc["longitude"].values).values))
+
+
+def test_forecast_cube_is_cf_described(era5_file, ndrt_cfg):
+    era5 = open_canonical(era5_file)
+    fc = forecast_cube(era5, fake_synthetic(ndrt_cfg, [REAL]), ndrt_cfg, where="fixture")
+    assert fc.attrs["Conventions"].startswith("CF-")
+    for name in ("u", "v", "altitude", "level", "time", "real_time", "latitude", "longitude"):
+        assert fc[name].attrs.get("standard_name") and fc[name].attrs.get("long_name"), name
+    assert fc["level"].attrs["axis"] == "Z" and fc["level"].attrs["positive"] == "down"
+    assert fc["altitude"].attrs["standard_name"] == "geopotential_height"

@@ -239,3 +239,26 @@ def test_write_refuses_nan_and_open_names_missing_parts(small_cfg, tmp_path, res
         open_cube(no_real)
     with pytest.raises(FileNotFoundError, match="nowhere.zarr"):
         open_cube(tmp_path / "nowhere.zarr")
+
+
+def test_cube_is_cf_described_and_written_as_compressed_zarr_v3(small_cfg, tmp_path, restricted):
+    import json as _json
+
+    ds = build_synthetic_cube(write_month(tmp_path, month_times(small_cfg), STATIONS), MONTH, small_cfg,
+                              progress=False)
+    assert ds.attrs["Conventions"].startswith("CF-")
+    for name in ds.variables:  # every data variable and coordinate says what it is
+        assert ds[name].attrs.get("standard_name") and ds[name].attrs.get("long_name"), name
+    assert {ds[c].attrs["axis"] for c in ("time", "altitude", "latitude", "longitude")} == {"T", "Z", "Y", "X"}
+    assert ds["time"].attrs["warped"] == 1 and "warped" in ds["time"].attrs["comment"]
+    assert "axis" not in ds["real_time"].attrs  # the real time is an auxiliary coordinate
+    store = tmp_path / "cf.zarr"
+    write_cube(ds, store)
+    meta = _json.loads((store / "u" / "zarr.json").read_text())
+    assert meta["zarr_format"] == 3
+    blosc = [c for c in meta["codecs"] if c["name"] == "blosc"]
+    assert blosc and blosc[0]["configuration"]["cname"] == "zstd" and blosc[0]["configuration"]["shuffle"] == "shuffle"
+    back = open_cube(store)
+    for name in ("u", "v"):  # lossless: the same bits
+        np.testing.assert_array_equal(back[name].values.view(np.uint32), ds[name].values.view(np.uint32))
+    assert back["time"].attrs["warped"] == 1 and back.attrs["Conventions"] == ds.attrs["Conventions"]

@@ -21,6 +21,11 @@ DIMS: dict[str, tuple[str, ...]] = {
 VARIABLES: dict[str, tuple[str, ...]] = {"synthetic": ("u", "v"), "forecast": ("u", "v", "altitude")}
 REQUIRED_ATTRS = ("source", "stations_used", "filled_from_previous", "timewarp_hours", "config_hash")
 _TIME_ENCODING = {"units": "seconds since 1970-01-01T00:00:00", "dtype": "int64"}
+# Zarr format 3 (zarr-python >= 3 reads and writes it; zarr 2 readers cannot), written explicitly.
+ZARR_FORMAT = 3
+# Byte shuffle + zstd (in Blosc, a standard Zarr v3 codec): lossless, ~27 % smaller float32 cubes
+# than zarr's default zstd alone (measured in docs/formats.md).
+_COMPRESSOR = {"cname": "zstd", "clevel": 5, "shuffle": "shuffle"}
 
 
 class CubeLayoutError(ValueError):
@@ -78,9 +83,12 @@ def validate_cube(ds: xr.Dataset, where: str = "cube", kind: CubeKind | None = N
 def write_cube(ds: xr.Dataset, path: str | Path) -> None:
     """Write a validated, NaN-free cube to a Zarr store at `path` atomically.
 
-    One chunk per time step (all levels and the whole grid), consolidated metadata. The store
-    appears under `path` only once complete; an existing store there is replaced.
+    Zarr format 3, one chunk per time step (all levels and the whole grid), shuffle + zstd
+    compression (lossless), consolidated metadata. The store appears under `path` only once
+    complete; an existing store there is replaced.
     """
+    from zarr.codecs import BloscCodec
+
     path = Path(path)
     kind = validate_cube(ds, str(path))
     for name in VARIABLES[kind]:
@@ -92,13 +100,13 @@ def write_cube(ds: xr.Dataset, path: str | Path) -> None:
     for name in out.variables:
         out[name].encoding = {}
     for name in VARIABLES[kind]:
-        encoding[name] = {"chunks": (1, *out[name].shape[1:])}
+        encoding[name] = {"chunks": (1, *out[name].shape[1:]), "compressors": [BloscCodec(**_COMPRESSOR)]}
     encoding["time"] = dict(_TIME_ENCODING)
     encoding["real_time"] = dict(_TIME_ENCODING)
     with atomic_path(path) as tmp, warnings.catch_warnings():
         # Zarr 3 stores consolidated metadata as an extension and says so; that is what we want.
         warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
-        out.to_zarr(tmp, mode="w", consolidated=True, encoding=encoding)
+        out.to_zarr(tmp, mode="w", consolidated=True, encoding=encoding, zarr_format=ZARR_FORMAT)
 
 
 def missing_chunks(path: str | Path) -> dict[str, tuple[int, int, tuple[int, ...] | None]]:

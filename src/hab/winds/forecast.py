@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from hab.config import Config
 from hab.geo import G0
 from hab.winds.cube import open_cube
-from hab.winds.synthetic import SYNTHETIC_HASH_SECTIONS, cube_coords, iso
+from hab.winds.synthetic import CF_CONVENTIONS, SYNTHETIC_HASH_SECTIONS, cube_coords, iso
 
 FORECAST_HASH_SECTIONS = (*SYNTHETIC_HASH_SECTIONS, "era5")
 _TOL_DEG = 1e-6
@@ -70,6 +70,7 @@ def forecast_cube(era5: xr.Dataset, synthetic: xr.Dataset, cfg: Config, where: s
             raise ValueError(f"{where}: {bad} non-finite value(s) of {name!r} in the forecast subset")
     dims = ("time", "level", "latitude", "longitude")
     attrs = {
+        "Conventions": CF_CONVENTIONS,
         "title": "hab forecast cube from ERA5 pressure levels",
         "source": synthetic.attrs.get("source", cfg.source),
         "stations_used": synthetic.attrs["stations_used"],
@@ -82,16 +83,21 @@ def forecast_cube(era5: xr.Dataset, synthetic: xr.Dataset, cfg: Config, where: s
         attrs["month"] = synthetic.attrs["month"]
     return xr.Dataset(
         data_vars={
-            "u": (dims, arrays["u"].astype(np.float32), {"units": "m s-1", "standard_name": "eastward_wind"}),
-            "v": (dims, arrays["v"].astype(np.float32), {"units": "m s-1", "standard_name": "northward_wind"}),
+            "u": (dims, arrays["u"].astype(np.float32),
+                  {"units": "m s-1", "standard_name": "eastward_wind", "long_name": "eastward wind component"}),
+            "v": (dims, arrays["v"].astype(np.float32),
+                  {"units": "m s-1", "standard_name": "northward_wind", "long_name": "northward wind component"}),
             "altitude": (
                 dims,
                 geopotential_altitude_m(arrays["z"]),
-                {"units": "m", "long_name": "geopotential height of the pressure level (z / 9.80665)"},
+                {"units": "m", "standard_name": "geopotential_height",
+                 "long_name": "geopotential height of the pressure level (z / 9.80665)"},
             ),
         },
         coords=cube_coords(real, float(synthetic.attrs["timewarp_hours"]), lat, lon)
-        | {"level": ("level", np.asarray(levels, dtype=np.float64), {"units": "hPa", "long_name": "pressure level"})},
+        | {"level": ("level", np.asarray(levels, dtype=np.float64),
+                     {"units": "hPa", "standard_name": "air_pressure", "long_name": "pressure level", "axis": "Z",
+                      "positive": "down"})},
         attrs=attrs,
     )
 

@@ -51,6 +51,9 @@ def iso(t: pd.Timestamp | np.datetime64) -> str:
     return pd.Timestamp(t).strftime("%Y-%m-%dT%H:%M:%S")
 
 
+CF_CONVENTIONS = "CF-1.10"
+
+
 def warped_times(real_times: pd.DatetimeIndex, timewarp_hours: float) -> pd.DatetimeIndex:
     """Simulation times: the first real time plus k * `timewarp_hours` (h) for snapshot k."""
     if len(real_times) == 0:
@@ -179,6 +182,7 @@ def _cube_from_binned(
         raise AssertionError("synthetic cube has non-finite values")
 
     attrs = {
+        "Conventions": CF_CONVENTIONS,
         "title": "hab synthetic wind cube from radiosonde ascents",
         "source": cfg.source,
         "stations_used": json.dumps(dict(sorted(stations_used.items()))),
@@ -196,7 +200,8 @@ def _cube_from_binned(
             "v": (("time", "altitude", "latitude", "longitude"), v_out, _wind_attrs("northward")),
         },
         coords=cube_coords(times, w.timewarp_hours, lat, lon)
-        | {"altitude": ("altitude", levels, {"units": "m", "long_name": "altitude above mean sea level", "positive": "up"})},
+        | {"altitude": ("altitude", levels, {"units": "m", "standard_name": "altitude", "axis": "Z",
+                                             "long_name": "altitude above mean sea level", "positive": "up"})},
         attrs=attrs,
     )
 
@@ -210,11 +215,16 @@ def cube_coords(
 ) -> dict[str, tuple]:
     """The time (warped), real_time, latitude and longitude coordinates shared by both cubes."""
     real = pd.DatetimeIndex(real_times)
+    warped = {"standard_name": "time", "axis": "T", "long_name": "simulation time (warped)", "warped": 1,
+              "comment": f"warped simulation time, not real time: snapshot k is at the first real time plus "
+                         f"k * {timewarp_hours:g} h (timewarp_hours); its real UTC time is the coordinate real_time"}
     return {
-        "time": ("time", warped_times(real, timewarp_hours).values, {"long_name": "simulation time (warped)"}),
-        "real_time": ("time", real.values, {"long_name": "real UTC time of the snapshot"}),
-        "latitude": ("latitude", np.asarray(lat, dtype=np.float64), {"units": "degrees_north", "standard_name": "latitude"}),
-        "longitude": ("longitude", np.asarray(lon, dtype=np.float64), {"units": "degrees_east", "standard_name": "longitude"}),
+        "time": ("time", warped_times(real, timewarp_hours).values, warped),
+        "real_time": ("time", real.values, {"standard_name": "time", "long_name": "real UTC time of the snapshot"}),
+        "latitude": ("latitude", np.asarray(lat, dtype=np.float64),
+                     {"units": "degrees_north", "standard_name": "latitude", "long_name": "latitude", "axis": "Y"}),
+        "longitude": ("longitude", np.asarray(lon, dtype=np.float64),
+                      {"units": "degrees_east", "standard_name": "longitude", "long_name": "longitude", "axis": "X"}),
     }
 
 
