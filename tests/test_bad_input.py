@@ -328,6 +328,12 @@ def test_train_options_are_checked_by_the_config_rules_before_anything_is_writte
     assert main(["train", "2023-07", "--device", "gpu0", "--results", str(tmp_path)]) == 2
     assert "config train.device: 'gpu0' does not match" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())  # no model, no curve, no folder
+    assert main(["tune", "2023-07", "--trials", "0", "--results", str(tmp_path)]) == 2  # before: 0 meant the default
+    assert "config tune.trials: 0 is less than the minimum of 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["simulate", "--frames", "0", "--out", str(tmp_path / "sim.gif"), "--results", str(tmp_path)])
+    assert "argument --frames: 0 must be at least 1" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
 
 
 def test_longitude_352_is_wrapped_as_the_library_wraps_it_and_latitude_99_refused(fixtures_dir, capsys):

@@ -53,6 +53,28 @@ def month_arg(text: str) -> str:
     return text
 
 
+def positive_int_arg(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n} must be at least 1")
+    return n
+
+
+def nonnegative_int_arg(text: str) -> int:
+    """An argparse type: an integer >= 0 (e.g. a seed)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{n} must be 0 or more")
+    return n
+
+
 def latitude_arg(text: str) -> float:
     """An argparse type: a latitude in [-90, 90] deg N."""
     try:

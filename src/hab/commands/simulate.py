@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
+from hab.commands.common import (add_config_arg, add_results_arg, config_from_args, month_arg, nonnegative_int_arg,
+                                 positive_int_arg)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -30,8 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_config_arg(p)
     p.add_argument("--month", default=None, type=month_arg, help="YYYY-MM (default: the config's first month)")
     p.add_argument("--policy", choices=["random", "stay", "greedy"], default="random", help="default: random")
-    p.add_argument("--seed", type=int, default=0, help="seed of the episode and the policy (default 0)")
+    p.add_argument("--seed", type=nonnegative_int_arg, default=0, help="seed of the episode and the policy (default 0)")
     p.add_argument("--out", required=True, metavar="FILE", help="output .png (final view) or .gif (animation)")
-    p.add_argument("--frames", type=int, default=40, help="frames of a GIF (default 40)")
+    p.add_argument("--frames", type=positive_int_arg, default=40, help="frames of a GIF (default 40)")
     add_results_arg(p)
     p.set_defaults(func=_run)

@@ -13,12 +13,13 @@ def _tune(args: argparse.Namespace) -> int:
     from hab.agents.tune import tune_month
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    # --steps is checked by the schema's rule for tune.timesteps_per_trial
-    cfg = config_from_args(args, option_overrides("tune", timesteps_per_trial=args.steps))
+    # the options are checked by the schema's rules for tune.timesteps_per_trial, trials, storage
+    cfg = config_from_args(args, option_overrides("tune", timesteps_per_trial=args.steps, trials=args.trials,
+                                                  storage=args.storage))
     results = Path(args.results)
     out = Path(args.out or results / "tuning" / args.month / "best.yaml")
-    study = tune_month(cfg, args.month, args.storage or cfg.tune.storage, args.study or f"hab-dqn-{args.month}",
-                       args.trials or cfg.tune.trials, results_dir=results, out_yaml=out)
+    study = tune_month(cfg, args.month, cfg.tune.storage, args.study or f"hab-dqn-{args.month}",
+                       cfg.tune.trials, results_dir=results, out_yaml=out)
     print(f"best TWR50 {study.best_value:.4f} (trial {study.best_trial.number}); parameters in {out}")
     return 0
 
