@@ -330,6 +330,36 @@ def test_the_recorded_era5_files_are_clear_missing_cases(held_cfg, fixtures_dir,
     assert "levels" not in msg  # 37 levels, the configured seven among them
 
 
+def test_three_services_write_one_layout(small, fixtures_dir, tmp_path):
+    """Each service's real client code, replayed from its recorded responses, fills a month the same way."""
+    import vcr
+
+    from hab.config import Station
+
+    oun = Station(id="OUN", wmo=72357, name="Norman, OK", lat=35.18, lon=-97.44, elevation_m=345)
+    brw = Station(id="BRW", wmo=70026, name="Utqiagvik, AK", lat=71.29, lon=-156.78, elevation_m=12)
+    cases = {"uwyo": (oun, "1999-05-04 00:00", "uwyo-csv/wyoming_sounding.yaml"),
+             "iastate": (oun, "1999-05-04 00:00", "iastate/iastate_sounding.yaml"),
+             "igra2": (brw, "2010-06-01 00:00", "igra2/igra2_sounding.yaml")}
+    layouts = {}
+    for service, (station, when, cassette) in cases.items():
+        t = pd.Timestamp(when)
+        cfg = dataclasses.replace(small, source="real", stations=(station,),
+                                  soundings=dataclasses.replace(small.soundings, service=service, request_delay_s=0.0))
+        out = tmp_path / service / f"{t:%Y-%m}"
+        with vcr.use_cassette(str(fixtures_dir / cassette), record_mode="none"):
+            manifest = raw.build_soundings_month(cfg, f"{t:%Y-%m}", out, raw.fetcher_for(cfg, tmp_path / "store"),
+                                                 progress=False, times=[t])
+        csv = out / station.id / f"{t:%Y%m%d%H}.csv"
+        df = soundings.read_canonical(csv)
+        assert list(manifest["status"]) == ["ok"] and manifest["rows"].iloc[0] == len(df) > 20
+        assert (out / "provenance.txt").read_text() == f"real: {raw.SERVICES[service]}\n"
+        assert manifest["file"].iloc[0] == f"{station.id}/{t:%Y%m%d%H}.csv"
+        layouts[service] = (list(manifest.columns), csv.read_text().splitlines()[0],
+                            (out / "manifest.csv").read_text().splitlines()[0])
+    assert layouts["uwyo"] == layouts["iastate"] == layouts["igra2"]
+
+
 # --------------------------------------------------------------------------- Snakemake
 
 
@@ -369,7 +399,12 @@ def test_snakemake_raw_target_builds_offline_then_has_nothing_to_do(tmp_path):
 
 @pytest.mark.slow
 def test_snakemake_reruns_of_a_real_era5_month_never_ask_the_cds_again(fixtures_dir, tmp_path):
-    """Downloaded once; then seed changed, script touched, forced rerun: all without CDS credentials."""
+    """Downloaded once; then seed changed, forced rerun (what changed code does): no service asked.
+
+    ERA5: the month is in the store (bought once with a fake CDS client), the runs have no CDS key.
+    Soundings: every ascent of the month is on disk, so the rule writes the manifest without a request,
+    and a forced rerun deletes only the manifest: the ascents are kept, byte for byte.
+    """
     import subprocess
 
     import yaml
@@ -381,6 +416,14 @@ def test_snakemake_reruns_of_a_real_era5_month_never_ask_the_cds_again(fixtures_
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
     cfg = from_dict(data)
     target = "data/raw/era5/2023-07.nc"
+    manifest = "data/raw/soundings/2023-07/manifest.csv"
+    month = tmp_path / "data/raw/soundings/2023-07"
+    month.mkdir(parents=True)
+    (month / raw.PROVENANCE).write_text(raw.provenance(cfg))
+    station = cfg.stations[0]
+    for t in month_times("2023-07", cfg.soundings.hours_utc):
+        soundings.write_canonical(_ascent(station, t), soundings.ascent_path(month, station.id, t))
+    ascents = {p: p.read_bytes() for p in month.glob("*/*.csv")}
     first = CopyingCds(fixtures_dir / "era5/euroc_2022_all_windows.nc")
     raw.build_era5_month(cfg, "2023-07", tmp_path / "first.nc", client=first, store_root=tmp_path / "data/raw/store")
     assert len(first.calls) == 1
@@ -390,7 +433,7 @@ def test_snakemake_reruns_of_a_real_era5_month_never_ask_the_cds_again(fixtures_
 
     def snakemake(*extra, configfile="config.yaml"):
         cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO_ROOT / "Snakefile"), "--directory", str(tmp_path),
-               "--configfile", str(tmp_path / configfile), "-c1", target, *extra]
+               "--configfile", str(tmp_path / configfile), "-c1", target, manifest, *extra]
         return subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
 
     run = snakemake()
@@ -401,7 +444,9 @@ def test_snakemake_reruns_of_a_real_era5_month_never_ask_the_cds_again(fixtures_
     (tmp_path / "reseeded.yaml").write_text(yaml.safe_dump(data))
     dry = snakemake("-n", configfile="reseeded.yaml")
     assert "Nothing to be done" in dry.stdout + dry.stderr
-    forced = snakemake("--forcerun", "era5", configfile="reseeded.yaml")  # as after "Code has changed"
+    forced = snakemake("--forcerun", "era5", "soundings", configfile="reseeded.yaml")  # as after "Code has changed"
     assert forced.returncode == 0, forced.stderr[-3000:]
     log = (tmp_path / "logs/era5/2023-07.log").read_text()
     assert "already downloaded" in log and os.path.samefile(tmp_path / target, entry)
+    assert {p: p.read_bytes() for p in month.glob("*/*.csv")} == ascents and len(ascents) == 62
+    assert (soundings.read_manifest(tmp_path / manifest)["status"] == "ok").all()
