@@ -84,9 +84,11 @@ def match_code(station: Station, codes: Sequence[str] | Mapping[str, Any]) -> st
     sid = station.id.upper()
     if sid in codes:
         return sid
-    if len(sid) == 3 and f"K{sid}" in codes:
+    if len(sid) != 3:
+        return None
+    if f"K{sid}" in codes:
         return f"K{sid}"
-    ends = [c for c in codes if len(c) == 4 and c.endswith(sid) and len(sid) == 3]
+    ends = [c for c in codes if len(c) == 4 and c.endswith(sid)]
     return ends[0] if len(ends) == 1 else None
 
 
