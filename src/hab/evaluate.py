@@ -171,12 +171,13 @@ def simulate_policy(
     chosen = range(len(slices)) if batches is None else sorted(set(batches))
     parts: list[dict[str, NDArray]] = []
     tracks: dict[int, Tracks] = {}
-    it: Any = chosen
-    if progress:
-        from tqdm import tqdm
+    bar: Any = None
+    if progress:  # counts episodes (a month is often one batch, and "1/1 batch" says nothing)
+        from hab.progress import progress as progress_bar
 
-        it = tqdm(chosen, desc=f"eval {month}", unit="batch")
-    for b in it:
+        bar = progress_bar(total=sum(slices[b].stop - slices[b].start for b in chosen), desc=f"eval {month}",
+                           unit="episode")
+    for b in chosen:
         sl = slices[b]
         idx = np.arange(sl.start, sl.stop)
         rng = generator(cfg.seed, "eval", month, "sim", b)
@@ -185,6 +186,10 @@ def simulate_policy(
         parts.append(result)
         if tr is not None:
             tracks[b] = tr
+        if bar is not None:
+            bar.update(len(idx))
+    if bar is not None:
+        bar.close()
     merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return merged, tracks
 

@@ -185,29 +185,26 @@ class PeriodicCallback(BaseCallback):
 
 
 class TqdmCallback(BaseCallback):
-    """A tqdm progress bar in env steps (stable-baselines3's own bar needs `rich`)."""
+    """Progress in env steps (stable-baselines3's own bar needs `rich`): a tqdm bar on a terminal,
+    a plain line every `log_every_s` seconds in a log (`hab.progress`)."""
 
-    def __init__(self, total_steps: int, desc: str = "train", mininterval_s: float = 1.0) -> None:
+    def __init__(self, total_steps: int, desc: str = "train", mininterval_s: float = 1.0,
+                 log_every_s: float = 30.0) -> None:
         super().__init__()
         self.total_steps = int(total_steps)
         self.desc = desc
         self.mininterval_s = mininterval_s
+        self.log_every_s = log_every_s
         self._bar: Any = None
         self._shown = 0
 
     def _on_training_start(self) -> None:
-        from tqdm.auto import tqdm
+        from hab.progress import progress
 
         self._shown = self.num_timesteps
-        self._bar = tqdm(
-            total=self.total_steps,
-            initial=self._shown,
-            desc=self.desc,
-            unit="step",
-            unit_scale=True,
-            mininterval=self.mininterval_s,
-            dynamic_ncols=True,
-        )
+        self._bar = progress(total=self.total_steps, initial=self._shown, desc=self.desc, unit="step",
+                             every_s=self.log_every_s, unit_scale=True, mininterval=self.mininterval_s,
+                             dynamic_ncols=True)
 
     def _on_step(self) -> bool:
         self._bar.update(self.num_timesteps - self._shown)

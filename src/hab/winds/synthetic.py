@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
-from tqdm import tqdm
+from hab.progress import progress as progress_bar
 
 from hab.config import Config
 from hab.months import month_times
@@ -274,8 +274,9 @@ def load_ascents(manifest_path: str | Path, progress: bool = True) -> list[Ascen
     ok = df[df["status"].astype(str) == "ok"]
     out = []
     rows = zip(ok["station"].astype(str), ok["time"], ok["file"].astype(str), strict=True)
-    for station, time, file in tqdm(list(rows), desc=f"read {manifest.parent.name}", disable=not progress,
-                                    unit="ascent"):
+    listed = list(rows)
+    for station, time, file in (progress_bar(listed, desc=f"read {manifest.parent.name}", unit="ascent")
+                                if progress else listed):
         path = resolve_ascent_path(manifest, file)
         if not path.exists():
             raise FileNotFoundError(f"{manifest}: listed ascent {station} {time} file {path} does not exist")
