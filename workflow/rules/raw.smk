@@ -50,5 +50,9 @@ rule raw_plan:
         "results/raw_plan.txt",
     params:
         config=config_keys("source", "months", "region", "era5", "soundings", "stations"),
+    log:
+        "logs/raw_plan.log",
+    conda:
+        "../envs/hab.yaml"
     script:
         "../scripts/raw_plan.py"

@@ -4,4 +4,6 @@ from hab.config import from_dict
 from hab.io import write_text_atomic
 from hab.sources.plan import format_plan, raw_plan
 
-write_text_atomic(snakemake.output[0], format_plan(raw_plan(from_dict(snakemake.config))))
+text = format_plan(raw_plan(from_dict(snakemake.config)))
+write_text_atomic(snakemake.log[0], text)
+write_text_atomic(snakemake.output[0], text)
