@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -19,6 +20,9 @@ def run_benchmarks(month: str | None = None, results_dir: str | Path = "results"
 
     cfg = cfg or load_config()
     winds, label = bench_winds(cfg, month, results_dir)
+    if month is not None and not label.startswith("cubes of"):
+        print(f"hab bench: warning: the cubes of {month} are not built under {results_dir}; measuring on {label} "
+              "instead", file=sys.stderr, flush=True)
     frames = []
     if "lookup" in which:
         frames.append(bench_lookup(winds))
