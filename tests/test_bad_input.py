@@ -144,7 +144,7 @@ def test_an_ascent_cut_before_its_station_block_is_refused(tus_lines, tmp_path):
         uwyo.parse_file(path)
 
 
-def test_two_files_for_one_station_and_time_are_an_error_unless_replace(fixtures_dir, tus_lines, tmp_path):
+def test_two_files_for_one_station_and_time_are_an_error_unless_replace(fixtures_dir, tus_lines, tmp_path, capsys):
     one = tmp_path / "in" / "a.txt"
     one.parent.mkdir()
     first = tus_lines[: next(i for i, ln in enumerate(tus_lines) if "Observations at 12Z 01 Sep" in ln)]
@@ -164,8 +164,10 @@ def test_two_files_for_one_station_and_time_are_an_error_unless_replace(fixtures
     assert main(["soundings", "import", str(two), "--out", str(out)]) == 2
     assert target.read_text() == kept
     assert main(["soundings", "import", str(one), "--out", str(out)]) == 0  # the same ascent again: unchanged
+    (out / "manifest.csv").write_text("station,wmo,time,status,rows,top_height_m,file\n")  # the month was read
     assert main(["soundings", "import", str(two), "--out", str(out), "--replace"]) == 0
     assert target.read_text() != kept and ",1512," in target.read_text()
+    assert "manifest.csv was written before this import and does not list the new ascents" in capsys.readouterr().err
 
 
 def test_ascents_outside_the_month_or_hours_are_reported_not_silently_dropped(fixtures_dir, tmp_path, capsys):

@@ -31,6 +31,11 @@ def _import(args: argparse.Namespace) -> int:
     for path, target, df in plan.writes:
         print(f"{path} -> {target} ({len(df)} levels, top {df['height_m'].iloc[-1]:.0f} m)")
     uwyo.run_import(plan)
+    manifest = out / "manifest.csv"
+    if plan.writes and manifest.exists():
+        print(f"hab soundings import: warning: {manifest} was written before this import and does not list the new "
+              f"ascents; rebuild it (hab soundings fetch {out.name} --out {out}, which keeps what is on disk, or "
+              "delete it and rerun Snakemake) so that the pipeline uses them", file=sys.stderr)
     print(f"imported {len(plan.writes)} ascent(s) into {out}"
           + (f", {len(plan.unchanged)} already there unchanged" if plan.unchanged else "")
           + (f", {len(plan.skipped)} skipped (outside the month or sounding hours)" if plan.skipped else ""))
