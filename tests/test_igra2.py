@@ -114,6 +114,14 @@ def test_a_truncated_ascent_stops_the_month_naming_it(cfg, replay, fast, tmp_pat
     assert (tmp_path / "m/BRW/2010060100.csv").is_file() and not (tmp_path / "m/manifest.csv").exists()
 
 
+def test_a_garbled_level_line_is_an_error_naming_ascent_and_level(fixtures_dir):
+    ascent = igra2.month_ascents(iter(_lines(fixtures_dir)), "2010-06", "fixture")[T0]
+    lines = list(ascent.lines)
+    lines[3] = lines[3][:46] + "  x1 " + lines[3][51:]
+    with pytest.raises(SoundingError, match=r"USM00070026 2010-06-01 00Z: level 4: 'x1' in columns 47-51 is not a number"):
+        igra2.ascent_frame(dataclasses.replace(ascent, lines=tuple(lines)), BRW, "USM00070026 2010-06-01 00Z")
+
+
 def test_a_station_igra2_does_not_have_is_missing(replay, fast, tmp_path):
     nosuch = dataclasses.replace(fast, igra2_ids={"NOS": "NOSUCHSTATION"})
     with replay.use_cassette("igra2_nodata.yaml"):

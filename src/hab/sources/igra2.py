@@ -66,14 +66,16 @@ def por_url(site_id: str) -> str:
     return IGRAUpperAir().url_path(por_path(site_id))
 
 
-def _int(line: str, span: tuple[int, int]) -> float:
+def _int(line: str, span: tuple[int, int], where: str, level: int) -> float:
+    """The integer in columns `span` of a level line; NaN when blank, -9999 or -8888."""
     text = line[span[0]:span[1]].strip()
     if not text:
         return np.nan
     try:
         x = int(text)
     except ValueError:
-        return np.nan
+        raise SoundingError(f"{where}: level {level}: {text!r} in columns {span[0] + 1}-{span[1]} "
+                            "is not a number") from None
     return np.nan if x in MISSING else float(x)
 
 
@@ -150,7 +152,8 @@ def ascent_frame(ascent: Ascent, station: Station, where: str) -> pd.DataFrame:
     """One IGRA2 ascent as a canonical frame (Pa -> hPa, tenths -> deg C and m/s)."""
     if ascent.problem:
         raise SoundingError(ascent.problem)
-    cols = {name: np.array([_int(ln, span) for ln in ascent.lines]) for name, span in _LEVEL_COLUMNS.items()}
+    cols = {name: np.array([_int(ln, span, where, k + 1) for k, ln in enumerate(ascent.lines)])
+            for name, span in _LEVEL_COLUMNS.items()}
     p = cols["pressure_pa"] / 100.0
     h = cols["height_m"]
     known = ~np.isnan(p) & ~np.isnan(h)
