@@ -238,7 +238,7 @@ def test_a_download_survives_a_changed_seed_and_a_rerun_with_a_failing_service(s
     fast_fail = dataclasses.replace(fewer, era5=dataclasses.replace(fewer.era5, retries=0))
     with pytest.raises(DownloadError, match="ERA5 2023-02 from the CDS: giving up .*the CDS is unreachable"):
         raw.build_era5_month(fast_fail, MONTH, tmp_path / "other.nc", client=down, store_root=store_root)
-    assert sorted(p.name for p in (store_root / "era5").iterdir()) == sorted([entry.name, entry.name + ".request.json",
+    assert sorted(p.name for p in (store_root / "era5").iterdir() if p.suffix != ".lock") == sorted([entry.name, entry.name + ".request.json",
                                                                               raw.era5_store_entry(fewer, MONTH, store_root).name + ".request.json"])
     assert not (tmp_path / "other.nc").exists() and entry.read_bytes() == data
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 from pathlib import Path
 
 import pytest
@@ -41,7 +42,7 @@ def test_an_entry_is_written_once_and_a_failed_write_leaves_nothing(tmp_path):
 
     with pytest.raises(ConnectionError):
         store.fetch_once(tmp_path / "era5/def.nc", broken)
-    assert sorted(p.name for p in (tmp_path / "era5").iterdir()) == ["abc.nc", "abc.nc.request.json"]
+    assert sorted(p.name for p in (tmp_path / "era5").iterdir() if p.suffix != ".lock") == ["abc.nc", "abc.nc.request.json"]
     with pytest.raises(FileNotFoundError, match="ghi.nc: the download returned without writing"):
         store.fetch_once(tmp_path / "era5/ghi.nc", lambda tmp: None)
 
@@ -62,3 +63,28 @@ def test_a_derived_output_is_a_link_whose_deletion_keeps_the_entry(tmp_path):
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]
     with pytest.raises(FileNotFoundError, match="no such store entry"):
         store.derive(tmp_path / "store/era5/none.nc", out)
+
+
+def test_a_second_asker_waits_for_the_first_download_instead_of_repeating_it(tmp_path):
+    path = tmp_path / "igra2/USM00072274-data.txt.zip"
+    started, release = threading.Event(), threading.Event()
+    writes = []
+
+    def slow(tmp):
+        writes.append("first")
+        started.set()
+        assert release.wait(10)
+        tmp.write_bytes(b"zip")
+
+    first = threading.Thread(target=store.fetch_once, args=(path, slow))
+    first.start()
+    assert started.wait(10)
+    results = []
+    second = threading.Thread(target=lambda: results.append(store.fetch_once(path, lambda tmp: writes.append("second"))))
+    second.start()
+    second.join(0.3)
+    assert second.is_alive()  # waiting on the lock, not downloading
+    release.set()
+    first.join(10)
+    second.join(10)
+    assert writes == ["first"] and results == [(path, False)] and path.read_bytes() == b"zip"

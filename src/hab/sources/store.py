@@ -10,12 +10,13 @@ queue). So downloads go to a store that is never a Snakemake output::
 `key` is a hash of the request itself (dataset and CDS request fields; an IGRA2 file name), so
 the same request finds its file and a different one gets a new file. Entries are only ever
 added, each written under a temporary name and renamed once complete (`hab.io.atomic_path`),
-and nothing here deletes one. The rule's declared output is *derived* from the entry -- a hard
+and nothing here deletes one (a ``.lock`` file beside an entry only serialises parallel jobs). The rule's declared output is *derived* from the entry -- a hard
 link, or a copy across file systems -- so a rerun re-derives it at once without the service.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
@@ -46,19 +47,25 @@ def fetch_once(path: str | Path, write: Callable[[Path], Any], request: Any | No
     `write` must write the complete file to the temporary path it is given (any exception
     leaves no entry behind; an existing entry is never touched). With `request`, a
     ``{path}.request.json`` beside the entry records what was asked for. Returns
-    (path, whether it was fetched now).
+    (path, whether it was fetched now). A ``{path}.lock`` beside the entry serialises
+    processes asking for the same entry: the second finds the first one's file.
     """
     path = Path(path)
     if path.is_file():
         return path, False
     path.parent.mkdir(parents=True, exist_ok=True)
-    if request is not None:
-        write_text_atomic(path.with_name(path.name + ".request.json"),
-                          json.dumps(request, indent=1, sort_keys=True, default=str) + "\n")
-    with atomic_path(path) as tmp:
-        write(tmp)
-        if not tmp.is_file():
-            raise FileNotFoundError(f"{path}: the download returned without writing its file")
+    # parallel jobs (Snakemake months sharing an IGRA2 station file) wait for the first one's download
+    with open(path.with_name(path.name + ".lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if path.is_file():
+            return path, False
+        if request is not None:
+            write_text_atomic(path.with_name(path.name + ".request.json"),
+                              json.dumps(request, indent=1, sort_keys=True, default=str) + "\n")
+        with atomic_path(path) as tmp:
+            write(tmp)
+            if not tmp.is_file():
+                raise FileNotFoundError(f"{path}: the download returned without writing its file")
     return path, True
 
 
