@@ -1,4 +1,5 @@
-"""`hab bench`: the lookup and simulator speed table (balloon-steps/s beside the scalar reference)."""
+"""`hab bench`: the lookup and simulator speed table (balloon-steps/s beside the scalar reference),
+the SB3 VecEnv on 1 and `--threads` threads beside the kernel."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from hab.io import atomic_path
 
 
 def run_benchmarks(month: str | None = None, results_dir: str | Path = "results", out: str | Path | None = None,
-                   cfg: Config | None = None, which: tuple[str, ...] = ("lookup", "sim")) -> pd.DataFrame:
+                   cfg: Config | None = None, which: tuple[str, ...] = ("lookup", "sim"), threads: int = 2) -> pd.DataFrame:
     """Run the benchmarks, print the table, and write the rows to `out` (CSV, atomically) when given."""
     from hab.sim.benchmark import bench_lookup, bench_sim, bench_winds, format_table
 
@@ -28,7 +29,7 @@ def run_benchmarks(month: str | None = None, results_dir: str | Path = "results"
         frames.append(bench_lookup(winds))
         print(f"Lookups per second on {label}:\n{format_table(frames[-1])}\n", flush=True)
     if "sim" in which:
-        frames.append(bench_sim(winds, cfg))
+        frames.append(bench_sim(winds, cfg, threads=threads))
         print(f"Balloon-steps per second (observation included) on {label}:\n{format_table(frames[-1])}", flush=True)
     df = pd.concat(frames, ignore_index=True)
     df.insert(0, "winds", label)
@@ -39,7 +40,7 @@ def run_benchmarks(month: str | None = None, results_dir: str | Path = "results"
 
 
 def _run(args: argparse.Namespace) -> int:
-    run_benchmarks(args.month, args.results, args.out, config_from_args(args), tuple(args.only))
+    run_benchmarks(args.month, args.results, args.out, config_from_args(args), tuple(args.only), args.threads)
     return 0
 
 
@@ -49,10 +50,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "bench", help="measure wind lookups/s and simulator balloon-steps/s",
         description="Measure the fast wind readers (lookups/s for N = 1, 1024, 16384) and the batched "
                     "simulator (balloon-steps/s with observations for N = 1, 64, 1024, 16384) beside a scalar "
-                    "scipy reference and the Gymnasium env, in one process, and print the table.")
+                    "scipy reference, the SB3 VecEnv (N = 16384, 1 and --threads numba threads) and the Gymnasium "
+                    "env, in one process, and print the table.")
     add_config_arg(p)
     p.add_argument("--month", default=None, type=month_arg, help="use this month's built cubes (default: random cubes of a month's size)")
     add_results_arg(p)
     p.add_argument("--out", default=None, metavar="CSV", help="also write the rows to this CSV")
     p.add_argument("--only", nargs="+", choices=["lookup", "sim"], default=["lookup", "sim"], help="which benchmarks")
+    p.add_argument("--threads", type=int, default=2, metavar="N",
+                   help="numba threads of the parallel rows (kernel and VecEnv; default 2, 1 skips them)")
     p.set_defaults(func=_run)

@@ -110,6 +110,24 @@ def _reference_rate(winds: Winds, cfg: SimConfig, repeats: int, min_s: float) ->
     return _best_rate(run, repeats, min_s)
 
 
+def _vec_env_rate(winds: Winds, cfg: Config, n: int, threads: int, repeats: int, min_s: float) -> dict[str, float]:
+    """Balloon-steps/s of the SB3 VecEnv (step_async + step_wait: infos and auto-reset included)."""
+    from hab.sim.vec_env import make_vec_env
+
+    env = make_vec_env(cfg.months[0] if cfg.months else "2023-07", n, config=cfg, seed=0, winds=winds,
+                       threads=threads)
+    env.reset()
+    actions = np.random.default_rng(1).integers(0, 3, (64, n))
+
+    def run() -> int:
+        for a in actions:
+            env.step_async(a)
+            env.step_wait()
+        return n * len(actions)
+
+    return _best_rate(run, repeats, min_s)
+
+
 def _gym_rate(winds: Winds, cfg: Config, repeats: int, min_s: float) -> dict[str, float]:
     import gymnasium
 
@@ -133,8 +151,9 @@ def _gym_rate(winds: Winds, cfg: Config, repeats: int, min_s: float) -> dict[str
 def bench_sim(winds: Winds, cfg: Config, sizes: tuple[int, ...] = SIM_SIZES, repeats: int = 3,
               min_s: float = 0.5, threads: int = 2) -> pd.DataFrame:
     """Balloon-steps/s (observation included) of the core for each N, the scalar scipy reference,
-    the core on `threads` numba threads at the largest N (skipped for 1), and the Gymnasium env
-    (N = 1); `speedup` is relative to the reference."""
+    the core on `threads` numba threads at the largest N (skipped for 1), the SB3 VecEnv that users
+    train on at the largest N on 1 and `threads` threads (`make_vec_env(..., threads=)`, config
+    sim.threads), and the Gymnasium env (N = 1); `speedup` is relative to the reference."""
     rows = [{"benchmark": "sim", "what": "scalar reference (scipy RGI per step)", "impl": "python", "n": 1,
              **_reference_rate(winds, cfg.sim, repeats, min_s)}]
     for n in sizes:
@@ -144,6 +163,9 @@ def bench_sim(winds: Winds, cfg: Config, sizes: tuple[int, ...] = SIM_SIZES, rep
         numba.set_num_threads(threads)
         rows.append({"benchmark": "sim", "what": "BatchSimulator.step + obs", "impl": f"numba {threads} threads",
                      "n": sizes[-1], **_core_rate(winds, cfg.sim, sizes[-1], repeats, min_s, parallel=True)})
+    for t in sorted({1, threads}):
+        rows.append({"benchmark": "sim", "what": "HabVecEnv step_async + step_wait", "impl": f"numba {t} thread"
+                     + ("s" if t > 1 else ""), "n": sizes[-1], **_vec_env_rate(winds, cfg, sizes[-1], t, repeats, min_s)})
     rows.append({"benchmark": "sim", "what": "gymnasium.make env.step", "impl": "numba", "n": 1,
                  **_gym_rate(winds, cfg, repeats, min_s)})
     df = pd.DataFrame(rows)
