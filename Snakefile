@@ -47,3 +47,27 @@ rule all:
         rules.learning_curves.input,
         rules.evaluation.input,
         rules.report_tables.input,
+
+
+# Run on the submitting host, not as cluster jobs: the downloads (compute nodes often have no
+# internet; the CDS queues the ERA5 requests for hours, UWyo is asked slowly) and the quick
+# table, figure and target rules.
+localrules:
+    all,
+    raw,
+    era5,
+    soundings,
+    winds,
+    model_variation_figure,
+    winds_maps_figure,
+    forecast_score_tables,
+    forecast_score_figure,
+    learning_curve_figure,
+    learning_curves,
+    twr50_table,
+    policies_table,
+    policies_figure,
+    twr50_heatmaps,
+    evaluation,
+    report_tables,
+    simulate_figure,

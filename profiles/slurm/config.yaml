@@ -1,7 +1,9 @@
-# Run the same workflow on a SLURM cluster:
-#   pip install -e '.[slurm]'          # snakemake-executor-plugin-slurm
+# Run the same workflow on a SLURM cluster (snakemake-executor-plugin-slurm, the `slurm` extra):
+#   pip install -c constraints.txt -e '.[slurm]'
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml results/tables/twr50.csv
+# Check it first without a cluster: add -n (a dry run lists every job with its resources).
 # Set your account and partitions below (or with --default-resources on the command line).
+# The downloads, tables and figures are `localrules` (Snakefile): they run on the submitting host.
 executor: slurm
 jobs: 64
 latency-wait: 120
@@ -16,33 +18,37 @@ default-resources:
   mem_mb: 8000
   cpus_per_task: 1
 
+# Only the rules whose code uses its threads: training and tuning set torch's threads from them
+# (workflow/scripts/train_month.py, train_tune.py). Every other rule is single-threaded.
 set-threads:
   train: 16
   tune: 16
-  evaluate: 4
 
 set-resources:
-  # Downloads are light on CPU but slow: ERA5 requests queue at the CDS for hours.
-  era5:
-    runtime: 720
-  soundings:
-    runtime: 240
   synthetic_cube:
     mem_mb: 16000
-  # Training at the paper's scale (150 M steps): one GPU per month.
+  forecast_cube:
+    mem_mb: 16000
+  score:
+    runtime: 60
+  # Training at the paper's scale (150 M steps): one GPU per month and seed. The train rule itself
+  # asks for `gpu=1` when train.device is not cpu (the plugin submits it as --gpus=1; `gpu` and a
+  # gpu `gres` are mutually exclusive, so no gres here); tune gets the same resource from here.
   train:
     slurm_partition: "gpu"
-    gres: "gpu:1"
     runtime: 2880
     mem_mb: 64000
     cpus_per_task: 16
   tune:
     slurm_partition: "gpu"
-    gres: "gpu:1"
+    gpu: 1
     runtime: 2880
     mem_mb: 64000
     cpus_per_task: 16
-  evaluate:
+  # 5 000 episodes per month (config/paper.yaml); the oracle plans, so it is the slowest policy.
+  evaluate_baseline:
     runtime: 240
     mem_mb: 16000
-    cpus_per_task: 4
+  evaluate_learned:
+    runtime: 240
+    mem_mb: 16000

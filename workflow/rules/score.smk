@@ -2,6 +2,7 @@
 
 
 rule score:
+    """Forecast Scores of the month's random windows in both cubes (per-sample CSV)."""
     input:
         forecast="results/winds/forecast/{month}.zarr",
         synthetic="results/winds/synthetic/{month}.zarr",
@@ -12,6 +13,8 @@ rule score:
         provenance=CFG.hash("seed", "region", "score"),
     log:
         month_logs("score"),
+    benchmark:
+        "results/benchmarks/rules/score/{month}.tsv"
     conda:
         "../envs/hab.yaml"
     script:
@@ -19,6 +22,7 @@ rule score:
 
 
 rule forecast_score_tables:
+    """The paper's Tables 3 (share of zero scores) and 4 (mean scores above zero) over all months."""
     input:
         expand("results/score/{month}.csv", month=MONTHS),
     output:
@@ -46,6 +50,7 @@ rule forecast_score_tables:
 
 
 rule forecast_score_figure:
+    """The filtered Forecast Score distributions of both cubes (the paper's Figure 5)."""
     input:
         expand("results/score/{month}.csv", month=MONTHS),
     output:

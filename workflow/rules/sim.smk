@@ -3,6 +3,7 @@
 
 
 rule benchmark:
+    """Simulator and wind-lookup speed (hab bench) on the first month's cubes; never part of `all`."""
     input:
         synthetic=f"results/winds/synthetic/{MONTHS[0]}.zarr",
         forecast=f"results/winds/forecast/{MONTHS[0]}.zarr",
@@ -23,6 +24,7 @@ rule benchmark:
 
 
 rule simulate_figure:
+    """One episode of a baseline policy drawn as the paper's Figure 1 view."""
     input:
         synthetic="results/winds/synthetic/{month}.zarr",
         forecast="results/winds/forecast/{month}.zarr",

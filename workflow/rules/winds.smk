@@ -6,12 +6,15 @@ MAP_DAY_HOUR = "17T00:00:00"  # the paper's Fig. 4 date: the 17th at 00Z (real t
 
 
 rule synthetic_cube:
+    """The month's synthetic wind cube: soundings binned to 250 m, nearest-station interpolated, smoothed."""
     input:
         manifest="data/raw/soundings/{month}/manifest.csv",
     output:
         directory("results/winds/synthetic/{month}.zarr"),
     log:
         month_logs("winds/synthetic"),
+    benchmark:
+        "results/benchmarks/rules/synthetic_cube/{month}.tsv"
     conda:
         "../envs/hab.yaml"
     script:
@@ -19,6 +22,7 @@ rule synthetic_cube:
 
 
 rule forecast_cube:
+    """The month's ERA5 forecast cube on the synthetic cube's grid and (warped) times."""
     input:
         era5="data/raw/era5/{month}.nc",
         synthetic="results/winds/synthetic/{month}.zarr",
@@ -26,6 +30,8 @@ rule forecast_cube:
         directory("results/winds/forecast/{month}.zarr"),
     log:
         month_logs("winds/forecast"),
+    benchmark:
+        "results/benchmarks/rules/forecast_cube/{month}.tsv"
     conda:
         "../envs/hab.yaml"
     script:
@@ -33,6 +39,7 @@ rule forecast_cube:
 
 
 rule model_variation:
+    """ERA5 versus synthetic wind by pressure level and month: angle and speed differences (table)."""
     input:
         synthetic=expand("results/winds/synthetic/{month}.zarr", month=MONTHS),
         forecast=expand("results/winds/forecast/{month}.zarr", month=MONTHS),
@@ -47,6 +54,8 @@ rule model_variation:
         months=MONTHS,
     log:
         "logs/winds/model_variation.log",
+    benchmark:
+        "results/benchmarks/rules/model_variation.tsv"
     conda:
         "../envs/hab.yaml"
     script:
@@ -54,6 +63,7 @@ rule model_variation:
 
 
 rule model_variation_figure:
+    """The model-variation table as the paper's Appendix figure (one panel per month)."""
     input:
         "results/tables/model_variation.csv",
     output:
@@ -72,6 +82,7 @@ rule model_variation_figure:
 
 
 rule winds_maps_figure:
+    """ERA5, synthetic and their angle at 50 hPa on the 17th at 00 UTC (the paper's Figure 4)."""
     input:
         synthetic="results/winds/synthetic/{month}.zarr",
         forecast="results/winds/forecast/{month}.zarr",
@@ -94,6 +105,7 @@ rule winds_maps_figure:
 
 
 rule winds:
+    """Every wind-stage table and figure."""
     input:
         "results/tables/model_variation.csv",
         "results/figures/model_variation.png",
