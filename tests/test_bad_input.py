@@ -369,3 +369,19 @@ def test_a_held_training_folder_is_refused_naming_it_and_the_pid(tmp_path):
     second = CheckpointStore(tmp_path / "ck", "b")
     second.lock()  # released: the next run may take it
     second.unlock()
+
+
+def test_a_gpu_device_this_machine_lacks_is_refused_before_training():
+    import torch
+
+    from hab.agents.train import require_device
+
+    require_device("cpu")
+    require_device("auto")
+    if torch.cuda.is_available():
+        n = torch.cuda.device_count()
+        with pytest.raises(ConfigError, match=rf"'cuda:{n}' but this machine has {n} GPU"):
+            require_device(f"cuda:{n}")
+    else:
+        with pytest.raises(ConfigError, match=r"train\.device: 'cuda' but torch sees no CUDA GPU on this machine"):
+            require_device("cuda")

@@ -111,6 +111,19 @@ class Checkpoint:
     history: tuple[dict[str, Any], ...] = ()
 
 
+def require_device(device: str) -> None:
+    """ConfigError if `device` (cpu, cuda, auto, cuda:N) names a GPU that torch cannot see here."""
+    if not device.startswith("cuda"):
+        return
+    if not torch.cuda.is_available():
+        raise ConfigError(f"config train.device: {device!r} but torch sees no CUDA GPU on this machine "
+                          "(torch.cuda.is_available() is False); use auto (a GPU when present) or cpu")
+    index = int(device.split(":", 1)[1]) if ":" in device else 0
+    if index >= torch.cuda.device_count():
+        raise ConfigError(f"config train.device: {device!r} but this machine has {torch.cuda.device_count()} "
+                          f"GPU(s) (cuda:0..cuda:{torch.cuda.device_count() - 1})")
+
+
 class TrainingLocked(HabError, RuntimeError):
     """Another process is training into the same checkpoint directory (the message names it and its pid)."""
 
@@ -383,6 +396,7 @@ def train(
     at the end, each atomically.
     """
     tc = cfg.train
+    require_device(tc.device)
     out_model, curve_csv = Path(out_model), Path(curve_csv)
     store = CheckpointStore(checkpoint_dir, training_fingerprint(cfg, run_key))
     store.lock()
