@@ -117,6 +117,11 @@ sim:
   descend_ms: {mean: 2.80, sd: 0.30}
   stay_ms: {mean: 0.00, sd: 1.25}
   observe: forecast
+  # the observation: `paper` (Table 2: altitude, distance, bearing, the forecast column) or
+  # `history` (those, then the last history_steps actions one-hot and the measured ground
+  # velocity toward and across home; see docs/simulator.md)
+  observation: paper
+  history_steps: 4
   reward: piecewise
   c_cliff: 0.4
   tau_km: 100.0

@@ -161,6 +161,8 @@ properties:
       descend_ms: {$ref: "#/$defs/normal"}
       stay_ms: {$ref: "#/$defs/normal"}
       observe: {enum: [forecast, synthetic]}
+      observation: {enum: [paper, history], description: "the paper's Table 2 entries, or those plus recent actions and ground velocity"}
+      history_steps: {type: integer, minimum: 1, maximum: 64, description: "past actions in the history observation"}
       reward: {enum: [piecewise, google, euclidean]}
       c_cliff: {$ref: "#/$defs/nonneg"}
       tau_km: {$ref: "#/$defs/positive"}

@@ -138,3 +138,51 @@ def test_observation_stays_in_bounds_and_matches_reference() -> None:
     ref.lat, ref.lon, ref.alt, ref.t = sim.lat[5], sim.lon[5], sim.alt[5], sim.t[5]
     ref.u, ref.v = sim.wind_u[5], sim.wind_v[5]
     np.testing.assert_allclose(ref.observe(), obs[5], atol=2e-6)
+
+
+def test_history_observation_layout_and_both_env_checkers() -> None:
+    import warnings
+
+    import gymnasium
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    from hab.config import load_config
+    from hab.sim.observation import history_names
+
+    cfg = load_config()
+    k = 3
+    sim_cfg = dataclasses.replace(cfg.sim, steps=40, observation="history", history_steps=k)
+    winds = cubes.uniform(6.0, 8.0)
+    sim = BatchSimulator(*winds, sim_cfg, 2, np.random.default_rng(0))
+    base = len(obs_names(sim.n_levels))
+    assert sim.obs_dim == base + 3 * k + 2
+    assert sim.obs_names[base:] == history_names(k)
+    assert sim.obs_names[base:base + 3] == ("action1_descend", "action1_stay", "action1_ascend")
+    ep = Episodes(np.array([33.0, 33.0]), np.array([-111.0, -111.0]), np.zeros(2), np.full(2, 20000.0))
+    obs = sim.reset(episodes=ep)
+    assert np.all(obs[:, base:base + 3 * k] == 0)  # no action yet
+    obs, *_ = sim.step(np.array([2, 0]))
+    obs, *_ = sim.step(np.array([1, 0]))
+    hist = obs[:, base:base + 3 * k].reshape(2, k, 3)
+    np.testing.assert_array_equal(hist[0], [[0, 1, 0], [0, 0, 1], [0, 0, 0]])  # stay, then ascend (newest first)
+    np.testing.assert_array_equal(hist[1], [[1, 0, 0], [1, 0, 0], [0, 0, 0]])
+    # ground velocity: the uniform wind (6, 8) m/s = 10 m/s, blowing away from home once drifted
+    toward, across = obs[:, -2] * 30.0, obs[:, -1] * 30.0
+    np.testing.assert_allclose(np.hypot(toward, across), 10.0, rtol=1e-3)
+    assert np.all(toward < -9.9)
+    # the paper's entries are unchanged by the extension
+    paper = BatchSimulator(*winds, dataclasses.replace(sim_cfg, observation="paper"), 2, np.random.default_rng(0))
+    paper.reset(episodes=ep)
+    paper.step(np.array([2, 0]))
+    po, *_ = paper.step(np.array([1, 0]))
+    np.testing.assert_array_equal(po, obs[:, :base])
+    # a fresh reset clears the history
+    assert np.all(sim.reset(idx=[0], episodes=ep.take([0]))[0, base:base + 3 * k] == 0)
+    full = dataclasses.replace(cfg, sim=sim_cfg)
+    env = gymnasium.make("hab/StationKeeping-v0", month="2023-07", config=full, winds=winds)
+    assert env.observation_space.shape == (base + 3 * k + 2,)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check(env.unwrapped)
+        sb3_check(env.unwrapped, warn=True)

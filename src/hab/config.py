@@ -150,6 +150,10 @@ class SimConfig:
     descend_ms: Normal = Normal(2.80, 0.30)
     stay_ms: Normal = Normal(0.00, 1.25)
     observe: Literal["forecast", "synthetic"] = "forecast"
+    # the observation: the paper's Table 2, or those plus the last history_steps actions and the
+    # measured ground velocity relative to home (docs/simulator.md)
+    observation: Literal["paper", "history"] = "paper"
+    history_steps: int = 4
     reward: Literal["piecewise", "google", "euclidean"] = "piecewise"
     c_cliff: float = 0.4
     tau_km: float = 100.0

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from hab.config import SimConfig
 from hab.sim import dynamics as dyn
 from hab.sim.episodes import Episodes, extent
-from hab.sim.observation import obs_bounds, obs_names
+from hab.sim.observation import history_bounds, history_features, history_names, obs_bounds, obs_names
 from hab.sim.reward import cliff_tau_km, reward_code
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
@@ -34,6 +34,7 @@ class SimState:
     obs: NDArray[np.float32]
     started: NDArray[np.bool_]
     rng_state: dict[str, Any] = field(repr=False)
+    past_actions: NDArray[np.int8] | None = None
 
     @property
     def n(self) -> int:
@@ -82,9 +83,18 @@ class BatchSimulator:
         self._kernel = dyn.step_kernel_parallel() if parallel else dyn.step_kernel
         self.extent = extent((synthetic, forecast))
         self.n_levels = forecast.n_levels
-        self.obs_names = obs_names(self.n_levels)
+        # sim.observation: the paper's Table 2 entries, or those plus the recent actions and drift
+        self.history_steps = int(cfg.history_steps) if cfg.observation == "history" else 0
+        names, (low, high) = obs_names(self.n_levels), obs_bounds(self.n_levels)
+        self._base_dim = len(names)
+        if self.history_steps:
+            h_low, h_high = history_bounds(self.history_steps)
+            names, low, high = (*names, *history_names(self.history_steps)), np.concatenate([low, h_low]), \
+                np.concatenate([high, h_high])
+        self.obs_names = names
         self.obs_dim = len(self.obs_names)
-        self.obs_low, self.obs_high = obs_bounds(self.n_levels)
+        self.obs_low, self.obs_high = low, high
+        self._past = np.full((int(n), self.history_steps), -1, dtype=np.int8)
         par = np.zeros(dyn.N_PAR)
         par[dyn.P_DT] = cfg.dt_s
         par[dyn.P_ALT_LO] = cfg.altitude_min_m
@@ -103,6 +113,7 @@ class BatchSimulator:
         self.speeds = dyn.speed_table((cfg.ascend_ms.mean, cfg.ascend_ms.sd), (cfg.descend_ms.mean, cfg.descend_ms.sd),
                                       (cfg.stay_ms.mean, cfg.stay_ms.sd))
         self.X = np.zeros((dyn.N_STATE, self.n))
+        self._base = np.zeros((self.n, self._base_dim), dtype=np.float32)
         self._obs = np.zeros((self.n, self.obs_dim), dtype=np.float32)
         self._started = np.zeros(self.n, dtype=bool)
         self._all_started = False
@@ -156,6 +167,7 @@ class BatchSimulator:
         self._check_episodes(ep)
         dyn.reset_kernel(ids, ep.target_lat, ep.target_lon, ep.t0_s, ep.alt0_m, self.X, *self._cubes[:3])
         self._started[ids] = True
+        self._past[ids] = -1
         self._observe(ids)
         return self._obs.copy()
 
@@ -178,13 +190,17 @@ class BatchSimulator:
             if not self._all_started:
                 raise RuntimeError("step: reset every balloon before stepping")
         noise = np.zeros(self.n) if self.deterministic else self.rng.standard_normal(self.n)
-        obs = np.empty((self.n, self.obs_dim), dtype=np.float32)
+        base = np.empty((self.n, self._base_dim), dtype=np.float32)
         out = np.empty((5, self.n))
-        bad = self._kernel(a, noise, self.speeds, self.par, self.X, *self._cubes, obs, out, self._col)
+        bad = self._kernel(a, noise, self.speeds, self.par, self.X, *self._cubes, base, out, self._col)
         if bad >= 0:
             raise ValueError(f"step: action {a[bad]} of balloon {bad}: actions must be 0 (descend), 1 (stay) "
                              "or 2 (ascend)")
-        self._obs = obs
+        self._base = base
+        if self.history_steps:
+            self._past[:, 1:] = self._past[:, :-1]
+            self._past[:, 0] = a
+        self._obs = obs = self._compose()
         X = self.X
         flags = out[1:] > 0.5
         acc = X[dyn.STEPS:dyn.TOTAL + 1].copy()  # steps, n25, n50, n75, total
@@ -217,7 +233,7 @@ class BatchSimulator:
     def get_state(self) -> SimState:
         """A copy of all state, including the generator's state (see `set_state`)."""
         return SimState(self.X.copy(), self._obs.copy(), self._started.copy(),
-                        copy.deepcopy(self.rng.bit_generator.state))
+                        copy.deepcopy(self.rng.bit_generator.state), self._past.copy())
 
     def set_state(self, state: SimState, restore_rng: bool = True) -> None:
         """Restore a `get_state` copy (of a simulator with the same N).
@@ -230,6 +246,8 @@ class BatchSimulator:
             raise ValueError(f"set_state: state of {state.n} balloons for a simulator of {self.n}")
         self.X[...] = state.X
         self._obs = state.obs.copy()
+        if state.past_actions is not None and state.past_actions.shape == self._past.shape:
+            self._past[...] = state.past_actions
         self._started[...] = state.started
         self._all_started = bool(state.started.all())
         if restore_rng:
@@ -263,4 +281,17 @@ class BatchSimulator:
                              f"t0 {ep.t0_s[i]:.0f} s) does not fit in the cubes {ext}")
 
     def _observe(self, ids: NDArray[np.int64]) -> None:
-        dyn.observe_kernel(ids, self.par, self.X, *self._cubes, self._obs, self._col)
+        dyn.observe_kernel(ids, self.par, self.X, *self._cubes, self._base, self._col)
+        self._obs = self._compose()
+
+    def _compose(self) -> NDArray[np.float32]:
+        """The observation: the kernel's paper entries, then (sim.observation history) the history."""
+        if not self.history_steps:
+            return self._base
+        X = self.X
+        p1, p2 = np.radians(X[dyn.LAT]), np.radians(X[dyn.TLAT])
+        dl = np.radians(X[dyn.TLON] - X[dyn.LON])
+        east = np.sin(dl) * np.cos(p2)
+        north = np.cos(p1) * np.sin(p2) - np.sin(p1) * np.cos(p2) * np.cos(dl)
+        hist = history_features(self._past, X[dyn.WU], X[dyn.WV], east, north)
+        return np.concatenate([self._base, hist], axis=1)

@@ -71,3 +71,48 @@ def write_obs(obs, i, alt, d_km, he, hn, wu, wv, col, alt_mid, alt_half, half_ar
         obs[i, j] = _clip((col[2, i, k] - alt_mid) / alt_half, -LEVEL_ALT_CLIP, LEVEL_ALT_CLIP)
         obs[i, j + 1] = min(math.sqrt(u * u + v * v) / SPEED_SCALE_MS, SPEED_CLIP)
         obs[i, j + 2] = angle_to_deg(u, v, he, hn) / 180.0
+
+
+# -- the history extension (`sim.observation: history`) ------------------------------------------
+# Appended after the paper's entries: the last k actions, one-hot (newest first; all zero before
+# the episode's first step), then the balloon's measured ground velocity (what a GPS gives: the
+# wind it moves with) as its component toward home and across (positive to the left of home),
+# scaled as the wind speeds (/ SPEED_SCALE_MS) and clipped to [-SPEED_CLIP, SPEED_CLIP].
+N_ACTIONS = 3
+
+
+def history_names(k: int) -> tuple[str, ...]:
+    """Names of the history entries for k past actions."""
+    names = [f"action{j}_{a}" for j in range(1, k + 1) for a in ("descend", "stay", "ascend")]
+    return (*names, "ground_toward_home", "ground_across_home")
+
+
+def history_bounds(k: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """(low, high) of the history entries, float32."""
+    low = [0.0] * (N_ACTIONS * k) + [-SPEED_CLIP, -SPEED_CLIP]
+    high = [1.0] * (N_ACTIONS * k) + [SPEED_CLIP, SPEED_CLIP]
+    return np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32)
+
+
+def history_features(
+    past_actions: NDArray[np.int8],
+    u_ms: NDArray[np.float64],
+    v_ms: NDArray[np.float64],
+    home_east: NDArray[np.float64],
+    home_north: NDArray[np.float64],
+) -> NDArray[np.float32]:
+    """The history entries (N, 3 k + 2): `past_actions` (N, k) newest first, -1 for none; the
+    ground velocity (u, v m/s) and the direction home (east, north components, any length;
+    zero at the target) of each balloon."""
+    n, k = past_actions.shape
+    out = np.zeros((n, N_ACTIONS * k + 2), dtype=np.float32)
+    rows, cols = np.nonzero(past_actions >= 0)
+    out[rows, N_ACTIONS * cols + past_actions[rows, cols]] = 1.0
+    norm = np.hypot(home_east, home_north)
+    safe = np.where(norm > 0, norm, 1.0)
+    ex, ey = np.where(norm > 0, home_east / safe, 0.0), np.where(norm > 0, home_north / safe, 0.0)
+    toward = u_ms * ex + v_ms * ey
+    across = -u_ms * ey + v_ms * ex
+    out[:, -2] = np.clip(toward / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP)
+    out[:, -1] = np.clip(across / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP)
+    return out
