@@ -360,6 +360,37 @@ def test_three_services_write_one_layout(small, fixtures_dir, tmp_path):
     assert layouts["uwyo"] == layouts["iastate"] == layouts["igra2"]
 
 
+def test_an_era5_file_from_before_the_store_is_adopted_then_never_downloaded(held_cfg, tmp_path, capsys):
+    from hab.cli import main
+
+    old = tmp_path / "data/raw/era5/2020-02.nc"  # as an earlier version of the era5 rule left it
+    old.parent.mkdir(parents=True)
+    _complete_month(old)
+    store_root = tmp_path / "data/raw/store"
+    entry = raw.adopt_era5(held_cfg, "2020-02", old, store_root)
+    assert entry == raw.era5_store_entry(held_cfg, "2020-02", store_root)
+    old.unlink()  # what the rerun of the era5 rule does first
+    down = CopyingCds(entry, fail=True)
+    raw.build_era5_month(held_cfg, "2020-02", old, client=down, store_root=store_root)
+    assert down.calls == [] and os.path.samefile(old, entry)
+    assert open_canonical(old).sizes == {"time": 58, "level": 7, "latitude": 5, "longitude": 5}
+    # a file that does not cover the request is refused, and nothing enters the store
+    short = tmp_path / "short.nc"
+    xr.open_dataset(entry).isel(time=slice(0, 10)).to_netcdf(short)
+    march = dataclasses.replace(held_cfg, months=("2020-03",))
+    with pytest.raises(Era5Error, match="short.nc does not cover 2020-03"):
+        raw.adopt_era5(march, "2020-03", short, store_root)
+    assert not raw.era5_store_entry(march, "2020-03", store_root).exists()
+    cfg_file = tmp_path / "cfg.yaml"
+    import yaml
+
+    data = held_cfg.to_dict()
+    cfg_file.write_text(yaml.safe_dump(data))
+    assert main(["raw", "adopt-era5", "2020-02", str(short), "--root", str(tmp_path / "elsewhere"),
+                 "--config", str(cfg_file)]) == 2
+    assert "does not cover 2020-02" in capsys.readouterr().err
+
+
 # --------------------------------------------------------------------------- Snakemake
 
 

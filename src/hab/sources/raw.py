@@ -225,6 +225,21 @@ def era5_store_entry(cfg: Config, month: str, store_root: str | Path = store.STO
     return store.entry_path("era5", store.request_key(era5_request(cfg, month)), ".nc", store_root)
 
 
+def _write_covered_part(cfg: Config, month: str, held: Path, name: str, target: Path) -> None:
+    """Write `month`'s part of the ERA5 file `held` to `target`, or raise naming `name` and every gap."""
+    from hab.sources import coverage
+
+    times = month_times(month, cfg.soundings.hours_utc)
+    with era5.open_canonical(held, name=name) as ds:
+        found = coverage.gaps(ds, cfg.region, cfg.era5.pressure_levels_hpa, times, cfg.era5.grid_deg)
+        if any(found.values()):
+            lines = [f"{aspect}: {'; '.join(items)}" for aspect, items in found.items() if items]
+            raise era5.Era5Error(f"{name} does not cover {month} for this config; missing " + " | ".join(lines))
+        part = coverage.select(ds, cfg.region, cfg.era5.pressure_levels_hpa, times)
+        part.to_netcdf(target, engine="netcdf4")
+    era5.open_canonical(target, cfg.era5.pressure_levels_hpa, name=f"{target} (from {held})").close()
+
+
 def use_held_era5(cfg: Config, month: str, held: str | Path, out_path: str | Path) -> Path:
     """Write `month`'s part of an ERA5 file the user holds to `out_path`, or say what it lacks.
 
@@ -234,22 +249,26 @@ def use_held_era5(cfg: Config, month: str, held: str | Path, out_path: str | Pat
     lists every missing level, day and part of the region, and nothing is written. The held
     file itself is never modified.
     """
-    from hab.sources import coverage
-
     held, out_path = Path(held), Path(out_path)
-    name = f"era5.files[{month}] {held}"
-    times = month_times(month, cfg.soundings.hours_utc)
-    with era5.open_canonical(held, name=name) as ds:
-        found = coverage.gaps(ds, cfg.region, cfg.era5.pressure_levels_hpa, times, cfg.era5.grid_deg)
-        if any(found.values()):
-            lines = [f"{aspect}: {'; '.join(items)}" for aspect, items in found.items() if items]
-            raise era5.Era5Error(f"{name} does not cover {month} for this config; missing " + " | ".join(lines))
-        part = coverage.select(ds, cfg.region, cfg.era5.pressure_levels_hpa, times)
-        with atomic_path(out_path) as tmp:
-            part.to_netcdf(tmp, engine="netcdf4")
-            era5.open_canonical(tmp, cfg.era5.pressure_levels_hpa, name=f"{out_path} (from {held})").close()
+    with atomic_path(out_path) as tmp:
+        _write_covered_part(cfg, month, held, f"era5.files[{month}] {held}", tmp)
     print(f"ERA5 {month}: {out_path} from the held file {held}", file=sys.stderr)
     return out_path
+
+
+def adopt_era5(cfg: Config, month: str, path: str | Path, store_root: str | Path = store.STORE_DIR) -> Path:
+    """Put an ERA5 file downloaded earlier (e.g. a ``data/raw/era5/{month}.nc`` from before the
+    store existed) into the download store as `month`'s request, after the coverage check of
+    `use_held_era5`; returns the entry. An entry already there is kept as it is.
+
+    The next `build_era5_month` (the era5 rule) then derives the month from the store instead of
+    asking the CDS.
+    """
+    path = Path(path)
+    entry = era5_store_entry(cfg, month, store_root)
+    store.fetch_once(entry, lambda tmp: _write_covered_part(cfg, month, path, str(path), tmp),
+                     request=era5_request(cfg, month))
+    return entry
 
 
 def build_era5_month(
