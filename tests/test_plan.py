@@ -11,6 +11,7 @@ from hab.sources import plan, raw, soundings
 
 
 def test_request_counts_and_sizes_of_the_default_config(cfg, tmp_path):
+    cfg = dataclasses.replace(cfg, source="real")
     p = plan.raw_plan(cfg, tmp_path)
     assert p.months == ["2023-01", "2023-04", "2023-07", "2023-10"] and p.stations == 20
     jan = p.era5[0]
@@ -34,15 +35,22 @@ def test_what_is_on_disk_is_counted(cfg, tmp_path):
     soundings.missing_path(folder, tus.id, pd.Timestamp("2023-07-01 12:00")).write_text("none\n")
     (tmp_path / "data/raw/era5").mkdir(parents=True)
     (tmp_path / "data/raw/era5/2023-01.nc").write_bytes(b"x")
-    entry = raw.era5_store_entry(cfg, "2023-04", tmp_path / "data/raw/store")
+    real = dataclasses.replace(cfg, source="real",
+                               era5=dataclasses.replace(cfg.era5, files={"2023-10": "/data/era5-2023-10.nc"}))
+    entry = raw.era5_store_entry(real, "2023-04", tmp_path / "data/raw/store")
     entry.parent.mkdir(parents=True)
     entry.write_bytes(b"x")
-    held = dataclasses.replace(cfg, era5=dataclasses.replace(cfg.era5, files={"2023-10": "/data/era5-2023-10.nc"}))
-    p = plan.raw_plan(held, tmp_path)
-    assert [r.state for r in p.era5] == ["on disk", "in store", "to download", "held /data/era5-2023-10.nc"]
+    p = plan.raw_plan(real, tmp_path)
+    assert [r.state.split(" (")[0] for r in p.era5] == ["to download", "in store", "to download",
+                                                        "held /data/era5-2023-10.nc"]
+    assert "hab raw adopt-era5" in p.era5[0].state  # 2023-01.nc is there, but not this request's download
     assert p.soundings_on_disk == {"2023-01": 0, "2023-04": 0, "2023-07": 2, "2023-10": 0}
     text = plan.format_plan(p)
-    assert "  2023-07: 2 of 1240" in text and "1 month(s) to download" in text
+    assert "  2023-07: 2 of 1240" in text and "2 month(s) to download" in text
+    # ascents another source made are not this config's
+    (folder / raw.PROVENANCE).write_text("offline: config hash 0123\n")
+    assert plan.raw_plan(real, tmp_path).soundings_on_disk["2023-07"] == 0
+    assert plan.raw_plan(cfg, tmp_path).era5[0].state == "on disk (offline)"
 
 
 def test_a_request_over_the_cds_limit_is_flagged(cfg, tmp_path):

@@ -93,15 +93,24 @@ def _era5_state(cfg: Config, month: str, root: Path) -> str:
 
     if month in cfg.era5.files:
         return f"held {cfg.era5.files[month]}"
-    if (root / f"data/raw/era5/{month}.nc").is_file():
-        return "on disk"
+    out = root / f"data/raw/era5/{month}.nc"
+    if cfg.source != "real":
+        return "on disk (offline)" if out.is_file() else "to build (offline)"
     if era5_store_entry(cfg, month, root / store.STORE_DIR).is_file():
         return "in store"
+    if out.is_file():  # not derived from this request's entry: offline, or downloaded before the store
+        return "to download (data/raw/era5 holds another file: hab raw adopt-era5 if it is this request's)"
     return "to download"
 
 
 def _ascents_on_disk(cfg: Config, month: str, root: Path) -> int:
+    """Ascents of `month` on disk that this config's source made (another source's do not count)."""
+    from hab.sources.raw import PROVENANCE, provenance
+
     folder = root / f"data/raw/soundings/{month}"
+    marker = folder / PROVENANCE
+    if marker.is_file() and marker.read_text() != provenance(cfg):
+        return 0
     n = 0
     for t in month_times(month, cfg.soundings.hours_utc):
         for s in cfg.stations:
@@ -162,7 +171,7 @@ def format_plan(plan: RawPlan) -> str:
         lines.append(f"{r.month:8} {r.fields:7d} {r.fields / CDS_FIELD_LIMIT:8.1%} {r.points:7d} {r.megabytes:8.1f}  "
                      f"{r.state}{flag}")
     total_mb = sum(r.megabytes for r in plan.era5)
-    todo = sum(r.state == "to download" for r in plan.era5)
+    todo = sum(r.state.startswith("to download") for r in plan.era5)
     lines.append(f"fields = levels x variables x hours x days; est. MB = fields x points x {BYTES_PER_VALUE} B "
                  f"(float32, before compression). Total {total_mb:.0f} MB; {todo} month(s) to download "
                  "(CDS queue time is not estimated)")
@@ -174,7 +183,7 @@ def format_plan(plan: RawPlan) -> str:
         lines.append(f"{s.service:8} {s.requests:9d} {per} {s.hours:7.2f}  {s.note}{mark}")
     lines.append("(* the configured service)")
     wanted = {m: n * plan.stations for m, n in plan.ascents_per_month.items()}
-    lines += ["", "Ascents on disk (.csv or .missing) of those the months need"]
+    lines += ["", "Ascents on disk (.csv or .missing, made by the configured source) of those the months need"]
     lines += [f"  {m}: {plan.soundings_on_disk.get(m, 0)} of {wanted[m]}" for m in plan.months]
     lines.append(f"  IGRA2 period-of-record files in the store: {plan.igra2_in_store} of {plan.stations}")
     return "\n".join(lines) + "\n"
