@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 CORES ?= 2
 TARGET ?= all
 
-.PHONY: install demo test test-fast lint bench clean-results
+.PHONY: install demo test test-fast lint bench report-check clean-results
 
 install: $(VENV)/.installed
 
@@ -36,6 +36,10 @@ lint: install
 
 bench: install
 	$(PY) -m benchmarks.run
+
+# Open results/report.html (after make demo) in headless Chromium: one PNG per table, figure and entry list.
+report-check: install
+	$(PY) -m benchmarks.report_screenshots results/report.html --out results/report-screenshots
 
 clean-results:
 	rm -rf results .snakemake/incomplete
