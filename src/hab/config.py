@@ -169,7 +169,7 @@ class SimConfig:
 @dataclass(frozen=True)
 class TrainConfig:
     # training seeds per month: one model each, all evaluated on the same episodes
-    seeds: int = 1
+    seeds: int = 3
     # the learner: stable-baselines3's DQN or sb3-contrib's QR-DQN (distributional)
     algorithm: Literal["dqn", "qrdqn"] = "dqn"
     total_timesteps: int = 1_000_000
