@@ -6,15 +6,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hab.evaluate import (
-    EVAL_COLUMNS,
-    EpisodeStats,
-    batch_slices,
-    read_eval,
-    real_start_times,
-    time_within,
-    write_eval,
-)
+from hab.evaluate import EVAL_COLUMNS, batch_slices, read_eval, real_start_times, write_eval
+
+
+def time_within(distance_km, radius_km):
+    """An independent oracle of TWR: the share of steps (axis 0) with distance <= radius (km)."""
+    return np.mean(np.asarray(distance_km, float) <= radius_km, axis=0)
 
 
 def test_time_within_hand_case():
@@ -23,23 +20,6 @@ def test_time_within_hand_case():
     assert time_within(d, 25.0) == pytest.approx(0.4)
     assert time_within(d, 50.0) == pytest.approx(0.7)
     assert time_within(d, 75.0) == pytest.approx(0.9)
-
-
-def test_episode_stats_match_time_within_and_mask_ended_episodes():
-    rng = np.random.default_rng(0)
-    d = rng.uniform(0, 120, size=(30, 4))
-    r = rng.normal(size=(30, 4))
-    stats = EpisodeStats(4)
-    for k in range(30):
-        active = np.array([True, True, True, k < 20])  # the last episode ends after 20 steps
-        stats.update(r[k], d[k], active)
-    out = stats.result()
-    np.testing.assert_allclose(out["twr50"][:3], time_within(d[:, :3], 50.0))
-    assert out["twr50"][3] == pytest.approx(time_within(d[:20, 3], 50.0))
-    assert out["twr25"][3] == pytest.approx(time_within(d[:20, 3], 25.0))
-    np.testing.assert_allclose(out["total_reward"], [*r[:, :3].sum(0), r[:20, 3].sum()])
-    np.testing.assert_allclose(out["final_distance_km"], [*d[-1, :3], d[19, 3]])
-    np.testing.assert_allclose(out["max_distance_km"], [*d[:, :3].max(0), d[:20, 3].max()])
 
 
 def test_real_start_times_interpolate_between_snapshots():
@@ -164,6 +144,13 @@ def test_metrics_agree_with_the_simulators_counters(two_layer, small):
     out, tracks = run_batch(RandomPolicy(generator(1, "t")), sim, ep, record=True)
     for r in (25, 50, 75):
         np.testing.assert_allclose(out[f"twr{r}"], sim.twr(r))
+    # the kernel's TWR against the oracle on the recorded track's distances (after each step)
+    from hab import geo
+
+    d = geo.haversine_km(tracks.lat[1:], tracks.lon[1:], ep.target_lat[None, :], ep.target_lon[None, :])
+    for r in (25, 50, 75):
+        np.testing.assert_allclose(out[f"twr{r}"], time_within(d, r), atol=1e-12)
+    np.testing.assert_allclose(out["max_distance_km"], d.max(axis=0), rtol=1e-6)
     np.testing.assert_allclose(out["total_reward"], sim.total_reward)
     np.testing.assert_allclose(out["final_distance_km"], sim.distance_km)
     assert tracks.lat.shape == (small.sim.steps + 1, 8)

@@ -17,7 +17,7 @@ simulator's rewards; final and maximum distance in km.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,65 +26,26 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
+from hab.agents.policies import DQNPolicy, GreedyPolicy, RandomPolicy, StayPolicy
+from hab.agents.pool import score_episodes
 from hab.config import Config
 from hab.io import write_table_atomic
+from hab.layout import POLICIES
 from hab.rng import generator
+from hab.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
+from hab.sim import Episodes
+from hab.winds.month import MonthData
 
-TWR_RADII_KM: tuple[float, ...] = (25.0, 50.0, 75.0)
+__all__ = [
+    "EVAL_COLUMNS", "EvaluationSet", "MonthData", "Tracks", "batch_slices", "episode_frame", "evaluate_policy",
+    "evaluation_set", "make_policy_factory", "read_eval", "real_start_times", "record_flights", "run_batch",
+    "run_evaluate", "simulate_policy", "write_eval",
+]
+
 EVAL_COLUMNS: tuple[str, ...] = (
     "seed", "lat", "lon", "start_time", "initial_altitude_m", "fs_forecast", "fs_synthetic", "counted",
     "twr25", "twr50", "twr75", "total_reward", "final_distance_km", "max_distance_km",
 )
-
-
-# ---------------------------------------------------------------------------------------------
-# Metrics (pure)
-# ---------------------------------------------------------------------------------------------
-
-
-def time_within(distance_km: ArrayLike, radius_km: float) -> NDArray[np.float64]:
-    """Share of steps (axis 0) with distance <= `radius_km`: (T, ...) km -> (...) in [0, 1]."""
-    d = np.asarray(distance_km, dtype=np.float64)
-    if d.shape[0] == 0:
-        raise ValueError("time_within: an episode needs at least one step")
-    return np.mean(d <= radius_km, axis=0)
-
-
-class EpisodeStats:
-    """Per-episode accumulators of a batch of N episodes, updated once per step."""
-
-    def __init__(self, n: int, radii_km: Sequence[float] = TWR_RADII_KM) -> None:
-        self.radii_km = tuple(float(r) for r in radii_km)
-        self.steps = np.zeros(n, dtype=np.int64)
-        self.within = np.zeros((len(self.radii_km), n), dtype=np.int64)
-        self.total_reward = np.zeros(n, dtype=np.float64)
-        self.final_distance_km = np.full(n, np.nan)
-        self.max_distance_km = np.zeros(n, dtype=np.float64)
-
-    def update(self, reward: ArrayLike, distance_km: ArrayLike, active: ArrayLike | None = None) -> None:
-        """Add one step: reward and distance after the step (km) of each episode, `active`
-        masking episodes that had already ended."""
-        r = np.asarray(reward, dtype=np.float64)
-        d = np.asarray(distance_km, dtype=np.float64)
-        a = np.ones(d.shape, dtype=bool) if active is None else np.asarray(active, dtype=bool)
-        self.steps += a
-        for k, radius in enumerate(self.radii_km):
-            self.within[k] += a & (d <= radius)
-        self.total_reward += np.where(a, r, 0.0)
-        self.final_distance_km = np.where(a, d, self.final_distance_km)
-        self.max_distance_km = np.where(a, np.maximum(self.max_distance_km, d), self.max_distance_km)
-
-    def result(self) -> dict[str, NDArray]:
-        """twr{r} (share of steps), total_reward, final_distance_km, max_distance_km, each (N,)."""
-        if np.any(self.steps == 0):
-            raise ValueError("EpisodeStats.result: some episodes have no step")
-        out: dict[str, NDArray] = {
-            f"twr{int(r)}": self.within[k] / self.steps for k, r in enumerate(self.radii_km)
-        }
-        out["total_reward"] = self.total_reward.copy()
-        out["final_distance_km"] = self.final_distance_km.copy()
-        out["max_distance_km"] = self.max_distance_km.copy()
-        return out
 
 
 def real_start_times(t0_s: ArrayLike, cube_t_s: ArrayLike, real_time: ArrayLike) -> NDArray[np.datetime64]:
@@ -95,103 +56,6 @@ def real_start_times(t0_s: ArrayLike, cube_t_s: ArrayLike, real_time: ArrayLike)
     real_s = (real - base) / np.timedelta64(1, "s")
     s = np.interp(np.asarray(t0_s, dtype=np.float64), np.asarray(cube_t_s, dtype=np.float64), real_s)
     return base + np.round(s * 1e9).astype("timedelta64[ns]")
-
-
-# ---------------------------------------------------------------------------------------------
-# Running policies through the simulator
-# ---------------------------------------------------------------------------------------------
-
-
-@dataclass
-class Tracks:
-    """Recorded positions of a batch: (T + 1, N) arrays, row 0 the start (deg, deg, m, s)."""
-
-    lat: NDArray[np.float64]
-    lon: NDArray[np.float64]
-    alt: NDArray[np.float64]
-    t: NDArray[np.float64]
-
-
-def run_batch(policy: Any, sim: Any, episodes: Any, record: bool = False) -> tuple[dict[str, NDArray], Tracks | None]:
-    """Fly `episodes` (a `hab.sim.Episodes` of the simulator's batch size) with `policy` until
-    every episode is done; return the per-episode metrics and, with `record`, the tracks."""
-    obs = sim.reset(episodes=episodes)
-    policy.reset(sim)
-    n = len(episodes)
-    stats = EpisodeStats(n)
-    active = np.ones(n, dtype=bool)
-    rows: list[tuple[NDArray, ...]] = []
-    if record:
-        rows.append(_position(sim))
-    while active.any():
-        actions = policy.act(obs, sim)
-        obs, reward, done, info = sim.step(actions)
-        stats.update(reward, info["distance_km"], active)
-        if record:
-            rows.append(_position(sim))
-        active &= ~np.asarray(done, dtype=bool)
-    tracks = None
-    if record:
-        lat, lon, alt, t = (np.stack(c) for c in zip(*rows, strict=True))
-        tracks = Tracks(lat, lon, alt, t)
-    return stats.result(), tracks
-
-
-def _position(sim: Any) -> tuple[NDArray, ...]:
-    return tuple(np.array(getattr(sim, k), dtype=np.float64) for k in ("lat", "lon", "alt", "t"))
-
-
-PolicyFactory = Callable[[int], Any]  # batch index -> policy
-
-
-def batch_slices(n: int, batch_size: int) -> list[slice]:
-    """Consecutive index slices of at most `batch_size` covering range(n)."""
-    if batch_size < 1:
-        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
-    return [slice(i, min(i + batch_size, n)) for i in range(0, n, batch_size)]
-
-
-def simulate_policy(
-    make_policy: PolicyFactory,
-    synthetic: Any,
-    forecast: Any,
-    episodes: Any,
-    cfg: Config,
-    month: str,
-    batches: Sequence[int] | None = None,
-    record: bool = False,
-    progress: bool = False,
-) -> tuple[dict[str, NDArray], dict[int, Tracks]]:
-    """Run every batch (or the listed `batches`) of `episodes` with the policy built by
-    `make_policy(batch_index)`; return metrics (over the batches run, in episode order) and the
-    recorded tracks per batch index."""
-    from hab.sim import BatchSimulator
-
-    slices = batch_slices(len(episodes), cfg.eval.batch_size)
-    chosen = range(len(slices)) if batches is None else sorted(set(batches))
-    parts: list[dict[str, NDArray]] = []
-    tracks: dict[int, Tracks] = {}
-    bar: Any = None
-    if progress:  # counts episodes (a month is often one batch, and "1/1 batch" says nothing)
-        from hab.progress import progress as progress_bar
-
-        bar = progress_bar(total=sum(slices[b].stop - slices[b].start for b in chosen), desc=f"eval {month}",
-                           unit="episode")
-    for b in chosen:
-        sl = slices[b]
-        idx = np.arange(sl.start, sl.stop)
-        rng = generator(cfg.seed, "eval", month, "sim", b)
-        sim = BatchSimulator(synthetic, forecast, cfg.sim, len(idx), rng)
-        result, tr = run_batch(make_policy(b), sim, episodes.take(idx), record=record)
-        parts.append(result)
-        if tr is not None:
-            tracks[b] = tr
-        if bar is not None:
-            bar.update(len(idx))
-    if bar is not None:
-        bar.close()
-    merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    return merged, tracks
 
 
 # ---------------------------------------------------------------------------------------------
@@ -236,9 +100,6 @@ def evaluation_set(month: str, cfg: Config, data: MonthData) -> EvaluationSet:
     episodes kept aside for the all-episode view. ValueError naming the month when the forecast
     hardly ever scores above the threshold.
     """
-    from hab.agents.pool import score_episodes
-    from hab.sim import Episodes
-
     want, thr = cfg.eval.episodes, cfg.eval.score_threshold
     rng = generator(cfg.seed, "eval", month)
     parts, scores = [], []
@@ -333,57 +194,27 @@ def make_policy_factory(
     name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | None = None
 ) -> PolicyFactory:
     """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle)."""
-    from hab.agents import policies as P
-
     if name == "dqn":
         if model_path is None:
             raise ValueError(f"policy dqn for {month} needs a model path (results/models/{month}/seed<k>/dqn.zip)")
-        dqn = P.DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
+        dqn = DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
         eps = cfg.eval.dqn_epsilon
         if eps > 0.0:
             return lambda b: dqn.exploring(eps, generator(cfg.seed, "eval", month, "policy", "dqn", b))
         return lambda b: dqn
     if name == "stay":
-        return lambda b: P.StayPolicy()
+        return lambda b: StayPolicy()
     if name == "random":
-        return lambda b: P.RandomPolicy(generator(cfg.seed, "eval", month, "policy", "random", b))
+        return lambda b: RandomPolicy(generator(cfg.seed, "eval", month, "policy", "random", b))
     if name == "greedy":
         s = cfg.sim
-        return lambda b: P.GreedyPolicy(s.altitude_min_m, s.altitude_max_m, cfg.eval.greedy_tolerance_m)
+        return lambda b: GreedyPolicy(s.altitude_min_m, s.altitude_max_m, cfg.eval.greedy_tolerance_m)
     if name == "oracle":
         from hab.agents.oracle import OraclePolicy
 
         oracle = OraclePolicy(synthetic, forecast, cfg.sim, cfg.eval.oracle)
         return lambda b: oracle
-    raise ValueError(f"unknown policy {name!r}; choose one of dqn, stay, random, greedy, oracle")
-
-
-@dataclass
-class MonthData:
-    """A month's cubes, loaded once: fast readers for the simulator, datasets for the score."""
-
-    month: str
-    synthetic: Any
-    forecast: Any
-    synthetic_ds: Any
-    forecast_ds: Any
-
-    @classmethod
-    def load(
-        cls, month: str, synthetic_path: str | Path, forecast_path: str | Path, time_interpolation: str = "linear"
-    ) -> MonthData:
-        """Read both cubes of `month` (FileNotFoundError / CubeLayoutError naming the file); the
-        simulator reads them in time as `time_interpolation` says (`winds.time_interpolation`)."""
-        from hab.winds.cube import open_cube
-        from hab.winds.lookup import ForecastWinds, SyntheticWinds, set_time_interpolation
-
-        syn_ds = open_cube(synthetic_path, kind="synthetic")
-        fc_ds = open_cube(forecast_path, kind="forecast")
-        syn = SyntheticWinds.from_dataset(syn_ds, source=str(synthetic_path))
-        fc = ForecastWinds.from_dataset(fc_ds, source=str(forecast_path))
-        for w in (syn, fc):
-            set_time_interpolation(w, time_interpolation)
-        return cls(month, syn, fc, syn_ds, fc_ds)
+    raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICIES)}")
 
 
 def evaluate_policy(

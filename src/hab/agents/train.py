@@ -15,7 +15,7 @@ atomically and the checkpoints are then removed.
 
 With `train.select_best` (and a validation function, as `train_month` gives) the model is also
 scored at every checkpoint and at the end: the deterministic policy's mean TWR50 on a fixed,
-seeded set of `train.validation_episodes` validation episodes (`hab.agents.tune.validation_objective`,
+seeded set of `train.validation_episodes` validation episodes (`hab.agents.validation.validation_objective`,
 a stream apart from training's and from hab.evaluate's episodes). The score goes into the
 learning curve (`val_twr50`) and the log; the best-scoring model so far is kept in the checkpoint
 directory (its file, steps and score are in `state.json`, so the choice survives a resume), and
@@ -44,11 +44,18 @@ from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
-from hab.agents.callbacks import LearningCurve, LearningCurveCallback, PeriodicCallback, TqdmCallback
+from hab.agents.callbacks import (
+    LearningCurve,
+    LearningCurveCallback,
+    PeriodicCallback,
+    TqdmCallback,
+)
+from hab.agents.validation import validation_objective
 from hab.config import Config, ConfigError
 from hab.errors import HabError
 from hab.io import atomic_path, write_text_atomic
 from hab.rng import generator
+from hab.winds.month import MonthData
 
 log = logging.getLogger(__name__)
 
@@ -513,9 +520,8 @@ def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_m
 
 
 def load_month(month: str, results_dir: str | Path = "results", cfg: Config | None = None) -> Any:
-    """The month's cubes (`hab.evaluate.MonthData`: fast readers and datasets), read once; with
+    """The month's cubes (`hab.winds.month.MonthData`: fast readers and datasets), read once; with
     `cfg`, read in time as `winds.time_interpolation` says."""
-    from hab.evaluate import MonthData
     from hab.sim.loading import cube_paths
 
     mode = "linear" if cfg is None else cfg.winds.time_interpolation
@@ -608,8 +614,6 @@ def train_month(
     if cubes is None:
         data = load_month(month, results_dir, cfg)
     else:
-        from hab.evaluate import MonthData
-
         data = MonthData.load(month, *cubes, time_interpolation=cfg.winds.time_interpolation)
     winds = (data.synthetic, data.forecast)
     pool = build_pool(cfg, month, winds, data.forecast_ds)
@@ -626,8 +630,6 @@ def train_month(
     make_env = month_env_factory(cfg, month, winds, first, results_dir)
     validate = None
     if cfg.train.select_best:
-        from hab.agents.tune import validation_objective
-
         validate = validation_objective(cfg, month, data, cfg.train.validation_episodes, stream="validation")
     run_key = month if seed_index == 0 else f"{month}-seed{seed_index}"
     return train(cfg, make_env, out_model, curve_csv, checkpoint_dir, run_key=run_key, tb_dir=tb_dir,

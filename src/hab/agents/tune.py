@@ -22,19 +22,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import optuna
 import yaml
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
-from hab.agents.pool import EpisodePool, build_pool
+from hab.agents.pool import build_pool
 from hab.agents.train import load_month, month_env_factory, new_model, run_seed
+from hab.agents.validation import validation_objective
 from hab.config import Config
 from hab.io import write_text_atomic
 from hab.rng import generator
-from hab.sim.episodes import Episodes
 
 log = logging.getLogger(__name__)
 
@@ -69,53 +68,6 @@ def trial_config(cfg: Config, dqn_overrides: dict[str, Any]) -> Config:
     dqn = {**cfg.train.dqn, **dqn_overrides}
     train = dataclasses.replace(cfg.train, dqn=dqn, total_timesteps=cfg.tune.timesteps_per_trial)
     return dataclasses.replace(cfg, train=train)
-
-
-def validation_episodes(cfg: Config, pool: EpisodePool, n: int | None = None) -> Episodes:
-    """The first `n` (default `tune.validation_episodes`) episodes of `pool` above `train.score_threshold`."""
-    keep = np.flatnonzero(pool.mask(cfg.train.score_threshold))
-    n = cfg.tune.validation_episodes if n is None else int(n)
-    if keep.size < n:
-        raise ValueError(f"{pool.name}: only {keep.size} of {len(pool)} candidates score above "
-                         f"{cfg.train.score_threshold}, {n} validation episodes asked for")
-    return pool.episodes.take(keep[:n])
-
-
-def mean_twr50(model: DQN, make_sim: Callable[[int], Any], episodes: Episodes) -> float:
-    """Mean TWR50 (0-1) of `model`'s greedy policy on `episodes`, flown as one batch.
-
-    `make_sim(n)` builds a fresh BatchSimulator of n balloons (with a fixed seed).
-    """
-    from hab.agents.policies import DQNPolicy
-    from hab.evaluate import run_batch
-
-    sim = make_sim(len(episodes))
-    metrics, _ = run_batch(DQNPolicy(model), sim, episodes)
-    return float(np.mean(metrics["twr50"]))
-
-
-def validation_objective(cfg: Config, month: str, data: Any, n: int, stream: str) -> Callable[[DQN], float]:
-    """`model -> mean TWR50` (0-1) of its greedy policy on `n` fixed validation episodes of `month`.
-
-    The episodes are the first `n` above `train.score_threshold` of a pool of 4 n candidates (or, when
-    fewer than n of those qualify, `train.pool_candidates`, as many as training's pool) drawn from
-    `hab.rng.generator(cfg.seed, "pool", "validation", month)` (a stream of its own, apart from
-    training's pool and hab.evaluate's evaluation episodes); the BatchSimulator of each evaluation is
-    seeded with `generator(cfg.seed, stream, month, "sim")`. `data` is the month's
-    `hab.evaluate.MonthData` (`load_month`).
-    """
-    from hab.sim import BatchSimulator
-
-    winds = (data.synthetic, data.forecast)
-    candidates = build_pool(cfg, month, winds, data.forecast_ds, n=4 * n, key="validation")
-    if int(candidates.mask(cfg.train.score_threshold).sum()) < n and cfg.train.pool_candidates > 4 * n:
-        candidates = build_pool(cfg, month, winds, data.forecast_ds, key="validation")
-    episodes = validation_episodes(cfg, candidates, n)
-
-    def make_sim(k: int) -> Any:
-        return BatchSimulator(data.synthetic, data.forecast, cfg.sim, k, generator(cfg.seed, stream, month, "sim"))
-
-    return lambda model: mean_twr50(model, make_sim, episodes)
 
 
 class ReportCallback(BaseCallback):
