@@ -25,6 +25,8 @@ from typing import Any, Literal
 
 import yaml
 
+from hab.errors import ConfigError
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
 # Shipped as package data (src/hab/data/*.yaml link to config/*.yaml, which setuptools copies into
 # the wheel), so an installed hab finds the same defaults and schema as the Snakemake workflow.
@@ -34,10 +36,6 @@ SCHEMA = Path(str(importlib.resources.files("hab") / "data" / "schema.yaml"))
 
 # Keys that change how fast a stage runs but never its results; provenance hashes leave them out.
 NOT_HASHED = (("sim", "threads"),)
-
-
-class ConfigError(ValueError):
-    """A configuration that does not match the schema or is inconsistent."""
 
 
 @dataclass(frozen=True)
@@ -231,6 +229,21 @@ class EvalConfig:
 
 
 @dataclass(frozen=True)
+class ExperimentsConfig:
+    """The paper's other findings (hab.experiments): budgets of the variant runs."""
+
+    # training seeds of each variant (the first ones of train.seeds; null: all of train.seeds)
+    seeds: int | None = 1
+    # rewards trained beside the main pipeline's sim.reward (piecewise)
+    rewards: tuple[str, ...] = ("google", "euclidean")
+    # forecast-score bin edges of the perfect-forecast table
+    score_bins: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+    # the importance study per month: random-search trials of tuning_timesteps env steps each
+    tuning_trials: int = 8
+    tuning_timesteps: int = 100_000
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole pipeline configuration (see config/README.md)."""
 
@@ -248,6 +261,7 @@ class Config:
     train: TrainConfig = TrainConfig()
     tune: TuneConfig = TuneConfig()
     eval: EvalConfig = EvalConfig()
+    experiments: ExperimentsConfig = ExperimentsConfig()
 
     def station(self, station_id: str) -> Station:
         """The configured station with this ICAO id (ConfigError if unknown)."""

@@ -8,3 +8,7 @@ from __future__ import annotations
 
 class HabError(Exception):
     """An error in the inputs or the state of the results that the message explains."""
+
+
+class ConfigError(ValueError):
+    """A configuration that does not match the schema or is inconsistent (the message names the key)."""

@@ -7,13 +7,13 @@ import re
 import numpy as np
 import pandas as pd
 
+from hab.errors import ConfigError
+
 _MONTH = re.compile(r"^(\d{4})-(0[1-9]|1[0-2])$")
 
 
 def parse_month(month: str) -> tuple[pd.Timestamp, pd.Timestamp]:
     """First instant of `month` and of the month after it (UTC, tz-naive)."""
-    from hab.config import ConfigError
-
     if not isinstance(month, str) or not _MONTH.match(month):
         raise ConfigError(f"bad month {month!r}: expected YYYY-MM, e.g. 2023-07")
     start = pd.Timestamp(f"{month}-01")

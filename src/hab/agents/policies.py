@@ -17,9 +17,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hab import geo
+from hab.sim.actions import N_ACTIONS, Action
 
-DESCEND, STAY, ASCEND = 0, 1, 2
-N_ACTIONS = 3
+DESCEND, STAY, ASCEND = int(Action.DESCEND), int(Action.STAY), int(Action.ASCEND)
 
 
 @runtime_checkable

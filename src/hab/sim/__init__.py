@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from hab.sim.actions import Action
 from hab.sim.core import BatchSimulator, SimState
 from hab.sim.episodes import Episodes
 from hab.sim.loading import load_winds
@@ -19,7 +20,7 @@ if TYPE_CHECKING:
     from hab.sim.vec_env import HabVecEnv
     from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
-__all__ = ["BatchSimulator", "Episodes", "SimState", "load_winds", "make_vec_env", "obs_names", "reward"]
+__all__ = ["Action", "BatchSimulator", "Episodes", "SimState", "load_winds", "make_vec_env", "obs_names", "reward"]
 
 
 def make_vec_env(

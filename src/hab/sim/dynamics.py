@@ -19,6 +19,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from hab.sim.actions import N_ACTIONS
 from hab.sim.geometry import move, range_home
 from hab.sim.observation import write_obs
 from hab.sim.reward import reward_at
@@ -90,7 +91,7 @@ def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, obs,
     """
     n = X.shape[1]
     for i in range(n):
-        if actions[i] < 0 or actions[i] > 2:
+        if actions[i] < 0 or actions[i] >= N_ACTIONS:
             return i
     dt = par[P_DT]
     lo = par[P_ALT_LO]

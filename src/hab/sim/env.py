@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from hab.sim.actions import N_ACTIONS
 from hab.sim.core import BatchSimulator
 from hab.sim.episodes import Episodes
 from hab.sim.loading import ConfigArg, load_winds, resolve_config, resolve_month
@@ -56,7 +57,7 @@ class StationKeepingEnv(gym.Env):
         synthetic, forecast = winds if winds is not None else load_winds(self.month, self.cfg, results_dir)
         self.render_mode = render_mode
         self.sim = BatchSimulator(synthetic, forecast, self.cfg.sim, 1, self.np_random, episodes=episodes)
-        self.action_space = gym.spaces.Discrete(3)
+        self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.observation_space = gym.spaces.Box(self.sim.obs_low, self.sim.obs_high, dtype=np.float32)
         self._action = np.zeros(1, dtype=np.int64)
         self._history: list[tuple[float, float, float, float]] = []

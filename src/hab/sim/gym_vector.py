@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from hab.config import Config
 from hab.rng import generator
+from hab.sim.actions import N_ACTIONS
 from hab.sim.core import BatchSimulator
 from hab.sim.episodes import Episodes
 from hab.sim.loading import ConfigArg, load_winds, resolve_config, resolve_month
@@ -64,7 +65,7 @@ class HabGymVectorEnv(VectorEnv):
                                    episodes=episodes, threads=threads)
         self.num_envs = int(num_envs)
         self.single_observation_space = gym.spaces.Box(self.sim.obs_low, self.sim.obs_high, dtype=np.float32)
-        self.single_action_space = gym.spaces.Discrete(3)
+        self.single_action_space = gym.spaces.Discrete(N_ACTIONS)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._all = np.ones(self.num_envs, dtype=bool)

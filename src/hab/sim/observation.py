@@ -24,6 +24,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from hab.sim.actions import N_ACTIONS, Action
 from hab.sim.geometry import angle_to_deg
 from hab.winds.lookup import FASTMATH
 
@@ -78,12 +79,9 @@ def write_obs(obs, i, alt, d_km, he, hn, wu, wv, col, alt_mid, alt_half, half_ar
 # the episode's first step), then the balloon's measured ground velocity (what a GPS gives: the
 # wind it moves with) as its component toward home and across (positive to the left of home),
 # scaled as the wind speeds (/ SPEED_SCALE_MS) and clipped to [-SPEED_CLIP, SPEED_CLIP].
-N_ACTIONS = 3
-
-
 def history_names(k: int) -> tuple[str, ...]:
     """Names of the history entries for k past actions."""
-    names = [f"action{j}_{a}" for j in range(1, k + 1) for a in ("descend", "stay", "ascend")]
+    names = [f"action{j}_{a.name.lower()}" for j in range(1, k + 1) for a in Action]
     return (*names, "ground_toward_home", "ground_across_home")
 
 

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from hab.rng import generator
+from hab.sim.actions import N_ACTIONS
 from hab.sim.core import BatchSimulator
 from hab.sim.episodes import Episodes
 from hab.sim.gym_vector import build_simulator
@@ -47,7 +48,7 @@ class HabVecEnv(VecEnv):
         self._tracks: list[list[tuple[float, float, float, float]]] = [[] for _ in range(self.render_envs)]
         self._figures: list[Any] = []
         observation_space = gym.spaces.Box(sim.obs_low, sim.obs_high, dtype=np.float32)
-        super().__init__(sim.n, observation_space, gym.spaces.Discrete(3))
+        super().__init__(sim.n, observation_space, gym.spaces.Discrete(N_ACTIONS))
         self._actions = np.ones(sim.n, dtype=np.int64)
         self._t_start = time.time()
         self.last_info: dict[str, NDArray] = {}
