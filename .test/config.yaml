@@ -33,3 +33,7 @@ eval:
   episodes: 32
   batch_size: 32
   trajectories: 2
+experiments:
+  seeds: 1
+  tuning_trials: 3
+  tuning_timesteps: 3000

@@ -220,3 +220,17 @@ eval:
   trajectories: 4
   heatmap_bins: 10
   heatmap_min_count: 5
+
+# The paper's other findings (`snakemake -c2 paper_experiments`, README "The paper's other
+# findings"): rewards, perfect forecasts, transfer across months, hyperparameter importance.
+experiments:
+  # training seeds of each variant: the first `seeds` of train.seeds (null: all of them); 1 keeps
+  # the whole target within ~30 minutes on 2 cores
+  seeds: 1
+  # rewards trained beside the main pipeline's piecewise one (sim.reward)
+  rewards: [google, euclidean]
+  # forecast-score bins of the perfect-forecast table: (0, 0.2], ..., (0.8, 1.0]
+  score_bins: [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+  # the importance study per month: random-search trials (no pruning) of tuning_timesteps env steps
+  tuning_trials: 8
+  tuning_timesteps: 100000

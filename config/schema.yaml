@@ -248,3 +248,20 @@ properties:
       trajectories: {type: integer, minimum: 1}
       heatmap_bins: {type: integer, minimum: 2}
       heatmap_min_count: {type: integer, minimum: 1}
+
+  experiments:
+    type: object
+    additionalProperties: false
+    properties:
+      seeds: {type: [integer, "null"], minimum: 1, description: "training seeds of each variant (at most train.seeds; null: train.seeds)"}
+      rewards:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [google, euclidean]}
+      score_bins:
+        type: array
+        minItems: 2
+        items: {type: number, minimum: 0, maximum: 1}
+      tuning_trials: {type: integer, minimum: 2}
+      tuning_timesteps: {type: integer, minimum: 1}
