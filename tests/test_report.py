@@ -78,3 +78,20 @@ def test_missing_pairs_and_unreadable_input_are_clear(tmp_path) -> None:  # noqa
         read_paper_values(bad)
     with pytest.raises(ValueError, match="missing.csv: cannot be read"):
         render_table(tmp_path / "missing.csv", tmp_path / "x.html", "x")
+
+
+def test_wide_short_table_is_turned_with_the_paper_row_under_its_group() -> None:
+    cols = {"month": ["2023-01", "2023-04"], "seeds": [3, 3]}
+    for which in ("counted", "all"):
+        cols |= {f"{which}_episodes": [400, 512], f"{which}_twr50_mean": [0.2, 0.3], f"{which}_twr50_sd": [0.1, 0.1],
+                 f"{which}_twr50_ci_lo": [0.15, 0.25], f"{which}_twr50_ci_hi": [0.25, 0.35],
+                 f"{which}_fs_mean": [0.4, 0.5], f"{which}_fs_sd": [0.2, 0.2]}
+    cols["ci_method"] = ["t over seed means"] * 2
+    text = table_html(pd.DataFrame(cols), "twr50", "Table 5", paper=read_paper_values()["twr50"])
+    rows = _cells(text)
+    assert rows[0] == ["month", "2023-01", "2023-04"]
+    names = [r[0] for r in rows[1:]]
+    assert names[:5] == ["seeds", "counted_episodes", "counted_twr50", "paper (Table 5)", "counted_fs"]
+    assert rows[3][1:] == ["0.200 ± 0.100 [0.150, 0.250]", "0.300 ± 0.100 [0.250, 0.350]"]
+    assert rows[4][1:] == ["0.2 ± 0.25", "0.39 ± 0.31"] and rows[6][1:] == ["0.38 ± 0.21", "0.33 ± 0.2"]
+    assert names.count("paper (Table 5)") == 2 and names[-1] == "ci_method"

@@ -7,7 +7,8 @@ is generic, so new or renamed columns need no change here:
 - columns named `X_mean`, `X_sd`, `X_ci_lo`, `X_ci_hi`, `X_n` form one group `X`, shown as one
   cell "mean ± sd [ci_lo, ci_hi] (n = n)"; every other column is a group of its own;
 - with `month` and `policy` columns, each group is pivoted month x policy (one table per group);
-  otherwise one table with the identifier columns (`month`, `seed`, `level_hpa`) first;
+  otherwise one table with the identifier columns (`month`, `seed`, `level_hpa`) first, turned
+  (one column per month, one row per group) when it is wide and short;
 - the paper's value (`src/hab/data/paper_values.yaml`, by the paper's table number) goes in a
   "paper" column beside the measured group it matches, per month.
 
@@ -35,6 +36,8 @@ PAPER_VALUES = Path(str(importlib.resources.files("hab") / "data" / "paper_value
 ID_COLUMNS = ("month", "seed", "level_hpa")
 PIVOT_COLUMN = "policy"
 PARTS = ("mean", "sd", "ci_lo", "ci_hi", "n")
+# A table with more displayed columns than this, and no more rows, is shown turned (rows <-> columns).
+WIDE_COLUMNS = 8
 
 
 @dataclass(frozen=True)
@@ -199,6 +202,23 @@ def _plain_table(df: pd.DataFrame, ids: list[str], groups: list[Group], beside: 
     return f"<table><thead><tr>{''.join(head)}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
 
 
+def _transposed_table(df: pd.DataFrame, ids: list[str], groups: list[Group], beside: dict[str, str],
+                      paper: PaperTable | None) -> str:
+    """One column per row of `df` (labelled by its ids), one row per group, the paper's row under its group."""
+    records = df.to_dict("records")
+    head = _th(" / ".join(ids)) + "".join(_th(" ".join(format_number(r[c], c) for c in ids)) for r in records)
+    body = []
+    for g in groups:
+        body.append(f"<tr>{_td(g.name, 'id')}{''.join(_td(format_cell(r, g)) for r in records)}</tr>")
+        if g.name in beside:
+            cells = []
+            for r in records:
+                value = paper.values.get(str(r.get("month")), {}).get(beside[g.name])
+                cells.append(_td(format_paper(value, beside[g.name]) if value is not None else "–", "paper"))
+            body.append(f"<tr>{_td(f'paper (Table {paper.number})', 'id paper')}{''.join(cells)}</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
 def _pivot_tables(df: pd.DataFrame, ids: list[str], groups: list[Group]) -> str:
     policies = list(dict.fromkeys(df[PIVOT_COLUMN].astype(str)))
     keys = list(dict.fromkeys(tuple(r) for r in df[ids].astype(str).itertuples(index=False)))
@@ -225,6 +245,7 @@ p.caption { max-width: 60em; margin: .2em 0 .8em; color: #3b4452; }
 table { border-collapse: collapse; margin: .3em 0 .6em; font-variant-numeric: tabular-nums; }
 th, td { border: 1px solid #c9ced6; padding: .25em .6em; text-align: right; white-space: nowrap; }
 th { background: #eef1f5; font-weight: 600; } td.id { text-align: left; font-weight: 600; }
+td.id.paper { font-weight: 400; }
 .paper { background: #fbf6e6; color: #6b5a1e; font-style: italic; }
 p.note { font-size: .85em; color: #5c6573; }
 """
@@ -238,7 +259,12 @@ def table_html(df: pd.DataFrame, name: str, title: str, caption: str = "", paper
     skip = [*ids, PIVOT_COLUMN] if pivot else ids
     groups = column_groups(list(df.columns), skip=skip)
     beside = {} if pivot else paper_columns(groups, paper)
-    body = _pivot_tables(df, ids, groups) if pivot else _plain_table(df, ids, groups, beside, paper)
+    if pivot:
+        body = _pivot_tables(df, ids, groups)
+    elif len(groups) + len(beside) > WIDE_COLUMNS and len(df) <= WIDE_COLUMNS:
+        body = _transposed_table(df, ids, groups, beside, paper)  # wide and short (e.g. Table 5): turned
+    else:
+        body = _plain_table(df, ids, groups, beside, paper)
     notes = []
     if beside:
         notes.append(f'<span class="paper">Shaded italic</span>: the paper\'s Table {paper.number} '
