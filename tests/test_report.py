@@ -27,6 +27,9 @@ def test_groups_join_mean_sd_ci_and_n() -> None:
            "counted_twr50_ci_hi": float("nan")}
     assert format_cell(row, groups[0]) == "0.432 ± 0.250 [0.400, –]"
     assert format_cell({"forecast_n": 500, "forecast_mean": 0.7868}, groups[1]) == "0.787 (n = 500)"
+    (diff,) = column_groups(["dqn_minus_greedy", "dqn_minus_greedy_ci_lo", "dqn_minus_greedy_ci_hi"])
+    assert format_cell({"dqn_minus_greedy": 0.05, "dqn_minus_greedy_ci_lo": 0.01, "dqn_minus_greedy_ci_hi": 0.09},
+                       diff) == "0.050 [0.010, 0.090]"
 
 
 def test_paper_values_are_the_papers_tables() -> None:

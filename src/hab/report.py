@@ -105,8 +105,11 @@ def column_groups(columns: Sequence[str], skip: Sequence[str] = ()) -> list[Grou
         groups.setdefault(base, {})[part] = c
     out = []
     for name, parts in groups.items():
-        if "value" in parts and len(parts) > 1:  # a column named like a group's base stays apart
-            out.append(Group(parts["value"], {"value": parts.pop("value")}))
+        if "value" in parts and len(parts) > 1:
+            if "mean" in parts:  # a column named like a group's base stays apart
+                out.append(Group(parts["value"], {"value": parts.pop("value")}))
+            else:  # `x` with `x_ci_lo`, `x_ci_hi` (or `x_sd`): `x` is the estimate
+                parts["mean"] = parts.pop("value")
         if len(parts) == 1 and "mean" not in parts and "value" not in parts:
             (part, col), = parts.items()  # e.g. a lone `x_sd` or `x_n`: show it as its own column
             out.append(Group(col, {"value": col}))
