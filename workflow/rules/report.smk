@@ -8,18 +8,18 @@ SECTION_WINDS = "3 Synthetic forecast modeling"
 SECTION_CLASSIFICATION = "4.1 Forecast classification"
 SECTION_TWR = "4.2 Forecast score and TWR evaluation"
 
-# results/tables/{name}.csv -> (title, report category); the caption is workflow/report/{name}.rst.
+# results/tables/{name}.csv -> (title, report category, caption file in workflow/report/).
 REPORT_TABLES = {
-    "forecast_score_zero": ("Table 3: share of forecast scores of zero", SECTION_CLASSIFICATION),
-    "forecast_score_mean": ("Table 4: mean forecast scores above zero", SECTION_CLASSIFICATION),
-    "twr50": ("Table 5: DQN TWR50 and forecast score per month", SECTION_TWR),
-    "policies": ("Every policy on the same episodes, month x policy", SECTION_TWR),
-    "model_variation": ("ERA5 versus synthetic winds per pressure level", SECTION_WINDS),
+    "forecast_score_zero": ("Table 3: share of forecast scores of zero", SECTION_CLASSIFICATION, "forecast_score_zero.rst"),
+    "forecast_score_mean": ("Table 4: mean forecast scores above zero", SECTION_CLASSIFICATION, "forecast_score_mean.rst"),
+    "twr50": ("Table 5: DQN TWR50 and forecast score per month", SECTION_TWR, "twr50.rst"),
+    "policies": ("Every policy on the same episodes, month x policy", SECTION_TWR, "policies.rst"),
+    "model_variation": ("ERA5 versus synthetic winds per pressure level", SECTION_WINDS, "model_variation_table.rst"),
 }
 
 
 # One rule per table (report_table_{name}), so that each entry keeps its own caption file.
-for _table, (_title, _section) in REPORT_TABLES.items():
+for _table, (_title, _section, _caption) in REPORT_TABLES.items():
 
     rule:
         name:
@@ -30,7 +30,7 @@ for _table, (_title, _section) in REPORT_TABLES.items():
         output:
             report(
                 f"results/report/tables/{_table}.html",
-                caption=f"../report/{_table}.rst",
+                caption=f"../report/{_caption}",
                 category=_section,
                 subcategory="Tables",
             ),
