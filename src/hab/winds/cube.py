@@ -23,7 +23,7 @@ REQUIRED_ATTRS = ("source", "stations_used", "filled_from_previous", "timewarp_h
 _TIME_ENCODING = {"units": "seconds since 1970-01-01T00:00:00", "dtype": "int64"}
 # Zarr format 3 (zarr-python >= 3 reads and writes it; zarr 2 readers cannot), written explicitly.
 ZARR_FORMAT = 3
-# Byte shuffle + zstd (in Blosc, a standard Zarr v3 codec): lossless, ~27 % smaller float32 cubes
+# Byte shuffle + zstd (in Blosc, a standard Zarr v3 codec): lossless, 25-27 % smaller float32 cubes
 # than zarr's default zstd alone (measured in docs/formats.md).
 _COMPRESSOR = {"cname": "zstd", "clevel": 5, "shuffle": "shuffle"}
 
