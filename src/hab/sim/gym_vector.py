@@ -38,6 +38,8 @@ class HabGymVectorEnv(VectorEnv):
     returned observation is its new episode's first, `infos["final_obs"]` holds the last one and
     `infos["final_info"]` its twr25/twr50/twr75 and episode reward `r` and length `l`
     (each with the `_key` masks Gymnasium uses). Every step's infos hold `distance_km` (km).
+    `reset(seed=s)` reseeds the simulator's generator; `reset(options={"episodes": Episodes})`
+    starts the N balloons on exactly those episodes (one row each).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
