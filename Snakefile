@@ -34,6 +34,7 @@ include: "workflow/rules/score.smk"
 include: "workflow/rules/sim.smk"
 include: "workflow/rules/train.smk"
 include: "workflow/rules/eval.smk"
+include: "workflow/rules/experiments.smk"
 
 
 rule all:

@@ -1,0 +1,23 @@
+"""Snakemake: train one month's model of one seed under an experiment variant's config (rule exp_train)."""
+
+import contextlib
+import dataclasses
+import logging
+
+from hab.agents.train import train_month
+from hab.config import from_dict
+from hab.experiments import variant_config
+
+with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+    logging.basicConfig(stream=log, level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", force=True)
+    cfg = variant_config(from_dict(snakemake.config), snakemake.wildcards.variant)
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, torch_threads=snakemake.threads))
+    train_month(
+        cfg,
+        snakemake.wildcards.month,
+        snakemake.output.model,
+        snakemake.output.curve,
+        snakemake.params.checkpoints,
+        seed_index=int(snakemake.wildcards.seed),
+        cubes=(snakemake.input.synthetic, snakemake.input.forecast),
+    )
