@@ -122,6 +122,9 @@ sim:
   # velocity toward and across home; see docs/simulator.md)
   observation: paper
   history_steps: 4
+  # the learned controller decides every control_interval_steps steps (of dt_s) and holds its
+  # action in between; 1 = every minute, as the paper
+  control_interval_steps: 1
   reward: piecewise
   c_cliff: 0.4
   tau_km: 100.0

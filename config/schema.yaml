@@ -163,6 +163,7 @@ properties:
       observe: {enum: [forecast, synthetic]}
       observation: {enum: [paper, history], description: "the paper's Table 2 entries, or those plus recent actions and ground velocity"}
       history_steps: {type: integer, minimum: 1, maximum: 64, description: "past actions in the history observation"}
+      control_interval_steps: {type: integer, minimum: 1, description: "the learned controller decides every this many steps and holds its action in between"}
       reward: {enum: [piecewise, google, euclidean]}
       c_cliff: {$ref: "#/$defs/nonneg"}
       tau_km: {$ref: "#/$defs/positive"}

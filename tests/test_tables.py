@@ -98,3 +98,19 @@ def test_frames_of_different_episodes_are_refused():
     b["seed"] = [0, 1, 7]
     with pytest.raises(ValueError, match="same episodes"):
         twr50_table({"2023-07": [a, b]})
+
+
+def test_summary_markdown_has_every_policy_and_the_paired_columns():
+    from hab.tables import summary_markdown
+
+    fs = [0.5, 0.5, 0.0, 0.5]
+    frames = {
+        ("2023-01", "greedy"): [eval_frame(4, [0.2, 0.4, 0.0, 0.6], fs)],
+        ("2023-01", "oracle"): [eval_frame(4, [0.6, 0.8, 0.1, 1.0], fs)],
+        ("2023-01", "dqn"): [eval_frame(4, [0.4, 0.6, 0.0, 0.8], fs), eval_frame(4, [0.3, 0.5, 0.9, 0.7], fs)],
+    }
+    text = summary_markdown(policies_table(frames), "offline")
+    lines = text.strip().splitlines()
+    assert lines[2].startswith("| month | episodes (counted / all) | dqn | greedy | oracle | DQN - greedy | gap closed |")
+    assert lines[4].startswith("| 2023-01 | 3 / 4 | 0.550 [")
+    assert lines[4].endswith("| 38 % |")

@@ -102,3 +102,44 @@ def test_rgb_array_frames_for_video(small_cfg) -> None:  # noqa: ANN001
     assert tiled.dtype == np.uint8 and tiled.ndim == 3 and tiled.shape[2] == 3
     with pytest.raises(ValueError, match="render_mode"):
         make_vec_env("2023-07", 2, config=small_cfg, winds=WINDS, render_mode="human")
+
+
+def test_control_interval_holds_the_action_and_sums_rewards(small_cfg) -> None:  # noqa: ANN001
+    from hab.agents.policies import DQNPolicy
+    from hab.rng import generator
+    from hab.sim import BatchSimulator
+
+    k = 5
+    cfg = dataclasses.replace(small_cfg, sim=dataclasses.replace(small_cfg.sim, control_interval_steps=k))
+    env = make_vec_env("2023-07", 3, config=cfg, seed=4, winds=WINDS)
+    env.reset()
+    episodes = env.sim.episodes()
+    ref = BatchSimulator(*WINDS, cfg.sim, 3, np.random.default_rng(0), deterministic=True)
+    env.sim.deterministic = True  # compare the positions without noise
+    ref.reset(episodes=episodes)
+    for j in range(cfg.sim.steps // k):
+        a = np.array([0, 1, 2]) if j % 2 else np.array([2, 2, 0])
+        env.step_async(a)
+        obs, rew, dones, infos = env.step_wait()
+        total = np.zeros(3)
+        for _ in range(k):
+            o, r, d, _ = ref.step(a)
+            total += r
+        np.testing.assert_allclose(rew, total, rtol=1e-6)
+        if not dones.any():
+            np.testing.assert_array_equal(obs, o)
+    assert dones.all() and infos[0]["episode"]["l"] == cfg.sim.steps  # 30 steps = 6 decisions of 5
+
+    # the evaluation policy decides at the same steps and holds in between
+    class Model:  # only what DQNPolicy reads before deciding
+        observation_space = env.observation_space
+
+    pol = DQNPolicy(Model(), interval_steps=k)
+    decisions = []
+    pol._decide = lambda obs: (decisions.append(obs[0, 0]), np.full(obs.shape[0], len(decisions) % 3))[1]
+    sim = BatchSimulator(*WINDS, cfg.sim, 2, generator(0, "t"))
+    obs = sim.reset()
+    pol.reset(sim)
+    acts = [pol.act(obs + i, sim)[0] for i in range(12)]
+    assert len(decisions) == 3 and decisions == [obs[0, 0], obs[0, 0] + 5, obs[0, 0] + 10]
+    assert acts == [1] * 5 + [2] * 5 + [0] * 2

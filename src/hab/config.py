@@ -152,6 +152,8 @@ class SimConfig:
     # measured ground velocity relative to home (docs/simulator.md)
     observation: Literal["paper", "history"] = "paper"
     history_steps: int = 4
+    # the controller decides every this many steps and holds its action in between (1: every step)
+    control_interval_steps: int = 1
     reward: Literal["piecewise", "google", "euclidean"] = "piecewise"
     c_cliff: float = 0.4
     tau_km: float = 100.0

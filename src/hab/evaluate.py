@@ -198,6 +198,7 @@ def make_policy_factory(
         if model_path is None:
             raise ValueError(f"policy dqn for {month} needs a model path (results/models/{month}/seed<k>/dqn.zip)")
         dqn = DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
+        dqn = dqn.every(cfg.sim.control_interval_steps)
         eps = cfg.eval.dqn_epsilon
         if eps > 0.0:
             return lambda b: dqn.exploring(eps, generator(cfg.seed, "eval", month, "policy", "dqn", b))

@@ -192,3 +192,47 @@ def run_policies_table(paths: Mapping[Key, Sequence[str | Path]], out_path: str 
     table = policies_table(read_frames(paths))
     write_table(table, out_path)
     return table
+
+
+def _cell(mean: float, lo: float, hi: float) -> str:
+    if np.isfinite(lo) and np.isfinite(hi):
+        return f"{mean:.3f} [{lo:.3f}, {hi:.3f}]"
+    return f"{mean:.3f}"
+
+
+def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
+    """The README's results table from `policies.csv`: per month, each policy's mean TWR50 on the
+    counted episodes with its 95 % interval, the DQN's paired difference to greedy and the share
+    of the greedy-to-oracle gap it closes, and the counted/all episode numbers."""
+    months = list(dict.fromkeys(policies["month"]))
+    order = [p for p in ("dqn", "stay", "random", "greedy", "oracle") if p in set(policies["policy"])]
+    t = policies.set_index(["month", "policy"])
+    head = ["month", "episodes (counted / all)", *order]
+    has_diff = "counted_twr50_minus_greedy" in t.columns and "dqn" in order
+    if has_diff:
+        head += ["DQN - greedy", "gap closed"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for m in months:
+        first = t.loc[(m, order[0])]
+        row = [m, f"{int(first['counted_episodes'])} / {int(first['all_episodes'])}"]
+        for p in order:
+            r = t.loc[(m, p)]
+            row.append(_cell(r["counted_twr50_mean"], r["counted_twr50_ci_lo"], r["counted_twr50_ci_hi"]))
+        if has_diff:
+            r = t.loc[(m, "dqn")]
+            row.append(_cell(r["counted_twr50_minus_greedy"], r["counted_twr50_minus_greedy_ci_lo"],
+                             r["counted_twr50_minus_greedy_ci_hi"]))
+            gap = r.get("counted_gap_closed", float("nan"))
+            row.append(f"{100 * gap:.0f} %" if np.isfinite(gap) else "")
+        lines.append("| " + " | ".join(row) + " |")
+    note = (f"Mean TWR50 on the episodes with forecast score > 0 (the paper's Table 5 protocol), "
+            f"95 % intervals in brackets{f'; {source} data' if source else ''}.")
+    return note + "\n\n" + "\n".join(lines) + "\n"
+
+
+def run_summary(policies_csv: str | Path, out_path: str | Path, source: str = "") -> str:
+    """Write `summary_markdown` of `policies.csv` to `out_path` (atomic)."""
+    text = summary_markdown(pd.read_csv(policies_csv), source)
+    with atomic_path(out_path) as tmp:
+        Path(tmp).write_text(text)
+    return text

@@ -196,6 +196,20 @@ rule simulator_snapshot:
         "../scripts/eval_snapshot.py"
 
 
+rule summary:
+    """The README's results table (markdown) from the per-policy table."""
+    input:
+        rules.policies_table.output,
+    output:
+        "results/summary.md",
+    log:
+        "logs/eval/summary.log",
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/eval_summary.py"
+
+
 rule evaluation:
     """Every table and figure of the evaluation stage."""
     input:
@@ -205,3 +219,5 @@ rule evaluation:
         rules.twr50_heatmaps.output,
         rules.trajectories.output,
         rules.simulator_snapshot.output,
+        rules.summary.output,
+

@@ -9,8 +9,9 @@ rule score:
     output:
         "results/score/{month}.csv",
     params:
-        # a change of the sampling or score settings reruns the month (Snakemake tracks params)
-        provenance=CFG.hash("seed", "region", "score"),
+        # the sampling and score settings (not Table 4's filter, which only the tables read)
+        config=config_keys("seed", "region", "score.n_bins", "score.min_speed_ms", "score.samples",
+                           "score.window_hours", "score.edge_km", "score.lookup_hours"),
     log:
         month_logs("score"),
     benchmark:

@@ -2,6 +2,9 @@
 # its times, their differences by pressure level (table and figures). See docs/synthetic-winds.md.
 
 MAP_LEVEL_HPA = 50
+# What a cube is built from (winds.time_interpolation is how the simulator reads it: not here).
+WINDS_CUBE_KEYS = ("winds.altitude_min_m", "winds.altitude_max_m", "winds.bin_m", "winds.grid_deg",
+                   "winds.smoothing_sigma_km", "winds.smoothing_sigma_cells", "winds.timewarp_hours")
 MAP_DAY_HOUR = "17T00:00:00"  # the paper's Fig. 4 date: the 17th at 00Z (real time)
 
 
@@ -11,6 +14,8 @@ rule synthetic_cube:
         manifest="data/raw/soundings/{month}/manifest.csv",
     output:
         directory("results/winds/synthetic/{month}.zarr"),
+    params:
+        config=config_keys("source", "region", "stations", "soundings.hours_utc", *WINDS_CUBE_KEYS),
     log:
         month_logs("winds/synthetic"),
     benchmark:
@@ -28,6 +33,8 @@ rule forecast_cube:
         synthetic="results/winds/synthetic/{month}.zarr",
     output:
         directory("results/winds/forecast/{month}.zarr"),
+    params:
+        config=config_keys("region", "era5.pressure_levels_hpa", *WINDS_CUBE_KEYS),
     log:
         month_logs("winds/forecast"),
     benchmark:

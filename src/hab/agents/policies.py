@@ -163,7 +163,12 @@ class DQNPolicy:
     name = "dqn"
 
     def __init__(
-        self, model: Any, source: str = "<model>", epsilon: float = 0.0, rng: np.random.Generator | None = None
+        self,
+        model: Any,
+        source: str = "<model>",
+        epsilon: float = 0.0,
+        rng: np.random.Generator | None = None,
+        interval_steps: int = 1,
     ) -> None:
         if not 0.0 <= epsilon <= 1.0:
             raise ValueError(f"DQN policy {source}: epsilon must be in [0, 1], got {epsilon}")
@@ -173,13 +178,24 @@ class DQNPolicy:
         self.source = source
         self.epsilon = float(epsilon)
         self.rng = rng
+        if interval_steps < 1:
+            raise ValueError(f"DQN policy {source}: interval_steps must be >= 1, got {interval_steps}")
+        # decide every `interval_steps` steps and hold the action in between (sim.control_interval_steps),
+        # as the training env does; the batch's balloons step in lockstep
+        self.interval_steps = int(interval_steps)
+        self._held: NDArray[np.int64] | None = None
+        self._steps = 0
         shape = model.observation_space.shape
         self.obs_dim = int(shape[0]) if shape else None
 
     def exploring(self, epsilon: float, rng: np.random.Generator) -> DQNPolicy:
         """The same network acting epsilon-greedily: a uniformly random action with probability
-        `epsilon` per balloon and step, drawn from `rng`."""
-        return DQNPolicy(self.model, self.source, epsilon, rng)
+        `epsilon` per balloon and decision, drawn from `rng`."""
+        return DQNPolicy(self.model, self.source, epsilon, rng, self.interval_steps)
+
+    def every(self, interval_steps: int) -> DQNPolicy:
+        """The same network deciding every `interval_steps` steps (holding its action in between)."""
+        return DQNPolicy(self.model, self.source, self.epsilon, self.rng, interval_steps)
 
     @classmethod
     def load(cls, path: str | Path, torch_threads: int = 1, algorithm: str = "dqn") -> DQNPolicy:
@@ -199,9 +215,20 @@ class DQNPolicy:
         return cls(model, source=str(path))
 
     def reset(self, sim: Any) -> None:
-        """Nothing to reset."""
+        """Start a new batch: the next step is a decision."""
+        self._held = None
+        self._steps = 0
 
     def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+        """Actions (N,): the network's at every `interval_steps`-th step, the held ones in between."""
+        if self._held is not None and self._steps % self.interval_steps != 0:
+            self._steps += 1
+            return self._held.copy()
+        self._held = self._decide(obs)
+        self._steps += 1
+        return self._held.copy()
+
+    def _decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
         """Greedy actions (N,) of the Q-network."""
         import torch
 
@@ -218,5 +245,5 @@ class DQNPolicy:
         if self.epsilon > 0.0:
             assert self.rng is not None
             explore = self.rng.random(actions.shape[0]) < self.epsilon
-            actions[explore] = self.rng.integers(0, 3, int(explore.sum()))
+            actions[explore] = self.rng.integers(0, N_ACTIONS, int(explore.sum()))
         return actions

@@ -30,13 +30,13 @@ def validation_episodes(cfg: Config, pool: EpisodePool, n: int | None = None) ->
     return pool.episodes.take(keep[:n])
 
 
-def mean_twr50(model: DQN, make_sim: Callable[[int], Any], episodes: Episodes) -> float:
+def mean_twr50(model: DQN, make_sim: Callable[[int], Any], episodes: Episodes, interval_steps: int = 1) -> float:
     """Mean TWR50 (0-1) of `model`'s greedy policy on `episodes`, flown as one batch.
 
     `make_sim(n)` builds a fresh BatchSimulator of n balloons (with a fixed seed).
     """
     sim = make_sim(len(episodes))
-    metrics, _ = run_batch(DQNPolicy(model), sim, episodes)
+    metrics, _ = run_batch(DQNPolicy(model, interval_steps=interval_steps), sim, episodes)
     return float(np.mean(metrics["twr50"]))
 
 
@@ -59,4 +59,4 @@ def validation_objective(cfg: Config, month: str, data: MonthData, n: int, strea
     def make_sim(k: int) -> Any:
         return BatchSimulator(data.synthetic, data.forecast, cfg.sim, k, generator(cfg.seed, stream, month, "sim"))
 
-    return lambda model: mean_twr50(model, make_sim, episodes)
+    return lambda model: mean_twr50(model, make_sim, episodes, cfg.sim.control_interval_steps)

@@ -78,6 +78,11 @@ class StationKeepingEnv(gym.Env):
         """One step of `sim.dt_s` s; returns (obs, reward, terminated=False, truncated, info)."""
         self._action[0] = action
         obs, reward, done, info = self.sim.step(self._action)
+        for _ in range(self.cfg.sim.control_interval_steps - 1):  # the action held for the control interval
+            if done[0]:
+                break
+            obs, more, done, info = self.sim.step(self._action)
+            reward = reward + more
         if self.render_mode is not None:
             self._record()
             if self.render_mode == "human":

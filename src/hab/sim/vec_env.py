@@ -72,8 +72,14 @@ class HabVecEnv(VecEnv):
         self._actions = np.asarray(actions).reshape(self.num_envs)
 
     def step_wait(self) -> VecEnvStepReturn:
-        """Step all balloons at once; auto-reset the finished ones."""
+        """Step all balloons at once (the action held for `sim.control_interval_steps` simulator
+        steps, rewards summed); auto-reset the finished ones."""
         obs, reward, done, info = self.sim.step(self._actions)
+        for _ in range(self.sim.cfg.control_interval_steps - 1):
+            if done.any():  # an episode ended inside the interval: the others decide again now
+                break
+            obs, more, done, info = self.sim.step(self._actions)
+            reward = reward + more
         self.last_info = info
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         ended = np.flatnonzero(done)
