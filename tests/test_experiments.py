@@ -139,6 +139,24 @@ def test_score_bin_table_shares_of_perfect_twr50_per_bin():
     assert empty.loc[0.0, "episodes"] == 0 and np.isnan(empty.loc[0.0, "p_twr50_is_1"])
 
 
+def test_score_bin_table_paired_difference_to_the_reference_model():
+    fs = np.array([0.1, 0.9, 0.9, 0.95, 0.85])
+    main = frame([1.0, 1.0, 0.5, 0.0, 0.5], fs)
+    perfect = frame([1.0, 1.0, 1.0, 1.0, 0.5], fs)
+    table = X.score_bin_table({"forecast": {"2023-01": [main]}, "synthetic": {"2023-01": [perfect]}},
+                              [0.0, 0.8, 1.0], reference="forecast")
+    top = table[(table["model"] == "synthetic") & (table["fs_lo"] == 0.8)].iloc[0]
+    diffs = np.array([0.0, 1.0, 1.0, 0.0])  # TWR50 = 1 indicators, perfect minus main, episode by episode
+    mean, lo, hi = t_interval(diffs)
+    assert top["p_minus_ref"] == pytest.approx(mean) and top["p_minus_ref_ci_lo"] == pytest.approx(lo)
+    assert top["p_minus_ref_ci_hi"] == pytest.approx(hi)
+    assert top["twr50_minus_ref"] == pytest.approx(np.mean([0.0, 0.5, 1.0, 0.0]))
+    ref = table[table["model"] == "forecast"]
+    assert (ref["p_minus_ref"].fillna(0.0) == 0.0).all()
+    with pytest.raises(ValueError, match="reference model 'main'"):
+        X.score_bin_table({"forecast": {"2023-01": [main]}}, [0.0, 1.0], reference="main")
+
+
 def test_transfer_table_diagonal_is_the_own_evaluation():
     rng = np.random.default_rng(1)
     own = {m: [frame(rng.uniform(0, 1, 30), seeds=np.arange(30) + i) for _ in range(2)]

@@ -204,12 +204,29 @@ def rewards_table(frames: Mapping[str, Mapping[str, Frames]], reference: str = M
     return pd.DataFrame(rows)
 
 
-def score_bin_table(frames: Mapping[str, Mapping[str, Frames]], edges: Sequence[float]) -> pd.DataFrame:
+def _bin_difference(fr: Frames, base: Frames, m: np.ndarray, perfect: bool) -> dict[str, float]:
+    """Paired difference (seed k minus seed k) over the episodes `m` of the share of TWR50 = 1
+    (`perfect`) or of TWR50: t over seed means with two or more pairs, over episodes with one."""
+    def values(df: pd.DataFrame) -> np.ndarray:
+        x = df["twr50"].to_numpy(dtype=np.float64)[m]
+        return (x >= 1.0).astype(np.float64) if perfect else x
+
+    diffs = [values(a) - values(b) for a, b in zip(fr, base, strict=True)]
+    mean, lo, hi = t_interval(np.array([d.mean() for d in diffs]) if len(diffs) >= 2 else diffs[0])
+    return {"mean": mean, "ci_lo": lo, "ci_hi": hi}
+
+
+def score_bin_table(frames: Mapping[str, Mapping[str, Frames]], edges: Sequence[float],
+                    reference: str | None = None) -> pd.DataFrame:
     """Per (model, month, forecast-score bin) from `frames[model][month]` (one frame per seed): the
     episodes in the bin (per seed; bins open below, closed above, so score-0 episodes fall in none),
     the share with TWR50 = 1 and the mean TWR50, each the mean over seeds. An `all` month row
-    stacks every month's episodes."""
+    stacks every month's episodes. With a `reference` model, each model's paired difference to it
+    on the bin's episodes (`p_minus_ref`, `twr50_minus_ref`, with 95 % CIs)."""
     e = np.asarray(edges, dtype=np.float64)
+    if reference is not None and reference not in frames:
+        raise ValueError(f"score-bin table: no frames of the reference model {reference!r}")
+    ref = None if reference is None else _with_all_months(frames[reference])
     rows = []
     for model, by_month in frames.items():
         for month, fr in _with_all_months(by_month).items():
@@ -221,9 +238,18 @@ def score_bin_table(frames: Mapping[str, Mapping[str, Frames]], edges: Sequence[
                 n = int(m.sum())
                 perfect = [float((df["twr50"].to_numpy()[m] >= 1.0).mean()) if n else np.nan for df in fr]
                 mean = [float(df["twr50"].to_numpy()[m].mean()) if n else np.nan for df in fr]
-                rows.append({"model": model, "month": month, "fs_lo": float(lo), "fs_hi": float(hi),
-                             "seeds": len(fr), "episodes": n, "p_twr50_is_1": float(np.mean(perfect)),
-                             "twr50_mean": float(np.mean(mean))})
+                row = {"model": model, "month": month, "fs_lo": float(lo), "fs_hi": float(hi), "seeds": len(fr),
+                       "episodes": n, "p_twr50_is_1": float(np.mean(perfect)), "twr50_mean": float(np.mean(mean))}
+                if ref is not None:
+                    if month not in ref or len(ref[month]) != len(fr):
+                        raise ValueError(f"score-bin table: {model} {month} has no reference frames of as many seeds")
+                    _same_episodes([*ref[month], *fr], f"{model} {month} against {reference}")
+                    for name, flag in (("p", True), ("twr50", False)):
+                        d = (_bin_difference(fr, ref[month], m, flag) if n else
+                             {"mean": np.nan, "ci_lo": np.nan, "ci_hi": np.nan})
+                        row |= {f"{name}_minus_ref": d["mean"], f"{name}_minus_ref_ci_lo": d["ci_lo"],
+                                f"{name}_minus_ref_ci_hi": d["ci_hi"]}
+                rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -501,7 +527,7 @@ def run_perfect_forecast(paths: PathsByMonth, cfg: Config, out_csv: str | Path, 
     from hab.plots.experiments import plot_perfect_forecast
 
     frames = read_variant_frames(paths)
-    table = score_bin_table(frames, score_bin_edges(cfg))
+    table = score_bin_table(frames, score_bin_edges(cfg), reference="forecast" if "forecast" in frames else None)
     write_table(table, out_csv)
     first = {model: pd.concat([fr[0] for fr in by_month.values()], ignore_index=True)
              for model, by_month in frames.items()}
