@@ -33,6 +33,7 @@ for _table, (_title, _section, _caption) in REPORT_TABLES.items():
                 caption=f"../report/{_caption}",
                 category=_section,
                 subcategory="Tables",
+                labels={"table": _title},
             ),
         params:
             title=_title,
