@@ -71,6 +71,12 @@ def test_layout_paths_follow_the_main_naming():
     assert lay.pooled_model(2) == Path("res/experiments/pooled/models/all/seed2/dqn.zip")
     assert lay.transfer_evaluation("2023-01", "2023-07", 0) == Path(
         "res/experiments/transfer/from-2023-01/eval/2023-07/dqn/seed0.csv")
+    assert lay.evaluations("main", "2023-01", [0, 1]) == ["res/eval/2023-01/dqn/seed0.csv",
+                                                          "res/eval/2023-01/dqn/seed1.csv"]
+    assert lay.evaluations(X.POOLED, "2023-01", [0]) == ["res/experiments/pooled/eval/2023-01/dqn/seed0.csv"]
+    assert lay.models(X.POOLED, "2023-01", [1]) == ["res/experiments/pooled/models/all/seed1/dqn.zip"]
+    assert lay.models("reward-google", "2023-01", [0]) == ["res/experiments/reward-google/models/2023-01/seed0/dqn.zip"]
+    assert X.flat_paths({"a": {"m1": ["x", "y"], "m2": ["z"]}, "b": {"m1": ["w"]}}) == ["x", "y", "z", "w"]
 
 
 # --- tables ----------------------------------------------------------------------------------

@@ -107,6 +107,17 @@ class ExperimentLayout:
         """A variant's own results folder (models, training, eval) with the main layout's naming."""
         return Layout(self.root / "experiments" / str(variant))
 
+    def evaluations(self, variant: str, month: str, seeds: Sequence[int]) -> list[str]:
+        """The DQN evaluation files of `variant` in `month` ("main": the main pipeline's), one per seed."""
+        lay = Layout(self.root) if variant == "main" else self.variant(variant)
+        return [str(lay.evaluation(month, "dqn", k)) for k in seeds]
+
+    def models(self, variant: str, month: str, seeds: Sequence[int]) -> list[str]:
+        """The models of `variant` in `month`, one per seed (the pooled variant's span every month)."""
+        if variant == POOLED:
+            return [str(self.pooled_model(k)) for k in seeds]
+        return [str(self.variant(variant).model(month, k)) for k in seeds]
+
     def pooled_model(self, seed: int | str) -> Path:
         """The model trained on every month at once."""
         return self.variant(POOLED).model(POOLED_KEY, seed)
@@ -126,6 +137,11 @@ class ExperimentLayout:
     def benchmarks(self) -> Path:
         """The folder of the experiment rules' benchmark TSVs."""
         return self.root / "benchmarks" / "rules" / "experiments"
+
+
+def flat_paths(paths: Mapping[str, Mapping[str, Sequence[str]]]) -> list[str]:
+    """Every path of nested `paths[a][b]` lists, in order (a rule's input)."""
+    return [p for inner in paths.values() for ps in inner.values() for p in ps]
 
 
 # ---------------------------------------------------------------------------------------------

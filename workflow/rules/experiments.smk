@@ -3,7 +3,7 @@
 # with their own results under results/experiments/<variant>/ (hab.layout's naming); the main
 # pipeline's models and evaluations are reused where a variant equals it. `paper_experiments`
 # builds every table and figure; it is not part of `all`.
-from hab.experiments import (PERFECT, POOLED, ExperimentLayout, experiment_seeds, reward_variant,
+from hab.experiments import (PERFECT, POOLED, ExperimentLayout, experiment_seeds, flat_paths, reward_variant,
                              score_bin_edges)
 
 EXP = ExperimentLayout("results")
@@ -12,20 +12,6 @@ EXP_REWARDS = [reward_variant(r) for r in CFG.experiments.rewards]
 EXP_TRAINED = [*EXP_REWARDS, PERFECT]
 score_bin_edges(CFG)  # a bad experiments.score_bins is an error before anything runs
 SECTION_EXP = "5 The paper's other findings"
-
-
-def exp_eval_files(variant, month):
-    """Evaluation files of `variant` (or "main": the main pipeline's) in `month`, seeds EXP_SEEDS."""
-    if variant == "main":
-        return [str(LAYOUT.evaluation(month, "dqn", k)) for k in EXP_SEEDS]
-    return [str(EXP.variant(variant).evaluation(month, "dqn", k)) for k in EXP_SEEDS]
-
-
-def exp_models(wc):
-    """The models an `exp_evaluate` job flies: the variant's (or the pooled ones), seeds EXP_SEEDS."""
-    if wc.variant == POOLED:
-        return [str(EXP.pooled_model(k)) for k in EXP_SEEDS]
-    return [str(EXP.variant(wc.variant).model(wc.month, k)) for k in EXP_SEEDS]
 
 
 rule exp_train:
@@ -91,7 +77,7 @@ rule exp_evaluate:
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
-        models=exp_models,
+        models=lambda wc: EXP.models(wc.variant, wc.month, EXP_SEEDS),
     output:
         [str(EXP.variant("{variant}").evaluation("{month}", "dqn", k)) for k in EXP_SEEDS],
     wildcard_constraints:
@@ -164,28 +150,24 @@ rule exp_tune:
 
 
 EXP_REWARD_PATHS = {
-    CFG.sim.reward: {m: exp_eval_files("main", m) for m in MONTHS},
-    **{v.split("-", 1)[1]: {m: exp_eval_files(v, m) for m in MONTHS} for v in EXP_REWARDS},
+    CFG.sim.reward: {m: EXP.evaluations("main", m, EXP_SEEDS) for m in MONTHS},
+    **{v.split("-", 1)[1]: {m: EXP.evaluations(v, m, EXP_SEEDS) for m in MONTHS} for v in EXP_REWARDS},
 }
 EXP_PERFECT_PATHS = {
-    "forecast": {m: exp_eval_files("main", m) for m in MONTHS},
-    "synthetic": {m: exp_eval_files(PERFECT, m) for m in MONTHS},
+    "forecast": {m: EXP.evaluations("main", m, EXP_SEEDS) for m in MONTHS},
+    "synthetic": {m: EXP.evaluations(PERFECT, m, EXP_SEEDS) for m in MONTHS},
 }
 EXP_TRANSFER_PATHS = {
     **{s: {m: (eval_files("dqn", m) if s == m else [str(EXP.transfer_evaluation(s, m, k)) for k in SEEDS])
            for m in MONTHS} for s in MONTHS},
-    POOLED: {m: exp_eval_files(POOLED, m) for m in MONTHS},
+    POOLED: {m: EXP.evaluations(POOLED, m, EXP_SEEDS) for m in MONTHS},
 }
-
-
-def _flat(paths):
-    return [p for inner in paths.values() for ps in inner.values() for p in ps]
 
 
 rule exp_rewards:
     """TWR50 of the DQN trained with each reward (piecewise: the main models), paired to piecewise."""
     input:
-        _flat(EXP_REWARD_PATHS),
+        flat_paths(EXP_REWARD_PATHS),
     output:
         table=report(str(LAYOUT.table("rewards")), caption="../report/exp_rewards.rst", category=SECTION_EXP,
                      subcategory="Rewards"),
@@ -204,7 +186,7 @@ rule exp_rewards:
 rule exp_perfect_forecast:
     """Perfect forecasts (sim.observe: synthetic) against the main models, per forecast-score bin."""
     input:
-        _flat(EXP_PERFECT_PATHS),
+        flat_paths(EXP_PERFECT_PATHS),
     output:
         table=report(str(LAYOUT.table("perfect_forecast")), caption="../report/exp_perfect_forecast.rst",
                      category=SECTION_EXP, subcategory="Perfect forecasts"),
@@ -224,7 +206,7 @@ rule exp_perfect_forecast:
 rule exp_transfer:
     """Every month's models (and the pooled model) on every month's evaluation set."""
     input:
-        _flat(EXP_TRANSFER_PATHS),
+        flat_paths(EXP_TRANSFER_PATHS),
     output:
         table=report(str(LAYOUT.table("transfer")), caption="../report/exp_transfer.rst", category=SECTION_EXP,
                      subcategory="Transfer across months"),
