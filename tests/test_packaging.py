@@ -116,3 +116,19 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path) -> None:  # noqa
     assert not Path(default_config).is_symlink()  # the wheel holds a copy of config/config.yaml
     assert Path(default_config).read_text() == (REPO / "config" / "config.yaml").read_text()
     assert checks == f"True {C.load_config().sim.steps} distance_km"
+
+
+def test_make_stops_clearly_without_python_311(tmp_path) -> None:  # noqa: ANN001
+    """Only an old python3 on PATH: `make install` must refuse, not build a venv with it."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    for tool in ("sh", "grep"):
+        (bin_dir / tool).symlink_to(shutil.which(tool))
+    old = bin_dir / "python3"
+    old.write_text("#!/usr/bin/sh\necho False\n")  # answers the version probe like Python 3.10 would
+    old.chmod(0o755)
+    venv = tmp_path / "venv"
+    run = subprocess.run([shutil.which("make"), "-C", str(REPO), "install", f"VENV={venv}"], capture_output=True,
+                         text=True, env={"PATH": str(bin_dir)}, timeout=60)
+    assert run.returncode != 0
+    assert "no Python >= 3.11 found" in run.stderr and not venv.exists()
