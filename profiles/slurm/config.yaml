@@ -1,6 +1,7 @@
 # Run the same workflow on a SLURM cluster (snakemake-executor-plugin-slurm, the `slurm` extra):
 #   pip install -c constraints.txt -e '.[slurm]'
-#   snakemake --profile profiles/slurm --configfile config/paper.yaml results/tables/twr50.csv
+#   snakemake --profile profiles/slurm results/tables/twr50.csv --configfile config/paper.yaml
+# (targets before --configfile, which takes every following word as a file)
 # Check it first without a cluster: add -n (a dry run lists every job with its resources).
 # Set your account and partitions below (or with --default-resources on the command line).
 # The downloads, tables and figures are `localrules` (Snakefile): they run on the submitting host.
