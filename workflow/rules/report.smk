@@ -39,6 +39,7 @@ for _table, (_title, _section, _caption) in REPORT_TABLES.items():
             title=_title,
         log:
             f"logs/report/{_table}.log",
+        localrule: True
         conda:
             "../envs/hab.yaml"
         script:
@@ -47,5 +48,6 @@ for _table, (_title, _section, _caption) in REPORT_TABLES.items():
 
 rule report_tables:
     """Every results table as HTML for the report."""
+    localrule: True
     input:
         expand("results/report/tables/{table}.html", table=list(REPORT_TABLES)),
