@@ -32,8 +32,7 @@ def test_lint_is_clean():
 
 @pytest.mark.slow
 def test_integration_config_runs_end_to_end(tmp_path):
-    run = _snakemake(tmp_path, "results/tables/twr50.csv", "results/tables/policies.csv",
-                     "results/tables/forecast_score_mean.csv", "results/tables/model_variation.csv")
+    run = _snakemake(tmp_path, *TARGETS)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-8000:]
     twr = pd.read_csv(tmp_path / "results/tables/twr50.csv")
     assert list(twr["month"]) == ["2023-07"]
@@ -48,3 +47,55 @@ def test_integration_config_runs_end_to_end(tmp_path):
     again = _snakemake(tmp_path, "results/tables/twr50.csv", "-n")
     assert again.returncode == 0
     assert "Nothing to be done" in again.stdout + again.stderr, again.stdout + again.stderr
+    # each config change reruns exactly the jobs whose stage reads it, and what depends on them
+    for key, overlay, want in RERUNS:
+        got = _rerun_jobs(tmp_path, overlay)
+        assert got == want, f"changing {key}: {got}"
+
+
+TARGETS = ("results/tables/twr50.csv", "results/tables/policies.csv", "results/tables/forecast_score_mean.csv",
+           "results/tables/model_variation.csv", "results/figures/twr50_vs_forecast_score.png")
+_EVAL_ALL = {"evaluate_baseline": 4, "evaluate_learned": 2, "policies_table": 1, "twr50_heatmaps": 1, "twr50_table": 1}
+_TRAIN_EVAL = {"train": 2, **_EVAL_ALL}
+# (key, overlay on .test/config.yaml, {rule: jobs} that `snakemake -n` lists for TARGETS)
+RERUNS = [
+    ("winds.smoothing_sigma_km", {"winds": {"smoothing_sigma_km": 40.0}},
+     {"synthetic_cube": 1, "forecast_cube": 1, "model_variation": 1, "score": 1, "forecast_score_tables": 1,
+      **_TRAIN_EVAL}),
+    ("winds.time_interpolation", {"winds": {"time_interpolation": "previous"}}, _TRAIN_EVAL),
+    ("score.samples", {"score": {"samples": 400}}, {"score": 1, "forecast_score_tables": 1}),
+    ("score.table_filter", {"score": {"table_filter": "forecast"}}, {"forecast_score_tables": 1}),
+    ("score.lookup_hours", {"score": {"lookup_hours": [0, 6, 12, 18]}},
+     {"score": 1, "forecast_score_tables": 1, **_TRAIN_EVAL}),
+    ("sim.stay_ms", {"sim": {"stay_ms": {"mean": 0.0, "sd": 0.5}}}, _TRAIN_EVAL),
+    ("sim.threads", {"sim": {"threads": 2}}, {}),
+    ("train.dqn.gamma", {"train": {"dqn": {"gamma": 0.99}}},
+     {"train": 2, "evaluate_learned": 2, "policies_table": 1, "twr50_heatmaps": 1, "twr50_table": 1}),
+    ("train.seeds", {"train": {"seeds": 3}},
+     {"train": 1, "evaluate_learned": 1, "policies_table": 1, "twr50_table": 1}),
+    ("eval.episodes", {"eval": {"episodes": 40}}, _EVAL_ALL),
+    ("eval.oracle.candidates", {"eval": {"oracle": {"candidates": 5}}}, {"evaluate_baseline": 1, "policies_table": 1}),
+    ("eval.heatmap_bins", {"eval": {"heatmap_bins": 5}}, {"twr50_heatmaps": 1}),
+    ("tune.trials", {"tune": {"trials": 3}}, {}),
+]
+
+
+def _rerun_jobs(workdir: Path, overlay: dict) -> dict[str, int]:
+    """The jobs (rule -> count) that `snakemake -n` would run for TARGETS with `overlay` merged in."""
+    import re
+
+    import yaml
+
+    path = workdir / "overlay.yaml"
+    path.write_text(yaml.safe_dump(overlay))
+    cmd = [*SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(workdir), "--configfile",
+           str(REPO / ".test" / "config.yaml"), str(path), "-n", "-c1", *TARGETS]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-4000:]
+    text = out.stdout + out.stderr
+    if "Nothing to be done" in text:
+        return {}
+    stats = re.search(r"Job stats:\n(.*?)\n\n", text, re.S)
+    assert stats, text[-3000:]
+    rows = [line.split() for line in stats.group(1).splitlines()[2:]]
+    return {r[0]: int(r[1]) for r in rows if len(r) == 2 and r[0] != "total"}

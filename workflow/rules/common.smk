@@ -3,6 +3,7 @@
 # reruns what a change affects and nothing else.
 import json
 
+from hab.config import NOT_HASHED
 from hab.layout import BASELINES, LEARNED, Layout
 
 LAYOUT = Layout("results")
@@ -18,6 +19,11 @@ def config_keys(*keys):
     """The values of the config `keys` (sections or dotted keys, e.g. "eval.oracle"), as a stable
     JSON string (a job parameter)."""
     data = CFG.to_dict()
+    for path in NOT_HASHED:  # settings that change how fast, not what (e.g. sim.threads)
+        node = data
+        for part in path[:-1]:
+            node = node.get(part, {})
+        node.pop(path[-1], None)
     out = {}
     for key in keys:
         node = data

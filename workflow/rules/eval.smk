@@ -5,9 +5,14 @@
 
 EVAL_KEYS = (
     "seed", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours", "winds.time_interpolation",
-    "eval.episodes", "eval.score_threshold", "eval.all_episodes", "eval.batch_size", "eval.dqn_epsilon",
-    "eval.greedy_tolerance_m", "eval.oracle",
+    "eval.episodes", "eval.score_threshold", "eval.all_episodes", "eval.batch_size",
 )
+# What only one policy reads.
+POLICY_KEYS = {
+    "dqn": ("eval.dqn_epsilon", "train.algorithm"),
+    "greedy": ("eval.greedy_tolerance_m",),
+    "oracle": ("eval.oracle",),
+}
 # The tables and figures need the DQN, so it is always evaluated.
 EVAL_POLICIES = list(dict.fromkeys(["dqn", *CFG.eval.policies]))
 
@@ -22,7 +27,7 @@ rule evaluate_baseline:
     wildcard_constraints:
         policy="|".join(BASELINES),
     params:
-        config=config_keys(*EVAL_KEYS),
+        config=lambda wc: config_keys(*EVAL_KEYS, *POLICY_KEYS.get(wc.policy, ())),
     log:
         "logs/eval/{month}/{policy}.log",
     benchmark:
@@ -48,7 +53,7 @@ rule evaluate_learned:
     wildcard_constraints:
         seed=r"\d+",
     params:
-        config=config_keys(*EVAL_KEYS),
+        config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
     log:
         "logs/eval/{month}/dqn_seed{seed}.log",
     benchmark:
@@ -68,12 +73,7 @@ rule twr50_table:
     input:
         [f for m in MONTHS for f in eval_files("dqn", m)],
     output:
-        report(
-            str(LAYOUT.table("twr50")),
-            caption="../report/twr50.rst",
-            category="4.2 Forecast score and TWR evaluation",
-            subcategory="Tables",
-        ),
+        str(LAYOUT.table("twr50")),  # in the report as results/report/tables/twr50.html
     params:
         files={m: eval_files("dqn", m) for m in MONTHS},
     log:
@@ -89,12 +89,7 @@ rule policies_table:
     input:
         [f for m in MONTHS for p in EVAL_POLICIES for f in eval_files(p, m)],
     output:
-        report(
-            str(LAYOUT.table("policies")),
-            caption="../report/policies.rst",
-            category="4.2 Forecast score and TWR evaluation",
-            subcategory="Tables",
-        ),
+        str(LAYOUT.table("policies")),  # in the report as results/report/tables/policies.html
     params:
         files=[[m, p, eval_files(p, m)] for m in MONTHS for p in EVAL_POLICIES],
     log:
@@ -162,7 +157,7 @@ rule trajectories:
         ),
     params:
         months=MONTHS,
-        config=config_keys(*EVAL_KEYS, "eval.trajectories"),
+        config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"], "eval.trajectories"),
     log:
         "logs/eval/trajectories.log",
     conda:
@@ -187,7 +182,7 @@ rule simulator_snapshot:
         ),
     params:
         months=MONTHS,
-        config=config_keys(*EVAL_KEYS),
+        config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
     log:
         "logs/eval/simulator_snapshot.log",
     conda:

@@ -27,18 +27,8 @@ rule forecast_score_tables:
     input:
         expand("results/score/{month}.csv", month=MONTHS),
     output:
-        zero=report(
-            "results/tables/forecast_score_zero.csv",
-            caption="../report/forecast_score_zero.rst",
-            category="Forecast score",
-            subcategory="Tables",
-        ),
-        mean=report(
-            "results/tables/forecast_score_mean.csv",
-            caption="../report/forecast_score_mean.rst",
-            category="Forecast score",
-            subcategory="Tables",
-        ),
+        zero="results/tables/forecast_score_zero.csv",
+        mean="results/tables/forecast_score_mean.csv",
     params:
         months=MONTHS,
         table_filter=CFG.score.table_filter,
@@ -58,7 +48,7 @@ rule forecast_score_figure:
         report(
             "results/figures/forecast_score_distribution.png",
             caption="../report/forecast_score_distribution.rst",
-            category="Forecast score",
+            category=SECTION_CLASSIFICATION,
             subcategory="Figures",
         ),
     params:

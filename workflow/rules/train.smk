@@ -4,9 +4,12 @@
 # a job's outputs before rerunning it, and a killed training must resume from them. They are
 # removed once the model is written.
 
+# What a trained model depends on: not train.seeds (how many seeds: adding one trains only it),
+# train.device and train.torch_threads (where it runs).
 TRAIN_KEYS = (
     "seed", "source", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours",
-    "winds.time_interpolation", "train",
+    "winds.time_interpolation",
+    *(f"train.{k}" for k in CFG.to_dict()["train"] if k not in ("seeds", "device", "torch_threads")),
 )
 
 

@@ -51,12 +51,7 @@ rule model_variation:
         synthetic=expand("results/winds/synthetic/{month}.zarr", month=MONTHS),
         forecast=expand("results/winds/forecast/{month}.zarr", month=MONTHS),
     output:
-        report(
-            "results/tables/model_variation.csv",
-            caption="../report/model_variation_table.rst",
-            category="Winds",
-            subcategory="Tables",
-        ),
+        "results/tables/model_variation.csv",
     params:
         months=MONTHS,
     log:
@@ -77,7 +72,7 @@ rule model_variation_figure:
         report(
             "results/figures/model_variation.png",
             caption="../report/model_variation.rst",
-            category="Winds",
+            category=SECTION_WINDS,
             subcategory="Figures",
         ),
     log:
@@ -97,7 +92,7 @@ rule winds_maps_figure:
         report(
             f"results/figures/winds_{MAP_LEVEL_HPA}hPa_{{month}}.png",
             caption="../report/winds_maps.rst",
-            category="Winds",
+            category=SECTION_WINDS,
             subcategory="Figures",
         ),
     params:
