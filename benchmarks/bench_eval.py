@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-from pathlib import Path
 
 from hab.config import load_config
 from hab.evaluate import MonthData, evaluate_policy

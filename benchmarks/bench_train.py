@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from hab.agents.train import dqn_kwargs, load_month, month_env_factory, new_model
+from hab.agents.learners import dqn_kwargs, new_model
+from hab.agents.train import load_month, month_env_factory
 from hab.config import Config, load_config
 
 PAPER = {"n_envs": 100, "dqn": {"net_arch": [512, 512, 256], "batch_size": 512, "train_freq": 1,

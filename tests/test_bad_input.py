@@ -356,7 +356,7 @@ def test_longitude_352_is_wrapped_as_the_library_wraps_it_and_latitude_99_refuse
 
 
 def test_a_held_training_folder_is_refused_naming_it_and_the_pid(tmp_path):
-    from hab.agents.train import CheckpointStore, TrainingLocked
+    from hab.agents.checkpoints import CheckpointStore, TrainingLocked
 
     first = CheckpointStore(tmp_path / "ck", "a")
     first.lock()
@@ -374,7 +374,7 @@ def test_a_held_training_folder_is_refused_naming_it_and_the_pid(tmp_path):
 def test_a_gpu_device_this_machine_lacks_is_refused_before_training():
     import torch
 
-    from hab.agents.train import require_device
+    from hab.agents.learners import require_device
 
     require_device("cpu")
     require_device("auto")

@@ -13,8 +13,8 @@ import xarray as xr
 from hab.config import Region
 from hab.geo import G0
 from hab.months import month_times
-from hab.sources import offline
 from hab.score import column_scores
+from hab.sources import offline
 from hab.sources.nature import R_DRY, NatureRun
 
 

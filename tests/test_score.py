@@ -11,7 +11,6 @@ import pytest
 import xarray as xr
 
 from hab.geo import haversine_km
-from hab.winds.cube import write_cube
 from hab.score import (
     column_scores,
     direction_bins,
@@ -26,6 +25,7 @@ from hab.score import (
     write_scores,
     zero_table,
 )
+from hab.winds.cube import write_cube
 
 
 def winds(directions_deg, speed_ms=10.0):

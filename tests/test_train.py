@@ -16,9 +16,10 @@ from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from test_callbacks import LayerVecEnv
 
+from hab.agents.checkpoints import CheckpointStore, TrainingLocked, run_json_path, training_fingerprint
+from hab.agents.learners import dqn_kwargs
 from hab.agents.pool import EpisodePool, build_pool, lowest_threshold, threshold_at
-from hab.agents.train import (CheckpointStore, TrainingLocked, dqn_kwargs, load_month, run_json_path, train,
-                               train_month, training_fingerprint)
+from hab.agents.train import load_month, train, train_month
 from hab.agents.tune import validation_objective
 from hab.config import ConfigError
 
@@ -271,7 +272,7 @@ def test_a_second_trainer_of_the_folder_stops_naming_the_holder_and_touches_noth
     (ck / "model_400.zip").write_bytes(b"the holder's checkpoint")
     paths = dict(out_model=tmp_path / "dqn.zip", curve_csv=tmp_path / "curve.csv", checkpoint_dir=ck)
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys; from hab.agents.train import CheckpointStore; "
+        [sys.executable, "-c", "import sys; from hab.agents.checkpoints import CheckpointStore; "
          f"CheckpointStore({str(ck)!r}, 'other').lock(); print('locked', flush=True); sys.stdin.read()"],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:

@@ -28,8 +28,9 @@ from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
+from hab.agents.learners import new_model
 from hab.agents.pool import build_pool
-from hab.agents.train import load_month, month_env_factory, new_model, run_seed
+from hab.agents.train import load_month, month_env_factory, run_seed
 from hab.agents.validation import validation_objective
 from hab.config import Config
 from hab.io import write_text_atomic

@@ -8,6 +8,7 @@ from pathlib import Path
 from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
 from hab.layout import POLICIES
 
+
 def _run(args: argparse.Namespace) -> int:
     from hab.evaluate import run_evaluate
     from hab.layout import LEARNED, Layout
