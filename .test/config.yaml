@@ -1,6 +1,6 @@
 # The tiny integration config: one month, four stations, a small region and tiny budgets.
 # Merged over config/config.yaml:
-#   snakemake -c2 --configfile .test/config.yaml results/tables/twr50.csv
+#   snakemake -c2 results/tables/twr50.csv --configfile .test/config.yaml
 # tests/test_workflow.py runs it end to end in a temporary directory.
 months: ["2023-07"]
 region: {lat_min: 30.5, lat_max: 36.5, lon_min: -113.0, lon_max: -105.0}

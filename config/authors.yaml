@@ -1,6 +1,6 @@
 # The paper's text and, where it is silent, the authors' published code (USNavalResearchLaboratory/
 # RL-HAB; files and commits in docs/deviations.md), merged over config/config.yaml:
-#   snakemake -c2 --configfile config/authors.yaml results/tables/twr50.csv
+#   snakemake -c2 results/tables/twr50.csv --configfile config/authors.yaml
 # runs the paper's protocol exactly on the offline data at demo budgets; add config/paper.yaml
 # after it (`--configfile config/authors.yaml config/paper.yaml` keeps paper.yaml's scale but its
 # DQN settings; put authors.yaml last for the authors' DQN at full scale).
@@ -39,7 +39,7 @@ train:
   n_envs: 100
   # the authors keep the last model, not a best-validating checkpoint
   select_best: false
-  total_timesteps: 1000000
+  total_timesteps: 500000
   checkpoint_every_steps: 250000
   dqn:
     # env/train-DQN.py (released): the published hyperparameters

@@ -1,5 +1,5 @@
 # The paper's scale, merged over config/config.yaml:
-#   snakemake -c4 --configfile config/paper.yaml results/tables/twr50.csv
+#   snakemake -c4 results/tables/twr50.csv --configfile config/paper.yaml
 # Real data (ERA5 from the CDS, UWyo soundings), 150 M training steps per month on 100 parallel
 # balloons with a large MLP and one gradient step of batch 512 per vec step of 100 envs, the
 # exploration schedule of the paper (0.5 -> 0.1 linearly over the first third of training),
