@@ -209,6 +209,7 @@ properties:
           exploration_initial_eps: {type: number, minimum: 0, maximum: 1}
           exploration_final_eps: {type: number, minimum: 0, maximum: 1}
           net_arch: {type: array, items: {type: integer, minimum: 1}}
+          n_quantiles: {type: integer, minimum: 2, description: "QR-DQN's quantiles (train.algorithm qrdqn only)"}
 
   tune:
     type: object

@@ -22,6 +22,7 @@ def dqn_kwargs(cfg: Config) -> dict[str, Any]:
     `train.algorithm: qrdqn`) from `cfg.train.dqn` (net_arch -> policy_kwargs)."""
     kwargs = dict(cfg.train.dqn)
     net_arch = kwargs.pop("net_arch", None)
+    n_quantiles = kwargs.pop("n_quantiles", None)  # QR-DQN's policy argument (sb3-contrib default 200)
     cls = QRDQN if cfg.train.algorithm == "qrdqn" else DQN
     allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
     unknown = sorted(set(kwargs) - allowed)
@@ -30,6 +31,8 @@ def dqn_kwargs(cfg: Config) -> dict[str, Any]:
     policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
     if net_arch is not None:
         policy_kwargs["net_arch"] = [int(n) for n in net_arch]
+    if n_quantiles is not None and cfg.train.algorithm == "qrdqn":
+        policy_kwargs["n_quantiles"] = int(n_quantiles)
     kwargs["policy_kwargs"] = policy_kwargs
     return kwargs
 
