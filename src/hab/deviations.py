@@ -147,12 +147,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--base", default=".", help="the default run's folder (holding data/ and results/)")
     p.add_argument("--only", nargs="*", default=None, help="toggle names to run (default: all)")
     p.add_argument("--seeds", type=int, default=1, help="training seeds of the retrained toggles (default 1)")
+    p.add_argument("--policies", nargs="+", default=["dqn", "greedy", "oracle"],
+                   help="policies to evaluate (default dqn greedy oracle; the DQN is always one)")
     p.add_argument("--cores", type=int, default=2)
     p.add_argument("--out", default="results/tables/deviations.csv")
     args = p.parse_args(argv)
     base = Path(args.base).resolve()
     out_root = base / "results" / "deviations"
-    extra = {"train": {"seeds": args.seeds}}
+    extra: dict[str, Any] = {"train": {"seeds": args.seeds}, "eval": {"policies": list(args.policies)}}
     chosen = [t for t in TOGGLES if args.only is None or t.name in args.only]
     unknown = set(args.only or ()) - {t.name for t in TOGGLES}
     if unknown:
