@@ -44,7 +44,12 @@ def plot_rewards(table: pd.DataFrame, path: str | Path, source: str = "") -> Non
     ax.set_ylabel("TWR50 (counted episodes)")
     ax.set_ylim(0, 1)
     ax.legend(title="reward", fontsize=8)
-    ax.set_title(f"DQN trained with each reward, scored by TWR50 ({source} data)", fontsize=10)
+    title = f"DQN trained with each reward, scored by TWR50 ({source} data)"
+    every = table[table["month"] == "all"]
+    if len(every):
+        title += "\nall months: " + ", ".join(f"{r} {v:.3f}" for r, v in zip(every["reward"],
+                                                                       every["counted_twr50_mean"], strict=True))
+    ax.set_title(title, fontsize=10)
     _save(fig, path)
 
 
@@ -112,5 +117,7 @@ def plot_importance(table: pd.DataFrame, path: str | Path, trials: Sequence[int]
     ax.set_xlabel("importance (PED-ANOVA, normalised; objective: validation TWR50)")
     ax.legend(fontsize=8)
     what = f" ({', '.join(str(t) for t in trials)} completed trials)" if trials else ""
-    ax.set_title(f"Hyperparameter importance per month{what}", fontsize=10)
+    top = table.groupby("param")["importance"].mean().sort_values(ascending=False).head(3)
+    means = ", ".join(f"{k} {v:.2f}" for k, v in top.items())
+    ax.set_title(f"Hyperparameter importance per month{what}\nmean over months: {means}", fontsize=10)
     _save(fig, path)
