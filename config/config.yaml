@@ -123,8 +123,9 @@ sim:
   observation: paper
   history_steps: 4
   # the learned controller decides every control_interval_steps steps (of dt_s) and holds its
-  # action in between; 1 = every minute, as the paper
-  control_interval_steps: 1
+  # action in between; 1 = every minute, as the paper. 10 (a decision every 10 minutes) lifted
+  # the demo DQN to greedy's level (docs/training.md, "Control quality on Table 5's protocol")
+  control_interval_steps: 10
   reward: piecewise
   c_cliff: 0.4
   tau_km: 100.0
@@ -146,10 +147,10 @@ train:
   seeds: 3
   # dqn (stable-baselines3) or qrdqn (sb3-contrib's quantile-regression DQN)
   algorithm: dqn
-  # Demo profile: ~18 s per month at ~57 k env steps/s on one quiet core (minutes when the machine
-  # is loaded). Offline 2023-07 evaluation TWR50 with best-model selection: DQN 0.88, greedy 0.87,
-  # random 0.17; in the other months the DQN stays 0.01-0.05 below greedy at this budget
-  # (docs/training.md, "Demo tuning notes"). config/paper.yaml has the paper's scale.
+  # Demo profile: 1 M decisions (learner steps) per month and seed, i.e. 10 M simulator steps at
+  # sim.control_interval_steps 10, two gradient steps of 256 per vec step of 64 balloons
+  # (docs/training.md, "Control quality on Table 5's protocol", has what was measured);
+  # config/paper.yaml has the paper's scale. Step counts below are decisions.
   total_timesteps: 1000000
   n_envs: 64
   score_threshold: 0.0
@@ -170,15 +171,15 @@ train:
   select_best: true
   validation_episodes: 128
   dqn:
-    learning_rate: 0.0005
+    learning_rate: 0.00025
     buffer_size: 500000
-    learning_starts: 20000
+    learning_starts: 2500            # decisions (env steps of the learner)
     batch_size: 256
     tau: 1.0
     gamma: 0.995
-    train_freq: 4
-    gradient_steps: 1
-    target_update_interval: 10000  # env steps (= 39 gradient steps at 64 envs, train_freq 4)
+    train_freq: 1
+    gradient_steps: 2                # two gradient steps per vec step of 64 decisions
+    target_update_interval: 4000     # decisions (= 125 gradient steps at 64 envs)
     exploration_fraction: 0.33
     exploration_initial_eps: 0.5
     exploration_final_eps: 0.1

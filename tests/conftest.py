@@ -23,7 +23,11 @@ def fixtures_dir() -> Path:
 
 @pytest.fixture(scope="session")
 def cfg():
-    """The repository's default config, validated."""
+    """The tests' config: the packaged default (validated) with the learned controller deciding
+    every simulator step (`sim.control_interval_steps: 1`), the unit the tests count in."""
+    import dataclasses
+
     from hab.config import load_config
 
-    return load_config()
+    base = load_config()
+    return dataclasses.replace(base, sim=dataclasses.replace(base.sim, control_interval_steps=1))

@@ -153,7 +153,7 @@ class SimConfig:
     observation: Literal["paper", "history"] = "paper"
     history_steps: int = 4
     # the controller decides every this many steps and holds its action in between (1: every step)
-    control_interval_steps: int = 1
+    control_interval_steps: int = 10
     reward: Literal["piecewise", "google", "euclidean"] = "piecewise"
     c_cliff: float = 0.4
     tau_km: float = 100.0

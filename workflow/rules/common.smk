@@ -26,6 +26,8 @@ def config_keys(*keys):
         node.pop(path[-1], None)
     out = {}
     for key in keys:
+        if tuple(key.split(".")) in NOT_HASHED:
+            continue
         node = data
         for part in key.split("."):
             node = node[part]

@@ -3,13 +3,16 @@
 # (trajectories) and Fig. 1 (simulator snapshot). Learned policies have one model and one
 # evaluation file per training seed; only their jobs wait for training.
 
+# The learned controller's own sim keys (its observation and decision interval): not the baselines'.
+LEARNED_SIM_KEYS = ("observation", "history_steps", "control_interval_steps")
 EVAL_KEYS = (
-    "seed", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours", "winds.time_interpolation",
+    "seed", *(f"sim.{k}" for k in CFG.to_dict()["sim"] if k not in LEARNED_SIM_KEYS),
+    "score.n_bins", "score.min_speed_ms", "score.lookup_hours", "winds.time_interpolation",
     "eval.episodes", "eval.score_threshold", "eval.all_episodes", "eval.batch_size",
 )
 # What only one policy reads.
 POLICY_KEYS = {
-    "dqn": ("eval.dqn_epsilon", "train.algorithm"),
+    "dqn": ("eval.dqn_epsilon", "train.algorithm", *(f"sim.{k}" for k in LEARNED_SIM_KEYS)),
     "greedy": ("eval.greedy_tolerance_m",),
     "oracle": ("eval.oracle",),
 }
