@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hab.config import REPO_ROOT, Config, ConfigError, load_config
+from hab.config import Config, ConfigError, load_config
 from hab.months import parse_month
 from hab.winds.lookup import ForecastWinds, SyntheticWinds, set_time_interpolation
 
@@ -32,17 +32,9 @@ def resolve_month(month: str | None, cfg: Config) -> str:
     return month
 
 
-def resolve_results_dir(results_dir: str | Path) -> Path:
-    """`results_dir` as given when absolute or present under the cwd, else under the repository root."""
-    p = Path(results_dir)
-    if p.is_absolute() or p.exists():
-        return p
-    return REPO_ROOT / p
-
-
 def cube_paths(month: str, results_dir: str | Path) -> tuple[Path, Path]:
     """Paths of the month's synthetic and forecast cubes (docs/formats.md)."""
-    root = resolve_results_dir(results_dir)
+    root = Path(results_dir)
     return root / "winds" / "synthetic" / f"{month}.zarr", root / "winds" / "forecast" / f"{month}.zarr"
 
 

@@ -17,11 +17,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import pandas as pd
-from tqdm import tqdm
 
 from hab.config import Config, Station
 from hab.io import atomic_path, write_text_atomic
 from hab.months import month_times
+from hab.progress import progress as progress_bar
 from hab.sources import era5, soundings, store
 from hab.sources.soundings import NoSounding
 
@@ -153,8 +153,7 @@ def build_soundings_month(
     # time by time, all stations of one time together (Iowa State answers them in one request)
     jobs = [(s, t) for t in times for s in cfg.stations]
     rows = []
-    for station, time in tqdm(jobs, desc=f"soundings {month}", unit="ascent", disable=not progress,
-                              file=sys.stderr, mininterval=2.0):
+    for station, time in (progress_bar(jobs, desc=f"soundings {month}", unit="ascent") if progress else jobs):
         csv = soundings.ascent_path(out_dir, station.id, time)
         miss = soundings.missing_path(out_dir, station.id, time)
         df = None
