@@ -30,8 +30,7 @@ import pandas as pd
 
 from hab.config import SoundingsConfig, Station
 from hab.sources.http import SpacedGetter
-from hab.sources.soundings import NoSounding, SoundingError, canonical_frame
-from hab.sources.stations import UNKNOWN_WMO
+from hab.sources.soundings import NoSounding, SoundingError, station_frame
 
 _FIELDS = {"pres": "pressure_hpa", "hght": "height_m", "tmpc": "temperature_c", "dwpc": "dewpoint_c",
            "drct": "direction_deg", "sknt": "speed"}
@@ -123,17 +122,7 @@ def profile_frame(profile: dict[str, Any], station: Station, time: pd.Timestamp,
             got = got.tz_convert("UTC").tz_localize(None)
         if got != pd.Timestamp(time):
             raise SoundingError(f"{where}: profile {profile.get('station')} is valid at {valid}, not {time:%Y-%m-%d %HZ}")
-    return canonical_frame(
-        levels,
-        station=station.id,
-        wmo=None if station.wmo == UNKNOWN_WMO else station.wmo,
-        latitude=station.lat,
-        longitude=station.lon,
-        time=pd.Timestamp(time),
-        launch_time=None,
-        speed_unit="knot",
-        source=where,
-    )
+    return station_frame(levels, station, time, "knot", where)
 
 
 @dataclass

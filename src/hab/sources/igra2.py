@@ -34,7 +34,7 @@ from hab.config import SoundingsConfig, Station
 from hab.months import parse_month
 from hab.sources import store
 from hab.sources.http import SpacedGetter
-from hab.sources.soundings import NoSounding, SoundingError, canonical_frame
+from hab.sources.soundings import NoSounding, SoundingError, station_frame
 from hab.sources.stations import UNKNOWN_WMO
 
 SERVICE = "NOAA IGRA2"
@@ -176,17 +176,8 @@ def ascent_frame(ascent: Ascent, station: Station, where: str) -> pd.DataFrame:
     levels = {k: v[order] for k, v in levels.items()}
     if not (~np.isnan(levels["direction_deg"]) & ~np.isnan(levels["speed"])).any():
         raise NoSounding(f"{SERVICE} ascent {station.id} {ascent.time:%Y-%m-%d %HZ} has no wind level")
-    return canonical_frame(
-        levels,
-        station=station.id,
-        wmo=None if station.wmo == UNKNOWN_WMO else station.wmo,
-        latitude=ascent.latitude,
-        longitude=ascent.longitude,
-        time=ascent.time,
-        launch_time=ascent.launch_time,
-        speed_unit="m/s",
-        source=where,
-    )
+    return station_frame(levels, station, ascent.time, "m/s", where, latitude=ascent.latitude,
+                         longitude=ascent.longitude, launch_time=ascent.launch_time)
 
 
 def _zip_lines(path: Path) -> Iterator[str]:

@@ -31,7 +31,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hab.config import Station
 from hab.io import atomic_path, write_text_atomic
+from hab.sources.stations import UNKNOWN_WMO
 
 KNOT_MS = 0.514444  # m/s per knot (1852 m / 3600 s)
 MAX_SPEED_MS = 120.0  # faster than any upper-air wind on record (jet cores reach ~110 m/s)
@@ -128,6 +130,31 @@ def _drop_repeated_levels(lv: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         elif abs(p[i] - p[last]) <= 0.05 and h[last] - h[i] <= REPEAT_TOLERANCE_M:
             keep[i] = False
     return _select(lv, keep)
+
+
+def station_frame(
+    levels: pd.DataFrame | dict,
+    station: Station,
+    time: pd.Timestamp,
+    speed_unit: str,
+    source: str,
+    latitude: float | None = None,
+    longitude: float | None = None,
+    launch_time: pd.Timestamp | None = None,
+) -> pd.DataFrame:
+    """`canonical_frame` of a configured station's ascent: its id and WMO number (none when
+    unknown), and its coordinates (deg) unless the sounding reports its own."""
+    return canonical_frame(
+        levels,
+        station=station.id,
+        wmo=None if station.wmo == UNKNOWN_WMO else station.wmo,
+        latitude=station.lat if latitude is None else latitude,
+        longitude=station.lon if longitude is None else longitude,
+        time=pd.Timestamp(time),
+        launch_time=launch_time,
+        speed_unit=speed_unit,
+        source=source,
+    )
 
 
 def canonical_frame(

@@ -34,7 +34,7 @@ import requests
 
 from hab.config import SoundingsConfig, Station
 from hab.sources.retry import with_retries
-from hab.sources.soundings import NoSounding, SoundingError, canonical_frame
+from hab.sources.soundings import NoSounding, SoundingError, canonical_frame, station_frame
 from hab.sources.stations import UNKNOWN_WMO, resolve_station
 
 # Header of the current service's CSV (wind speed column: "wind speed_m/s").
@@ -149,17 +149,8 @@ def parse_csv_text(
     lat, lon = _coordinate(cols["latitude"][0]), _coordinate(cols["longitude"][0])
     if not (np.isfinite(lat) and np.isfinite(lon)):
         lat, lon = station.lat, station.lon
-    return canonical_frame(
-        levels,
-        station=station.id,
-        wmo=None if station.wmo == UNKNOWN_WMO else station.wmo,
-        latitude=lat,
-        longitude=lon,
-        time=nominal_time(launch_time) if time is None else pd.Timestamp(time),
-        launch_time=launch_time,
-        speed_unit=unit,
-        source=where,
-    )
+    return station_frame(levels, station, nominal_time(launch_time) if time is None else time, unit, where,
+                         latitude=lat, longitude=lon, launch_time=launch_time)
 
 
 # --------------------------------------------------------------------------- legacy TEXT:LIST
@@ -325,17 +316,7 @@ def parse_radiowinds_csv(text: str, station: Station, time: pd.Timestamp, source
         raise SoundingError(f"{source}: not a RadioWinds table: missing column(s) {absent}")
     cols = split_csv(text, source)
     levels = {new: cols[old] for old, new in {**_LEGACY_LEVELS, "SKNT": "speed"}.items() if old in cols}
-    return canonical_frame(
-        levels,
-        station=station.id,
-        wmo=None if station.wmo == UNKNOWN_WMO else station.wmo,
-        latitude=station.lat,
-        longitude=station.lon,
-        time=pd.Timestamp(time),
-        launch_time=None,
-        speed_unit="knot",
-        source=source,
-    )
+    return station_frame(levels, station, time, "knot", source)
 
 
 # --------------------------------------------------------------------------- import
