@@ -142,6 +142,62 @@ def summarise(name: str, work: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def quick_scores(base_results: Path) -> pd.DataFrame:
+    """Tables 3 and 4 of the default run's cubes under the score toggles (no pipeline run): per
+    toggle and month, the zero shares and filtered means of both cubes, on the same windows."""
+    import dataclasses
+
+    from hab.config import load_config
+    from hab.layout import Layout
+    from hab.score import generator_for, mean_table, read_scores, score_month, zero_table
+    from hab.winds.cube import open_cube
+
+    cfg = load_config()
+    lay = Layout(base_results)
+    default = {m: read_scores(lay.root / "score" / f"{m}.csv") for m in cfg.months}
+    lk_cfg = dataclasses.replace(cfg, score=dataclasses.replace(cfg.score, lookup_hours=(0.0, 6.0, 12.0, 18.0)))
+    lookups = {}
+    for m in cfg.months:
+        syn, fc = lay.cubes(m)
+        lookups[m] = score_month(open_cube(fc, kind="forecast").load(), open_cube(syn, kind="synthetic").load(),
+                                 lk_cfg, generator_for(lk_cfg, m))
+    rows = []
+    for name, scores, filt in (("default", default, "each"), ("fs_lookups", lookups, "each"),
+                               ("table4_filter", default, "forecast")):
+        zero, mean = zero_table(scores).set_index("month"), mean_table(scores, filt).set_index("month")
+        for m in cfg.months:
+            rows.append({"toggle": name, "month": m, **zero.loc[m, ["forecast_zero_pct", "synthetic_zero_pct"]],
+                         **mean.loc[m, ["forecast_mean", "synthetic_mean", "difference_mean"]]})
+    return pd.DataFrame(rows)
+
+
+def quick_eval(base_results: Path, policies: list[str]) -> pd.DataFrame:
+    """Table 5 (counted and all episodes) of `policies` under each evaluation-only toggle, with the
+    default run's cubes and first-seed models (no pipeline run, nothing retrained)."""
+    from hab.config import deep_merge, from_dict, load_config
+    from hab.evaluate import evaluate_policy
+    from hab.layout import Layout
+    from hab.winds.month import MonthData
+
+    base = load_config()
+    lay = Layout(base_results)
+    toggles = [Toggle("default", {}, "eval"), *(t for t in TOGGLES if t.scope == "eval")]
+    rows = []
+    for m in base.months:
+        for t in toggles:
+            cfg = from_dict(deep_merge(base.to_dict(), t.overlay))
+            data = MonthData.load(m, *lay.cubes(m), time_interpolation=cfg.winds.time_interpolation)
+            for pol in policies:
+                if t.name == "eval_epsilon" and pol != "dqn":
+                    continue  # only the DQN explores
+                df = evaluate_policy(pol, data, cfg, lay.model(m, 0) if pol == "dqn" else None)
+                c = df[df["counted"]]
+                rows.append({"toggle": t.name, "month": m, "policy": pol, "counted": len(c), "all": len(df),
+                             "counted_twr50": c["twr50"].mean(), "all_twr50": df["twr50"].mean()})
+                print(rows[-1], flush=True)
+    return pd.DataFrame(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m hab.deviations", description=__doc__.splitlines()[0])
     p.add_argument("--base", default=".", help="the default run's folder (holding data/ and results/)")
@@ -151,8 +207,18 @@ def main(argv: list[str] | None = None) -> int:
                    help="policies to evaluate (default dqn greedy oracle; the DQN is always one)")
     p.add_argument("--cores", type=int, default=2)
     p.add_argument("--out", default="results/tables/deviations.csv")
+    p.add_argument("--quick", action="store_true",
+                   help="no pipeline runs: Tables 3-4 under the score toggles and Table 5 of --policies under the "
+                        "evaluation-only toggles, from the default run's cubes and first-seed models")
     args = p.parse_args(argv)
     base = Path(args.base).resolve()
+    if args.quick:
+        for name, frame in (("score", quick_scores(base / "results")), ("eval", quick_eval(base / "results", args.policies))):
+            path = Path(args.out).with_name(Path(args.out).stem + f"_{name}.csv")
+            with atomic_path(path) as tmp:
+                frame.to_csv(tmp, index=False, float_format="%.4f")
+            print(frame.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
+        return 0
     out_root = base / "results" / "deviations"
     extra: dict[str, Any] = {"train": {"seeds": args.seeds}, "eval": {"policies": list(args.policies)}}
     chosen = [t for t in TOGGLES if args.only is None or t.name in args.only]
