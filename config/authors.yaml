@@ -30,6 +30,8 @@ sim:
   altitude_max_m: 25500.0
   # balloon.py returns terminated (not truncated) at the 20 h limit: no bootstrap
   time_limit: terminate
+  # an action every 60 s step, as the paper and the authors' environment
+  control_interval_steps: 1
 
 train:
   # the released config rejects score-0 episodes at reset (threshold 0.01; hab's 0.0 with

@@ -8,6 +8,10 @@
 # protocol; the score-0 episodes drawn on the way are flown too, for the all-episode columns).
 source: real
 
+sim:
+  # a decision every 60 s step, as the paper (the demo profile decides every 10 minutes)
+  control_interval_steps: 1
+
 train:
   seeds: 3
   total_timesteps: 150000000
