@@ -1,4 +1,4 @@
-"""Wind lookups per second (issue 3): `python benchmarks/bench_lookup.py [--month M] [--out CSV]`.
+"""Wind lookups per second: `python benchmarks/bench_lookup.py [--month M] [--out CSV]`.
 
 The same as `hab bench --only lookup`, which holds the code.
 """

@@ -1,4 +1,4 @@
-"""Speed and climate of the offline source (issue 2): the numbers of docs/offline-source.md.
+"""Speed and climate of the offline source: the numbers of docs/offline-source.md.
 
     .venv/bin/python benchmarks/bench_offline.py [--months 2023-01,2023-04,2023-07,2023-10] [--out DIR]
 

@@ -1,4 +1,4 @@
-"""Balloon-steps per second of the simulator (issue 5): `python benchmarks/bench_sim.py [--month M] [--out CSV]`.
+"""Balloon-steps per second of the simulator: `python benchmarks/bench_sim.py [--month M] [--out CSV]`.
 
 The same as `hab bench --only sim`, which holds the code.
 """

@@ -1,4 +1,4 @@
-"""The offline source: nature run, ERA5-like netCDF, UWyo CSV soundings (issue 2)."""
+"""The offline source: nature run, ERA5-like netCDF, UWyo CSV soundings."""
 
 from __future__ import annotations
 

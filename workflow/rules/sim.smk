@@ -1,4 +1,4 @@
-# Simulator (issue 5): the speed benchmark (by hand or `snakemake results/benchmarks/sim.csv`, never
+# Simulator: the speed benchmark (by hand or `snakemake results/benchmarks/sim.csv`, never
 # part of `all`) and a Figure 1 view of one random-policy episode per month. See docs/simulator.md.
 
 

@@ -1,4 +1,4 @@
-# Wind cubes (issue 3): the synthetic cube from the month's soundings, the ERA5 forecast cube at
+# Wind cubes: the synthetic cube from the month's soundings, the ERA5 forecast cube at
 # its times, their differences by pressure level (table and figures). See docs/synthetic-winds.md.
 
 MAP_LEVEL_HPA = 50
