@@ -93,3 +93,18 @@ def test_dqn_flights_rerun_and_snapshot(tmp_path, cfg):
     out = tmp_path / "snap.png"
     draw_snapshot(data, flights[0], c, out, "test")
     assert out.stat().st_size > 20_000
+
+
+def test_policies_figure_from_the_policy_table(tmp_path):
+    from test_tables import eval_frame
+
+    from hab.plots.results import plot_policies
+    from hab.tables import policies_table
+
+    fs = [0.5, 0.5, 0.0, 0.5]
+    frames = {("2023-07", p): [eval_frame(4, v, fs)] for p, v in
+              (("greedy", [0.2, 0.4, 0.0, 0.6]), ("oracle", [0.6, 0.8, 0.1, 1.0]))}
+    frames[("2023-07", "dqn")] = [eval_frame(4, [0.4, 0.6, 0.0, 0.8], fs), eval_frame(4, [0.3, 0.5, 0.9, 0.7], fs)]
+    out = tmp_path / "policies.png"
+    plot_policies(policies_table(frames), out, "offline")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

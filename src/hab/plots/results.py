@@ -304,10 +304,11 @@ def plot_policies(table: pd.DataFrame, out_path: str | Path, source: str = "") -
         hi = sub["counted_twr50_ci_hi"].to_numpy(dtype=float) - mean
         ax.bar(x, mean, width, label=pol, yerr=np.vstack([np.nan_to_num(lo), np.nan_to_num(hi)]), capsize=2)
     ax.set_xticks(np.arange(len(months)), months)
-    ax.set_ylim(0.0, 1.0)
+    ax.set_ylim(0.0, 1.05)
     ax.set_ylabel("mean TWR50, episodes with forecast score > 0")
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize=7, ncols=min(len(policies), 6), loc="upper left")
+    # below the axes: inside, it hides July's bars, which reach 1
+    ax.legend(fontsize=7, ncols=min(len(policies), 6), loc="upper center", bbox_to_anchor=(0.5, -0.08))
     if source:
         ax.set_title(f"Station keeping per month and policy ({source} data; 95 % intervals)", fontsize=9)
     _save(fig, out_path)
