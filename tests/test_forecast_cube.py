@@ -27,7 +27,7 @@ def era5_file(fixtures_dir):
 
 @pytest.fixture
 def ndrt_cfg(cfg):
-    """A region inside the fixture (30..54 N, -100..-75 E)."""
+    """A region inside the fixture (30..45 N, -100..-80 E)."""
     return dataclasses.replace(cfg, region=Region(35.0, 40.0, -90.0, -80.0))
 
 

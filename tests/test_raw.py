@@ -315,7 +315,7 @@ def test_a_held_file_that_misses_a_level_a_day_or_an_hour_says_exactly_what(held
 
 
 def test_the_recorded_era5_files_are_clear_missing_cases(held_cfg, fixtures_dir, tmp_path):
-    """euroc: hourly windows on 2022-10-13..17 (12Z each day, no 00Z), 5x5 points at 39-40 N, 9-8 W; ndrt: 2020-02-23 16Z, 30-54 N, 100-75 W."""
+    """euroc: hourly windows on 2022-10-13..17 (12Z each day, no 00Z), 5x5 points at 39-40 N, 9-8 W; ndrt: 2020-02-23 16Z, 30-45 N, 100-80 W (the tests' subset)."""
     euroc = fixtures_dir / "era5/euroc_2022_all_windows.nc"
     wide = dataclasses.replace(held_cfg.region, lat_min=38.0, lat_max=41.0, lon_min=-10.0, lon_max=-6.0)
     msg = _held_error(dataclasses.replace(held_cfg, region=wide), euroc, "2022-10", tmp_path)
