@@ -106,12 +106,19 @@ class _BatchedActions:
             super()._update_info_buffer([infos[i] for i in ended], np.asarray(dones)[ended])  # type: ignore[misc]
 
 
+def action_values(model: DQN | QRDQN, obs: torch.Tensor) -> torch.Tensor:
+    """(N, n_actions) action values of a DQN (its Q-network) or a QR-DQN (the mean of its quantiles)."""
+    if isinstance(model, QRDQN):
+        return model.quantile_net(obs).mean(dim=1)
+    return model.q_net(obs)
+
+
 class HabDQN(_BatchedActions, DQN):
     """stable-baselines3's DQN with batched action selection (`_BatchedActions`)."""
 
     def q_values(self, obs: torch.Tensor) -> torch.Tensor:
         """The Q-network's values."""
-        return self.q_net(obs)
+        return action_values(self, obs)
 
 
 class HabQRDQN(_BatchedActions, QRDQN):
@@ -120,7 +127,7 @@ class HabQRDQN(_BatchedActions, QRDQN):
 
     def q_values(self, obs: torch.Tensor) -> torch.Tensor:
         """The mean over quantiles of the quantile network: (N, n_quantiles, n_actions) -> (N, n_actions)."""
-        return self.quantile_net(obs).mean(dim=1)
+        return action_values(self, obs)
 
 
 LEARNERS: dict[str, type] = {"dqn": HabDQN, "qrdqn": HabQRDQN}

@@ -238,9 +238,10 @@ class DQNPolicy:
                 f"DQN model {self.source} expects observations of size {self.obs_dim}, "
                 f"the simulator gives {obs.shape[1:] if obs.ndim == 2 else obs.shape}"
             )
+        from hab.agents.learners import action_values
+
         with torch.no_grad():
-            x = torch.as_tensor(obs, device=self.model.device)
-            q = self.model.q_net(x) if hasattr(self.model, "q_net") else self.model.quantile_net(x).mean(dim=1)
+            q = action_values(self.model, torch.as_tensor(obs, device=self.model.device))
         actions = q.argmax(dim=1).cpu().numpy().astype(np.int64)
         if self.epsilon > 0.0:
             assert self.rng is not None
