@@ -74,3 +74,16 @@ def test_no_import_cycle_in_the_library():
     assert "hab.evaluate" in graph and "hab.agents.train" in graph
     cycle = find_cycle(graph)
     assert cycle is None, " -> ".join(cycle or [])
+
+
+MAX_LINES = 350
+
+
+def test_long_modules_say_why_in_their_docstring():
+    """A module over MAX_LINES lines says why it is one module ("Why one module" in its docstring)."""
+    long = []
+    for mod, path in _modules().items():
+        text = path.read_text()
+        if text.count("\n") > MAX_LINES and "Why one module" not in (ast.get_docstring(ast.parse(text)) or ""):
+            long.append(f"{mod} ({text.count(chr(10))} lines)")
+    assert not long, "modules over ~350 lines without a reason: " + ", ".join(long)

@@ -19,7 +19,7 @@ import xarray as xr
 
 from hab.cli import main
 from hab.config import ConfigError, load_config
-from hab.sources import uwyo
+from hab.sources import sounding_import, uwyo
 from hab.sources.era5 import Era5Error, open_canonical
 from hab.sources.soundings import SoundingError
 from hab.winds.cube import CubeLayoutError, open_cube, read_store, write_cube
@@ -154,7 +154,7 @@ def test_two_files_for_one_station_and_time_are_an_error_unless_replace(fixtures
     out = tmp_path / "2019-09"
     with pytest.raises(SoundingError, match=r"TUS 2019-09-01 00Z is in both .*a\.txt and .*b\.txt: two ascents for "
                                             "one station and time; give --replace"):
-        uwyo.plan_import([one, two], out, [], [0, 12])
+        sounding_import.plan_import([one, two], out, [], [0, 12])
     assert main(["soundings", "import", str(one), str(two), "--out", str(out)]) == 2
     assert not out.exists()
     assert main(["soundings", "import", str(one), "--out", str(out)]) == 0
@@ -196,7 +196,7 @@ def test_a_directory_imports_its_files_and_a_missing_path_is_named(fixtures_dir,
     empty = tmp_path / "empty"
     empty.mkdir()
     with pytest.raises(SoundingError, match=r"empty: a directory without any file to import"):
-        uwyo.expand_paths([empty])
+        sounding_import.expand_paths([empty])
     proc = hab("soundings", "import", str(tmp_path / "nope.txt"), "--out", str(tmp_path / "x"))
     assert proc.returncode == 2 and "nope.txt: no such file or directory" in proc.stderr
     no_traceback(proc)

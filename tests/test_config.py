@@ -62,3 +62,28 @@ def test_load_config_overlay(tmp_path):
 
     c = load_config(DEFAULT_CONFIG, p)
     assert c.months == ("2023-07",) and c.sim.steps == 10 and c.sim.dt_s == 60.0
+
+
+def test_schema_choices_are_the_registries():
+    """The schema's enums of policies, rewards, learners and sounding services are the library's
+    registries (the schema cannot offer a name the code does not know, or miss one it does)."""
+    import yaml
+
+    from hab.agents.learners import LEARNERS
+    from hab.config import SCHEMA
+    from hab.layout import POLICIES
+    from hab.sim.reward import REWARDS
+    from hab.sources.plan import SERVICES
+
+    props = yaml.safe_load(SCHEMA.read_text())["properties"]
+
+    def enum(*path: str) -> list[str]:
+        node = props
+        for key in path:
+            node = node[key]["properties"] if key != path[-1] else node[key]
+        return node["items"]["enum"] if "items" in node else node["enum"]
+
+    assert enum("eval", "policies") == list(POLICIES)
+    assert enum("sim", "reward") == list(REWARDS)
+    assert enum("train", "algorithm") == list(LEARNERS)
+    assert enum("soundings", "service") == list(SERVICES)

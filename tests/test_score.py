@@ -11,17 +11,14 @@ import pytest
 import xarray as xr
 
 from hab.geo import haversine_km
-from hab.score import (
-    column_scores,
-    direction_bins,
-    direction_toward_deg,
+from hab.score import column_scores, direction_bins, direction_toward_deg, window_scores
+from hab.score_tables import (
     mean_table,
     read_scores,
     run_score_month,
     run_tables,
     sample_windows,
     score_month,
-    window_scores,
     write_scores,
     zero_table,
 )

@@ -7,6 +7,10 @@ the `Config` (or the one section it needs) as an argument.
 
 Units are in the field names: `_m` metres, `_km` kilometres, `_ms` m/s, `_s` seconds,
 `_hpa` hectopascal, `_deg` degrees.
+
+Why one module of ~490 lines: most of it is the frozen dataclass of each config section, one
+screen each, kept together so that they can be read against `config/schema.yaml` in one place;
+the loader, merge and cross-section checks that build them are the rest.
 """
 
 from __future__ import annotations

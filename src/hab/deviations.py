@@ -149,7 +149,7 @@ def quick_scores(base_results: Path) -> pd.DataFrame:
 
     from hab.config import load_config
     from hab.layout import Layout
-    from hab.score import generator_for, mean_table, read_scores, score_month, zero_table
+    from hab.score_tables import generator_for, mean_table, read_scores, score_month, zero_table
     from hab.winds.cube import open_cube
 
     cfg = load_config()

@@ -3,7 +3,6 @@
 import contextlib
 import dataclasses
 import logging
-from pathlib import Path
 
 from hab.agents.tune import tune_month
 from hab.config import from_dict
@@ -18,6 +17,6 @@ with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contex
         snakemake.params.storage,
         snakemake.params.study,
         snakemake.params.trials,
-        results_dir=Path(snakemake.input.synthetic).parents[2],
+        cubes=(snakemake.input.synthetic, snakemake.input.forecast),
         out_yaml=snakemake.output[0],
     )

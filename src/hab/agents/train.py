@@ -202,13 +202,16 @@ def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_m
 # ---------------------------------------------------------------------------------------------
 
 
-def load_month(month: str, results_dir: str | Path = "results", cfg: Config | None = None) -> Any:
-    """The month's cubes (`hab.winds.month.MonthData`: fast readers and datasets), read once; with
-    `cfg`, read in time as `winds.time_interpolation` says."""
+def load_month(month: str, results_dir: str | Path = "results", cfg: Config | None = None,
+               cubes: tuple[str | Path, str | Path] | None = None) -> Any:
+    """The month's cubes (`hab.winds.month.MonthData`: fast readers and datasets), read once from
+    `cubes` = (synthetic, forecast) paths, else from `results_dir`'s layout; with `cfg`, read in
+    time as `winds.time_interpolation` says."""
     from hab.sim.loading import cube_paths
 
     mode = "linear" if cfg is None else cfg.winds.time_interpolation
-    return MonthData.load(month, *cube_paths(month, results_dir), time_interpolation=mode)
+    paths = cube_paths(month, results_dir) if cubes is None else cubes
+    return MonthData.load(month, *paths, time_interpolation=mode)
 
 
 def month_env_factory(
@@ -294,10 +297,7 @@ def train_month(
     """
     from hab.agents.pool import build_pool, lowest_threshold, threshold_at
 
-    if cubes is None:
-        data = load_month(month, results_dir, cfg)
-    else:
-        data = MonthData.load(month, *cubes, time_interpolation=cfg.winds.time_interpolation)
+    data = load_month(month, results_dir, cfg, cubes)
     winds = (data.synthetic, data.forecast)
     pool = build_pool(cfg, month, winds, data.forecast_ds)
     pool.above(lowest_threshold(cfg.train))  # fail early, naming the month, if nothing qualifies

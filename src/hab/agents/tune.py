@@ -191,9 +191,11 @@ def tune_month(
     n_trials: int,
     results_dir: str | Path = "results",
     out_yaml: str | Path | None = None,
+    cubes: tuple[str | Path, str | Path] | None = None,
 ) -> optuna.Study:
-    """Tune `month`'s DQN on its cubes in `results_dir`; write best.yaml to `out_yaml` when given."""
-    data = load_month(month, results_dir, cfg)
+    """Tune `month`'s DQN on its cubes (`cubes` = (synthetic, forecast) paths, else those in
+    `results_dir`); write best.yaml to `out_yaml` when given."""
+    data = load_month(month, results_dir, cfg, cubes)
     winds = (data.synthetic, data.forecast)
     train_pool = build_pool(cfg, month, winds, data.forecast_ds)
     objective = validation_objective(cfg, month, data, cfg.tune.validation_episodes, stream="tune")

@@ -12,7 +12,7 @@ from hab.commands.common import add_config_arg, config_from_args, month_arg
 
 
 def _import(args: argparse.Namespace) -> int:
-    from hab.sources import uwyo
+    from hab.sources import sounding_import
     from hab.sources.stations import resolve_station
 
     cfg = config_from_args(args)
@@ -20,8 +20,8 @@ def _import(args: argparse.Namespace) -> int:
     time = pd.Timestamp(args.time) if args.time else None
     out = Path(args.out)
     # parse and check everything first: a bad file or a clash stops the import before anything is written
-    plan = uwyo.plan_import(args.paths, out, cfg.stations, cfg.soundings.hours_utc, station=station, time=time,
-                            month=args.month, replace=args.replace)
+    plan = sounding_import.plan_import(args.paths, out, cfg.stations, cfg.soundings.hours_utc, station=station,
+                                       time=time, month=args.month, replace=args.replace)
     for line in (*plan.skipped, *plan.notes):
         print(f"hab soundings import: warning: {line}", file=sys.stderr)
     if not plan.writes and not plan.unchanged:
@@ -30,7 +30,7 @@ def _import(args: argparse.Namespace) -> int:
         return 1
     for path, target, df in plan.writes:
         print(f"{path} -> {target} ({len(df)} levels, top {df['height_m'].iloc[-1]:.0f} m)")
-    uwyo.run_import(plan)
+    sounding_import.run_import(plan)
     manifest = out / "manifest.csv"
     if plan.writes and manifest.exists():
         print(f"hab soundings import: warning: {manifest} was written before this import and does not list the new "

@@ -14,7 +14,7 @@ import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
 from hab.io import atomic_path
-from hab.score import read_scores
+from hab.score_tables import read_scores
 
 CUBES = (("fs_forecast", "Forecast cube (ERA5 pressure levels)"), ("fs_synthetic", "Synthetic cube (250 m levels)"))
 

@@ -20,6 +20,10 @@ periods 1-10 days, drifting with the flow) and deep planetary-scale ones (2500-8
 10-30 km, 5-25 days; strongest in winter).
 
 Units: m, m/s, hPa, K, s (time is seconds since the first instant of the month, UTC).
+
+Why one module of ~480 lines: the winds, the heights and the temperature are one balanced model
+(each derived from the same streamfunction and climatology tables); split, the balance would be
+spread over files that must change together.
 """
 
 from __future__ import annotations

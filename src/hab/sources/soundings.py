@@ -21,6 +21,9 @@ tables) ends in `canonical_frame`, so one set of rules decides what a valid asce
   fractional values are m/s mislabelled as knots).
 
 See docs/formats.md for the file layout.
+
+Why one module of ~380 lines: the canonical frame, its checks and the manifest are the contract
+every sounding service writes to; each service module (uwyo, iastate, igra2, offline) imports it.
 """
 
 from __future__ import annotations

@@ -13,6 +13,10 @@ the axis' first value rather than read out of bounds.
 
 Note on numba's cache: a cached function that calls these kernels is not recompiled when only
 this file changes; after editing a kernel here, delete the `__pycache__` folders of `hab.sim`.
+
+Why one module of ~420 lines: the numba kernels that the simulator inlines, and the two reader
+classes that own their parameter arrays, must agree on one packed layout (`prm`); keeping them in
+one file keeps that layout in one place (and numba's cache invalidation to one file).
 """
 
 from __future__ import annotations

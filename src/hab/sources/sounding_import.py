@@ -1,0 +1,137 @@
+"""Held sounding files imported into a month folder of the pipeline's sounding layout.
+
+`hab soundings import` reads files a researcher already has (the current UWyo CSV, legacy
+TEXT:LIST pages, RadioWinds tables: `hab.sources.uwyo.parse_file` detects which) and writes each
+ascent where the pipeline reads it. `plan_import` decides everything first (what to write, what
+is already there unchanged, what is skipped and why) and refuses conflicts, naming both files;
+`run_import` then writes atomically. Nothing already on disk is overwritten unless asked.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from hab.config import Station
+from hab.sources.soundings import SoundingError
+from hab.sources.uwyo import parse_file
+
+@dataclass
+class ImportPlan:
+    """What `plan_import` found: ascents to write, identical ones already there, and notes.
+
+    `writes` holds (source file, target path, canonical frame); `unchanged` the targets that
+    already hold exactly that ascent; `skipped` and `notes` one line each, naming file and ascent,
+    for ascents not imported (outside the month or sounding hours) and for ascents written that
+    the pipeline will not read (a station not in the config).
+    """
+
+    writes: list[tuple[Path, Path, pd.DataFrame]] = field(default_factory=list)
+    unchanged: list[Path] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def expand_paths(paths: Sequence[str | Path]) -> list[Path]:
+    """The files to import: each file as given, each directory's own files (sorted, no hidden ones).
+
+    A path that does not exist, or a directory without any file, is a `SoundingError` naming it.
+    """
+    out: list[Path] = []
+    for raw in paths:
+        p = Path(raw)
+        if p.is_dir():
+            files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
+            if not files:
+                raise SoundingError(f"{p}: a directory without any file to import")
+            out.extend(files)
+        elif p.is_file():
+            out.append(p)
+        else:
+            raise SoundingError(f"{p}: no such file or directory")
+    return out
+
+
+def month_of_folder(out: str | Path) -> str | None:
+    """The month YYYY-MM that a folder such as data/raw/soundings/2023-07 is named after, or None."""
+    name = Path(out).name
+    return name if re.fullmatch(r"\d{4}-(0[1-9]|1[0-2])", name) else None
+
+
+def plan_import(
+    paths: Sequence[str | Path],
+    out: str | Path,
+    stations: Sequence[Station],
+    hours_utc: Sequence[int],
+    *,
+    station: Station | None = None,
+    time: pd.Timestamp | None = None,
+    month: str | None = None,
+    replace: bool = False,
+) -> ImportPlan:
+    """Parse and check every ascent of `paths` for import into `out`, writing nothing.
+
+    Every file is parsed first (a bad one is an error naming it). An ascent at a time outside
+    `month` (default: the month `out` is named after, if any) or at an hour not in `hours_utc`
+    is skipped and reported (the pipeline reads only those times). Two ascents of one station
+    and time (in two files, or one already in `out` with other content) are an error unless
+    `replace` (the later file wins, the file on disk is overwritten).
+    """
+    from hab.months import parse_month
+    from hab.sources import soundings
+
+    out = Path(out)
+    month = month or month_of_folder(out)
+    bounds = parse_month(month) if month else None
+    hours = sorted({int(h) for h in hours_utc})
+    known = {s.id for s in stations}
+    plan = ImportPlan()
+    chosen: dict[Path, tuple[Path, pd.DataFrame]] = {}
+    for path in expand_paths(paths):
+        for df in parse_file(path, stations, station, time):
+            st, t = str(df["station"].iloc[0]), pd.Timestamp(df["time"].iloc[0])
+            what = f"{path}: ascent {st} {t:%Y-%m-%d %HZ}"
+            if bounds is not None and not (bounds[0] <= t < bounds[1]):
+                plan.skipped.append(f"{what} is outside the month {month} of {out}: not imported")
+                continue
+            if t.hour not in hours or t != t.floor("h"):
+                plan.skipped.append(f"{what} is at {t:%H:%M}Z, not a sounding hour of the config "
+                                    f"({', '.join(f'{h:02d}Z' for h in hours)}): not imported")
+                continue
+            target = soundings.ascent_path(out, st, t)
+            if target in chosen and not replace:
+                raise SoundingError(f"{st} {t:%Y-%m-%d %HZ} is in both {chosen[target][0]} and {path}: "
+                                    "two ascents for one station and time; give --replace to keep the later one")
+            chosen[target] = (path, df)
+            if st not in known:
+                note = f"{what}: station {st} is not in the config's stations, so the pipeline will not read it"
+                if note not in plan.notes:
+                    plan.notes.append(note)
+    for target, (path, df) in chosen.items():
+        if target.exists():
+            same = target.read_text() == soundings.format_csv(df, soundings.COLUMNS)
+            if same:
+                plan.unchanged.append(target)
+                continue
+            if not replace:
+                st, t = str(df["station"].iloc[0]), pd.Timestamp(df["time"].iloc[0])
+                raise SoundingError(f"{target} already holds {st} {t:%Y-%m-%d %HZ} with other values than {path}: "
+                                    "give --replace to overwrite it")
+        plan.writes.append((path, target, df))
+    return plan
+
+
+def run_import(plan: ImportPlan) -> list[Path]:
+    """Write the planned ascents (each atomically); a `.missing` record of the same ascent is removed."""
+    from hab.sources import soundings
+
+    written = []
+    for _path, target, df in plan.writes:
+        soundings.write_canonical(df, target)
+        target.with_suffix(".missing").unlink(missing_ok=True)
+        written.append(target)
+    return written
