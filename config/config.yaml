@@ -176,7 +176,7 @@ train:
     learning_starts: 2500            # decisions (env steps of the learner)
     batch_size: 256
     tau: 1.0
-    gamma: 0.995
+    gamma: 0.95                      # ~20 decisions = 200 min at a 10-min interval (the paper profile: 0.995 at 1 min)
     train_freq: 1
     gradient_steps: 2                # two gradient steps per vec step of 64 decisions
     target_update_interval: 4000     # decisions (= 125 gradient steps at 64 envs)
