@@ -70,3 +70,20 @@ def test_validation_needs_enough_episodes(cfg, toy_results, tmp_path):
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, score_threshold=1.0))
     with pytest.raises(ValueError, match="validation"):
         tune_month(cfg, MONTH, f"sqlite:///{tmp_path / 'o.db'}", "x", 1, results_dir=toy_results)
+
+
+def test_study_name_follows_what_trials_depend_on(cfg):
+    from hab.agents.studies import study_name
+    from hab.config import deep_merge, from_dict
+
+    def changed(overlay):
+        return study_name(from_dict(deep_merge(cfg.to_dict(), overlay)), MONTH)
+
+    name = study_name(cfg, MONTH)
+    assert name.startswith(f"hab-dqn-{MONTH}-") and name == study_name(cfg, MONTH)
+    # more trials, another storage, another device: the same study, continued
+    assert changed({"tune": {"trials": 99, "storage": "sqlite:///elsewhere.db"}, "train": {"seeds": 5}}) == name
+    # anything a trial's result depends on: a new study
+    for overlay in ({"train": {"dqn": {"gamma": 0.5}}}, {"tune": {"timesteps_per_trial": 1234}},
+                    {"sim": {"reward": "google"}}, {"seed": 7}):
+        assert changed(overlay) != name, overlay

@@ -37,9 +37,12 @@ def tuning_config(cfg: Config) -> Config:
                                                          "startup_trials": ex.tuning_trials}}), validate=False)
 
 
-def study_name(month: str) -> str:
-    """The Optuna study of a month's importance experiment (apart from the `tune` rule's study)."""
-    return f"hab-experiments-importance-{month}"
+def importance_study(cfg: Config, month: str) -> str:
+    """The Optuna study of `month`'s importance experiment under `cfg` (apart from the `tune` rule's:
+    its own prefix, and the hash of the experiment's tuning budget)."""
+    from hab.agents.studies import study_name
+
+    return study_name(tuning_config(cfg), month, prefix="hab-experiments-importance")
 
 
 # Share of the best trials whose parameter distribution PED-ANOVA compares with all trials'
@@ -58,10 +61,11 @@ def run_importance(cfg: Config, month: str, cubes: tuple[str | Path, str | Path]
     from hab.agents.tune import tune_month
 
     tcfg = tuning_config(cfg)
-    study = tune_month(tcfg, month, tcfg.tune.storage, study_name(month), tcfg.tune.trials, cubes=cubes)
+    name = importance_study(cfg, month)
+    study = tune_month(tcfg, month, tcfg.tune.storage, name, tcfg.tune.trials, cubes=cubes)
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     if len(complete) < 2:
-        raise ValueError(f"{month}: the importance study {study_name(month)!r} holds {len(complete)} completed "
+        raise ValueError(f"{month}: the importance study {name!r} holds {len(complete)} completed "
                          "trial(s); at least 2 are needed (raise experiments.tuning_trials)")
     evaluator = optuna.importance.PedAnovaImportanceEvaluator(target_quantile=IMPORTANCE_QUANTILE)
     imp = optuna.importance.get_param_importances(study, evaluator=evaluator, normalize=True)

@@ -223,7 +223,7 @@ rule exp_transfer:
 
 
 rule exp_tuning_importance:
-    """Every month's hyperparameter importances (fANOVA over its importance study)."""
+    """Every month's hyperparameter importances (PED-ANOVA over its importance study)."""
     input:
         [str(EXP.importance(m)) for m in MONTHS],
     output:

@@ -4,6 +4,9 @@
 # a job's outputs before rerunning it, and a killed training must resume from them. They are
 # removed once the model is written.
 
+from hab.agents.studies import study_name
+
+
 # What a trained model depends on: not train.seeds (how many seeds: adding one trains only it),
 # train.device and train.torch_threads (where it runs).
 TRAIN_KEYS = (
@@ -76,7 +79,7 @@ rule tune:
         "results/tuning/{month}/best.yaml",
     params:
         storage=CFG.tune.storage,
-        study=lambda wc: f"hab-dqn-{wc.month}",
+        study=lambda wc: study_name(CFG, wc.month),
         trials=CFG.tune.trials,
         config=config_keys(*TRAIN_KEYS, "tune"),
     log:

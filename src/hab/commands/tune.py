@@ -10,6 +10,7 @@ from hab.commands.common import add_config_arg, add_results_arg, config_from_arg
 
 
 def _tune(args: argparse.Namespace) -> int:
+    from hab.agents.studies import study_name
     from hab.agents.tune import tune_month
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
@@ -18,7 +19,7 @@ def _tune(args: argparse.Namespace) -> int:
                                                   storage=args.storage))
     results = Path(args.results)
     out = Path(args.out or results / "tuning" / args.month / "best.yaml")
-    study = tune_month(cfg, args.month, cfg.tune.storage, args.study or f"hab-dqn-{args.month}",
+    study = tune_month(cfg, args.month, cfg.tune.storage, args.study or study_name(cfg, args.month),
                        cfg.tune.trials, results_dir=results, out_yaml=out)
     print(f"best TWR50 {study.best_value:.4f} (trial {study.best_trial.number}); parameters in {out}")
     return 0
@@ -30,12 +31,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "tune", help="Optuna search of a month's DQN hyperparameters",
         description="TPE + median pruning over learning rate, exploration schedule, network, batch size, train "
         "frequency, gamma and target update interval; objective: mean TWR50 on fixed validation episodes. "
-        "Several workers may run against one storage (an RDB URL) at once; a rerun continues the study. "
+        "Several workers may run against one storage (an RDB URL) at once; a rerun continues the study, "
+        "unless a setting a trial depends on changed (then the default study name changes too). "
         "Writes the best parameters as a `train:` overlay YAML for --configfile.")
     p.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
     add_results_arg(p)
     p.add_argument("--storage", metavar="URL", help="Optuna storage URL (default: tune.storage)")
-    p.add_argument("--study", metavar="NAME", help="study name (default hab-dqn-MONTH)")
+    p.add_argument("--study", metavar="NAME", help="study name (default hab-dqn-MONTH-HASH, HASH of the settings a trial depends on)")
     p.add_argument("--trials", type=int, metavar="N", help="finished trials the study should hold (default tune.trials)")
     p.add_argument("--steps", type=int, metavar="N", help="override tune.timesteps_per_trial (env steps)")
     p.add_argument("--out", metavar="FILE", help="default RESULTS/tuning/MONTH/best.yaml")
