@@ -20,6 +20,7 @@ from hab.config import Station
 from hab.sources.soundings import SoundingError
 from hab.sources.uwyo import parse_file
 
+
 @dataclass
 class ImportPlan:
     """What `plan_import` found: ascents to write, identical ones already there, and notes.
