@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from test_experiment_tables import frame
 
 from hab import experiment_tables as T
 from hab import experiments as X
@@ -17,16 +18,6 @@ from hab.config import ConfigError, deep_merge, from_dict, load_config
 from hab.importance import importance_frame
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def frame(twr50, fs=None, counted=None, seeds=None) -> pd.DataFrame:
-    """A per-episode evaluation frame with the columns the tables read."""
-    twr = np.asarray(twr50, dtype=np.float64)
-    n = twr.size
-    fs = np.linspace(0.05, 0.95, n) if fs is None else np.asarray(fs, dtype=np.float64)
-    counted = fs > 0 if counted is None else np.asarray(counted, dtype=bool)
-    return pd.DataFrame({"seed": np.arange(n) if seeds is None else seeds, "fs_forecast": fs, "counted": counted,
-                         "twr50": twr})
 
 
 # --- configuration ---------------------------------------------------------------------------

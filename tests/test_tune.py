@@ -9,7 +9,8 @@ import pytest
 import yaml
 from test_train import MONTH, short_sim, tiny, write_toy_cubes
 
-from hab.agents.tune import NET_ARCHS, params_to_dqn, suggest_dqn, trial_config, tune_month
+from hab.agents.studies import NET_ARCHS
+from hab.agents.tune import params_to_dqn, suggest_dqn, trial_config, tune_month
 from hab.config import DEFAULT_CONFIG, load_config
 
 
@@ -31,7 +32,7 @@ def test_suggested_params_round_trip_into_the_config(cfg):
     trial = optuna.trial.FixedTrial({"learning_rate": 3e-5, "exploration_initial_eps": 0.4,
                                      "exploration_final_eps": 0.1, "exploration_fraction": 0.3, "net_arch": "paper",
                                      "batch_size": 512, "train_freq": 4, "gamma": 0.99,
-                                     "target_update_interval": 5000})
+                                     "target_update_interval": 4000})
     dqn = suggest_dqn(trial)
     assert dqn["net_arch"] == NET_ARCHS["paper"] == [512, 512, 256]
     tc = trial_config(cfg, dqn)
@@ -87,3 +88,15 @@ def test_study_name_follows_what_trials_depend_on(cfg):
     for overlay in ({"train": {"dqn": {"gamma": 0.5}}}, {"tune": {"timesteps_per_trial": 1234}},
                     {"sim": {"reward": "google"}}, {"seed": 7}):
         assert changed(overlay) != name, overlay
+
+
+def test_every_choice_of_the_search_space_is_a_valid_config(cfg):
+    """Each categorical choice and each float bound of SEARCH_SPACE makes a config the schema accepts."""
+    from hab.agents.studies import SEARCH_SPACE
+    from hab.config import deep_merge, from_dict
+
+    for name, (kind, *args) in SEARCH_SPACE.items():
+        values = args[:2] if kind == "float" else list(args[0])
+        for value in values:
+            dqn = params_to_dqn({name: value})
+            from_dict(deep_merge(cfg.to_dict(), {"train": {"dqn": dqn}}))  # raises on a bad value

@@ -14,8 +14,9 @@ the default run (the current `results/`) whatever the change does not touch:
 
 The result is one row per toggle and month with Table 5's mean TWR50 (counted episodes) of the
 DQN, greedy and the oracle, and the zero share and mean of Tables 3-4, beside the default's;
-written to `--out` (CSV) and printed as markdown. `--only NAME ...` runs some toggles; a toggle
-whose tables exist is not rerun (delete its folder to redo it).
+written to `--out` (CSV) and printed as markdown. `--only NAME ...` runs some toggles. A toggle's
+folder keeps its Snakemake state: a rerun rebuilds only what changed since (a toggle whose tables
+are up to date is not rerun; a changed default, e.g. a new gamma, retrains it).
 """
 
 from __future__ import annotations
@@ -60,7 +61,6 @@ TOGGLES: tuple[Toggle, ...] = (
     Toggle("cliff_authors", {"sim": {"c_cliff": 0.8, "cliff_base": math.e}}, "train",
            "cliff 0.8 exp(-(d - 50) / 100 km)"),
     Toggle("time_limit_terminate", {"sim": {"time_limit": "terminate"}}, "train", "no bootstrap at the 20 h limit"),
-    Toggle("gamma_0.95", {"train": {"dqn": {"gamma": 0.95}}}, "train", "gamma 0.95"),
     Toggle("exploration_authors", {"train": {"dqn": {"exploration_initial_eps": 0.75, "exploration_fraction": 0.25}}},
            "train", "epsilon 0.75 -> 0.1 over 25 %"),
     Toggle("target_125k", {"train": {"dqn": {"target_update_interval": 125000}}}, "train",

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from hab.agents.policies import DQNPolicy, GreedyPolicy, RandomPolicy, StayPolicy
 from hab.agents.pool import score_episodes
 from hab.config import Config
-from hab.io import write_table_atomic
+from hab.io import read_table_checked, write_table_atomic
 from hab.layout import POLICIES
 from hab.rng import generator
 from hab.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
@@ -174,15 +174,7 @@ def write_eval(df: pd.DataFrame, path: str | Path) -> None:
 
 def read_eval(path: str | Path) -> pd.DataFrame:
     """Read a per-episode CSV written by `write_eval` (columns checked, start_time parsed)."""
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"evaluation file {p} does not exist")
-    df = pd.read_csv(p)
-    missing = [c for c in EVAL_COLUMNS if c not in df]
-    if missing:
-        raise ValueError(f"evaluation file {p} lacks columns {missing} (has {list(df.columns)})")
-    df["start_time"] = pd.to_datetime(df["start_time"]).astype("datetime64[ns]")
-    return df
+    return read_table_checked(path, EVAL_COLUMNS, "evaluation file")
 
 
 # ---------------------------------------------------------------------------------------------

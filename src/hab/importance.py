@@ -50,10 +50,10 @@ def importance_study(cfg: Config, month: str) -> str:
 IMPORTANCE_QUANTILE = 0.25
 
 
-def run_importance(cfg: Config, month: str, cubes: tuple[str | Path, str | Path], out_csv: str | Path
-                   ) -> pd.DataFrame:
-    """Run (or continue) `month`'s importance study on its `cubes` ((synthetic, forecast) paths) in `tune.storage` and write its parameter
-    importances to `out_csv`: `optuna.importance.get_param_importances` with PED-ANOVA (Optuna's
+def run_importance(cfg: Config, month: str, cubes: tuple[str | Path, str | Path], out_csv: str | Path,
+                   study: str | None = None) -> pd.DataFrame:
+    """Run (or continue) `month`'s importance study (named `study`, by default `importance_study`) on
+    its `cubes` ((synthetic, forecast) paths) in `tune.storage` and write its parameter importances to `out_csv`: `optuna.importance.get_param_importances` with PED-ANOVA (Optuna's
     default, fANOVA, needs scikit-learn, which hab does not depend on), comparing the best
     `IMPORTANCE_QUANTILE` of the completed trials with all of them; importances sum to 1."""
     import optuna
@@ -61,15 +61,15 @@ def run_importance(cfg: Config, month: str, cubes: tuple[str | Path, str | Path]
     from hab.agents.tune import tune_month
 
     tcfg = tuning_config(cfg)
-    name = importance_study(cfg, month)
-    study = tune_month(tcfg, month, tcfg.tune.storage, name, tcfg.tune.trials, cubes=cubes)
-    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    name = study or importance_study(cfg, month)
+    result = tune_month(tcfg, month, tcfg.tune.storage, name, tcfg.tune.trials, cubes=cubes)
+    complete = result.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     if len(complete) < 2:
         raise ValueError(f"{month}: the importance study {name!r} holds {len(complete)} completed "
                          "trial(s); at least 2 are needed (raise experiments.tuning_trials)")
     evaluator = optuna.importance.PedAnovaImportanceEvaluator(target_quantile=IMPORTANCE_QUANTILE)
-    imp = optuna.importance.get_param_importances(study, evaluator=evaluator, normalize=True)
-    frame = importance_frame(month, imp, len(complete), float(study.best_value))
+    imp = optuna.importance.get_param_importances(result, evaluator=evaluator, normalize=True)
+    frame = importance_frame(month, imp, len(complete), float(result.best_value))
     write_table(frame, out_csv)
     return frame
 

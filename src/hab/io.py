@@ -81,3 +81,26 @@ def write_table_atomic(
         out[c] = pd.DatetimeIndex(out[c]).strftime("%Y-%m-%dT%H:%M:%S")
     with atomic_path(path) as tmp:
         out.to_csv(tmp, index=False, float_format=float_format)
+
+
+def read_table_checked(
+    path: str | Path,
+    columns: tuple[str, ...] | list[str],
+    what: str,
+    time_columns: tuple[str, ...] = ("start_time",),
+) -> "pd.DataFrame":
+    """Read a CSV written by `write_table_atomic`: every one of `columns` must be there (a
+    `ValueError` naming `what`, the file and the missing columns otherwise), times parsed (UTC,
+    naive datetime64[ns]). A missing file is a `FileNotFoundError` naming it."""
+    import pandas as pd
+
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{what} {p} does not exist")
+    df = pd.read_csv(p)
+    missing = [c for c in columns if c not in df]
+    if missing:
+        raise ValueError(f"{what} {p} lacks columns {missing} (has {list(df.columns)})")
+    for c in time_columns:
+        df[c] = pd.to_datetime(df[c]).astype("datetime64[ns]")
+    return df

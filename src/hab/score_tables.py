@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from hab.config import Config
 from hab.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT
-from hab.io import atomic_path, write_table_atomic
+from hab.io import atomic_path, read_table_checked, write_table_atomic
 from hab.rng import generator
 from hab.score import sample_scores
 from hab.winds.cube import open_cube
@@ -202,12 +202,7 @@ def write_scores(df: pd.DataFrame, path: str | Path) -> None:
 
 def read_scores(path: str | Path) -> pd.DataFrame:
     """Read a month's samples written by `write_scores` (columns checked, times parsed)."""
-    df = pd.read_csv(path)
-    missing = [c for c in SCORE_COLUMNS if c not in df]
-    if missing:
-        raise ValueError(f"score file {path} lacks columns {missing} (has {list(df.columns)})")
-    df["start_time"] = pd.to_datetime(df["start_time"]).astype("datetime64[ns]")
-    return df
+    return read_table_checked(path, SCORE_COLUMNS, "score file")
 
 
 def run_score_month(

@@ -5,6 +5,7 @@
 # builds every table and figure; it is not part of `all`.
 from hab.experiments import (PERFECT, POOLED, ExperimentLayout, experiment_seeds, flat_paths, reward_variant,
                              score_bin_edges)
+from hab.importance import importance_study
 
 EXP = ExperimentLayout("results")
 EXP_SEEDS = experiment_seeds(CFG)
@@ -135,6 +136,8 @@ rule exp_tune:
         str(EXP.importance("{month}")),
     params:
         config=config_keys(*TRAIN_KEYS, "tune", "experiments.tuning_trials", "experiments.tuning_timesteps"),
+        # named by a hash of what its trials depend on, search space included: a new name reruns it
+        study=lambda wc: importance_study(CFG, wc.month),
     log:
         "logs/experiments/tune/{month}.log",
     benchmark:

@@ -12,5 +12,5 @@ with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contex
     cfg = from_dict(snakemake.config)
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, torch_threads=snakemake.threads))
     frame = run_importance(cfg, snakemake.wildcards.month, (snakemake.input.synthetic, snakemake.input.forecast),
-                           snakemake.output[0])
+                           snakemake.output[0], study=snakemake.params.study)
     print(frame.to_string(index=False))

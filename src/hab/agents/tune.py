@@ -30,6 +30,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from hab.agents.learners import new_model
 from hab.agents.pool import build_pool
+from hab.agents.studies import NET_ARCHS, SEARCH_SPACE
 from hab.agents.train import load_month, month_env_factory, run_seed
 from hab.agents.validation import validation_objective
 from hab.config import Config
@@ -38,22 +39,17 @@ from hab.rng import generator
 
 log = logging.getLogger(__name__)
 
-NET_ARCHS = {"small": [64, 64], "medium": [128, 128], "large": [256, 256], "paper": [512, 512, 256]}
-
-
 def suggest_dqn(trial: optuna.Trial) -> dict[str, Any]:
-    """The DQN arguments of a trial (the keys of the config's `train.dqn`)."""
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-5, 1e-3, log=True),
-        "exploration_initial_eps": trial.suggest_float("exploration_initial_eps", 0.2, 1.0),
-        "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.02, 0.25),
-        "exploration_fraction": trial.suggest_float("exploration_fraction", 0.1, 0.6),
-        "net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", list(NET_ARCHS))],
-        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256, 512]),
-        "train_freq": trial.suggest_categorical("train_freq", [1, 2, 4, 8, 16]),
-        "gamma": trial.suggest_categorical("gamma", [0.98, 0.99, 0.995, 0.999]),
-        "target_update_interval": trial.suggest_categorical("target_update_interval", [1000, 5000, 10000, 30000]),
-    }
+    """The DQN arguments of a trial (the keys of the config's `train.dqn`), drawn from `SEARCH_SPACE`."""
+    out: dict[str, Any] = {}
+    for name, (kind, *args) in SEARCH_SPACE.items():
+        if kind == "float":
+            low, high, log_scale = args
+            out[name] = trial.suggest_float(name, low, high, log=log_scale)
+        else:
+            out[name] = trial.suggest_categorical(name, list(args[0]))
+    out["net_arch"] = list(NET_ARCHS[out["net_arch"]])
+    return out
 
 
 def params_to_dqn(params: dict[str, Any]) -> dict[str, Any]:
