@@ -136,6 +136,12 @@ def test_fingerprint_ignores_device_but_not_hyperparameters(cfg):
     assert training_fingerprint(cfg, "2023-04") != base
     other = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, total_timesteps=7))
     assert training_fingerprint(other, "2023-07") != base
+    # the winds' time interpolation changes what the learner flies in: no resuming across it
+    previous = dataclasses.replace(cfg, winds=dataclasses.replace(cfg.winds, time_interpolation="previous"))
+    assert training_fingerprint(previous, "2023-07") != base
+    # more seeds or another log interval: the same run, resumable
+    for train in (dataclasses.replace(cfg.train, seeds=7), dataclasses.replace(cfg.train, curve_every_steps=999)):
+        assert training_fingerprint(dataclasses.replace(cfg, train=train), "2023-07") == base
 
 
 def validation_twr50(cfg, results: Path, model_path: Path) -> float:

@@ -280,14 +280,30 @@ class Config:
         """The config as plain JSON-compatible data."""
         return _to_plain(self)
 
-    def hash(self, *sections: str) -> str:
-        """A short stable hash of the named sections (all when none), for provenance attrs."""
+    def values(self, *keys: str) -> dict[str, Any]:
+        """The values of `keys` (sections or dotted keys, e.g. "eval.oracle"; all sections when
+        none), without the `NOT_HASHED` settings (how fast, not what: no result depends on them)."""
         data = self.to_dict()
-        for section, key in NOT_HASHED:  # how fast, not what: results do not depend on them
-            data.get(section, {}).pop(key, None)
-        if sections:
-            data = {k: data[k] for k in sections}
-        blob = json.dumps(data, sort_keys=True, separators=(",", ":")).encode()
+        for path in NOT_HASHED:
+            node = data
+            for part in path[:-1]:
+                node = node.get(part, {})
+            node.pop(path[-1], None)
+        if not keys:
+            return data
+        out: dict[str, Any] = {}
+        for key in keys:
+            if tuple(key.split(".")) in NOT_HASHED:
+                continue
+            node = data
+            for part in key.split("."):
+                node = node[part]
+            out[key] = node
+        return out
+
+    def hash(self, *sections: str) -> str:
+        """A short stable hash of the named sections or keys (all when none), for provenance attrs."""
+        blob = json.dumps(self.values(*sections), sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
 

@@ -3,7 +3,6 @@
 # reruns what a change affects and nothing else.
 import json
 
-from hab.config import NOT_HASHED
 from hab.layout import BASELINES, LEARNED, Layout
 
 LAYOUT = Layout("results")
@@ -18,21 +17,7 @@ def month_logs(stage):
 def config_keys(*keys):
     """The values of the config `keys` (sections or dotted keys, e.g. "eval.oracle"), as a stable
     JSON string (a job parameter)."""
-    data = CFG.to_dict()
-    for path in NOT_HASHED:  # settings that change how fast, not what (e.g. sim.threads)
-        node = data
-        for part in path[:-1]:
-            node = node.get(part, {})
-        node.pop(path[-1], None)
-    out = {}
-    for key in keys:
-        if tuple(key.split(".")) in NOT_HASHED:
-            continue
-        node = data
-        for part in key.split("."):
-            node = node[part]
-        out[key] = node
-    return json.dumps(out, sort_keys=True, separators=(",", ":"))
+    return json.dumps(CFG.values(*keys), sort_keys=True, separators=(",", ":"))
 
 
 # The `hab` command of the Python that runs Snakemake (shell rules need no activated venv).

@@ -4,16 +4,10 @@
 # a job's outputs before rerunning it, and a killed training must resume from them. They are
 # removed once the model is written.
 
-from hab.agents.studies import study_name
+from hab.agents.studies import model_keys, study_name
 
-
-# What a trained model depends on: not train.seeds (how many seeds: adding one trains only it),
-# train.device and train.torch_threads (where it runs).
-TRAIN_KEYS = (
-    "seed", "source", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours",
-    "winds.time_interpolation",
-    *(f"train.{k}" for k in CFG.to_dict()["train"] if k not in ("seeds", "device", "torch_threads")),
-)
+# What a trained model depends on (the library's one list; also a checkpoint's fingerprint).
+TRAIN_KEYS = model_keys(CFG)
 
 
 rule train:

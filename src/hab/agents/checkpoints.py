@@ -5,6 +5,7 @@ run's fingerprint (what makes a checkpoint resumable) and the run record beside 
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import json
 import logging
 import os
@@ -17,25 +18,23 @@ from typing import Any
 from stable_baselines3 import DQN
 
 from hab.agents.callbacks import LearningCurve
+from hab.agents.studies import model_keys
 from hab.config import Config
 from hab.errors import HabError
 from hab.io import atomic_path, write_text_atomic
 
 log = logging.getLogger(__name__)
 
-# Train keys that may change between a checkpoint and its resumption.
-_RESUMABLE_KEYS = ("device", "torch_threads", "checkpoint_every_steps", "curve_every_steps")
+# Model keys that may change between a checkpoint and its resumption (how often to save and log).
+_RESUMABLE_KEYS = ("train.checkpoint_every_steps", "train.curve_every_steps")
 
 
 def training_fingerprint(cfg: Config, month: str) -> str:
-    """A hash of everything that makes a checkpoint of `month` resumable under `cfg`."""
-    data = cfg.to_dict()
-    train = {k: v for k, v in data["train"].items() if k not in _RESUMABLE_KEYS}
-    blob = {"month": month, "seed": data["seed"], "source": data["source"], "sim": data["sim"],
-            "score": data["score"], "train": train}
-    import hashlib
-
-    return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
+    """A hash of everything that makes a checkpoint of `month` resumable under `cfg`: the month and
+    the model's keys (`hab.agents.studies.model_keys`) but how often it checkpoints and logs."""
+    keys = [k for k in model_keys(cfg) if k not in _RESUMABLE_KEYS]
+    blob = json.dumps({"month": month, **cfg.values(*keys)}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)

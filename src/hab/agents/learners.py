@@ -23,7 +23,7 @@ def dqn_kwargs(cfg: Config) -> dict[str, Any]:
     kwargs = dict(cfg.train.dqn)
     net_arch = kwargs.pop("net_arch", None)
     n_quantiles = kwargs.pop("n_quantiles", None)  # QR-DQN's policy argument (sb3-contrib default 200)
-    cls = QRDQN if cfg.train.algorithm == "qrdqn" else DQN
+    cls = learner_class(cfg)
     allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
     unknown = sorted(set(kwargs) - allowed)
     if unknown:
@@ -63,10 +63,6 @@ class _BatchedActions:
 
     _eps_rng: np.random.Generator | None = None
 
-    def q_values(self, obs: torch.Tensor) -> torch.Tensor:
-        """(N, n_actions) action values of an observation batch."""
-        raise NotImplementedError
-
     def set_random_seed(self, seed: int | None = None) -> None:
         """Seed SB3 (python, numpy, torch, the env) and this model's exploration generator."""
         super().set_random_seed(seed)  # type: ignore[misc]
@@ -87,7 +83,7 @@ class _BatchedActions:
             return super().predict(observation, state, episode_start, deterministic)  # type: ignore[misc]
         with torch.no_grad():
             obs = torch.as_tensor(observation, device=self.device, dtype=torch.float32)
-            actions = self.q_values(obs).argmax(dim=1).cpu().numpy()
+            actions = action_values(self, obs).argmax(dim=1).cpu().numpy()
         if not deterministic and self.exploration_rate > 0.0:
             if self._eps_rng is None:
                 self._eps_rng = generator(0 if self.seed is None else self.seed, "explore")
@@ -116,18 +112,10 @@ def action_values(model: DQN | QRDQN, obs: torch.Tensor) -> torch.Tensor:
 class HabDQN(_BatchedActions, DQN):
     """stable-baselines3's DQN with batched action selection (`_BatchedActions`)."""
 
-    def q_values(self, obs: torch.Tensor) -> torch.Tensor:
-        """The Q-network's values."""
-        return action_values(self, obs)
-
 
 class HabQRDQN(_BatchedActions, QRDQN):
     """sb3-contrib's QR-DQN (quantile regression, the distributional learner Loon flew) with
     batched action selection; an action's value is the mean of its quantiles."""
-
-    def q_values(self, obs: torch.Tensor) -> torch.Tensor:
-        """The mean over quantiles of the quantile network: (N, n_quantiles, n_actions) -> (N, n_actions)."""
-        return action_values(self, obs)
 
 
 LEARNERS: dict[str, type] = {"dqn": HabDQN, "qrdqn": HabQRDQN}

@@ -1,4 +1,7 @@
-"""What an Optuna study searches, and its name: one per month, search space and set of settings.
+"""What a trained model depends on, what an Optuna study searches, and the study's name.
+
+`model_keys` is the one list of the config keys a month's trained model depends on: the train
+rule's rerun tracking, a checkpoint's fingerprint (may it resume?) and the tuning rules read it.
 
 A study in an RDB storage is continued by every worker and every rerun that names it. Naming it
 by a hash of what its trials depend on (the settings and the search space) means a change starts a
@@ -12,6 +15,17 @@ import hashlib
 import json
 
 from hab.config import Config
+
+# Train settings that are not what a seed's model is: how many seeds, where and how fast it runs.
+NOT_MODEL_TRAIN_KEYS = ("seeds", "device", "torch_threads")
+
+
+def model_keys(cfg: Config) -> tuple[str, ...]:
+    """The config keys (sections or dotted keys, `Config.values`) a trained model depends on."""
+    return ("seed", "source", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours",
+            "winds.time_interpolation",
+            *(f"train.{k}" for k in cfg.to_dict()["train"] if k not in NOT_MODEL_TRAIN_KEYS))
+
 
 # The named networks a study chooses from (train.dqn.net_arch).
 NET_ARCHS = {"small": [64, 64], "medium": [128, 128], "large": [256, 256], "paper": [512, 512, 256]}
