@@ -140,8 +140,8 @@ def test_fingerprint_ignores_device_but_not_hyperparameters(cfg):
     previous = dataclasses.replace(cfg, winds=dataclasses.replace(cfg.winds, time_interpolation="previous"))
     assert training_fingerprint(previous, "2023-07") != base
     # more seeds or another log interval: the same run, resumable
-    for train in (dataclasses.replace(cfg.train, seeds=7), dataclasses.replace(cfg.train, curve_every_steps=999)):
-        assert training_fingerprint(dataclasses.replace(cfg, train=train), "2023-07") == base
+    for same in (dataclasses.replace(cfg.train, seeds=7), dataclasses.replace(cfg.train, curve_every_steps=999)):
+        assert training_fingerprint(dataclasses.replace(cfg, train=same), "2023-07") == base
 
 
 def validation_twr50(cfg, results: Path, model_path: Path) -> float:
