@@ -32,6 +32,8 @@ sim:
   time_limit: terminate
   # an action every 60 s step, as the paper and the authors' environment
   control_interval_steps: 1
+  # the paper's Table 2 observation (the demo adds the decision history)
+  observation: paper
 
 train:
   # the released config rejects score-0 episodes at reset (threshold 0.01; hab's 0.0 with

@@ -118,9 +118,11 @@ sim:
   stay_ms: {mean: 0.00, sd: 1.25}
   observe: forecast
   # the observation: `paper` (Table 2: altitude, distance, bearing, the forecast column) or
-  # `history` (those, then the last history_steps actions one-hot and the measured ground
-  # velocity toward and across home; see docs/simulator.md)
-  observation: paper
+  # `history` (those, then for each of the last history_steps decisions its action one-hot and
+  # the measured ground velocity, toward and across home, and altitude where it ended; see
+  # docs/simulator.md). history is the default: it lifted the DQN above greedy in every month
+  # (docs/training.md, "Control quality on Table 5's protocol"); config/paper.yaml keeps paper.
+  observation: history
   history_steps: 4
   # the learned controller decides every control_interval_steps steps (of dt_s) and holds its
   # action in between; 1 = every minute, as the paper. 10 (a decision every 10 minutes) lifted

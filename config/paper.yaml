@@ -11,6 +11,8 @@ source: real
 sim:
   # a decision every 60 s step, as the paper (the demo profile decides every 10 minutes)
   control_interval_steps: 1
+  # the paper's Table 2 observation (the demo adds the decision history, docs/training.md)
+  observation: paper
 
 train:
   seeds: 3

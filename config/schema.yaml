@@ -208,6 +208,7 @@ properties:
           exploration_fraction: {type: number, minimum: 0, maximum: 1}
           exploration_initial_eps: {type: number, minimum: 0, maximum: 1}
           exploration_final_eps: {type: number, minimum: 0, maximum: 1}
+          n_steps: {type: integer, minimum: 1, description: "n-step returns (1: one-step TD targets)"}
           net_arch: {type: array, items: {type: integer, minimum: 1}}
           n_quantiles: {type: integer, minimum: 2, description: "QR-DQN's quantiles (train.algorithm qrdqn only)"}
 

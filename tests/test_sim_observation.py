@@ -151,37 +151,47 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
     from hab.sim.observation import history_names
 
     cfg = load_config()
-    k = 3
-    sim_cfg = dataclasses.replace(cfg.sim, steps=40, observation="history", history_steps=k)
+    k, interval = 3, 2
+    sim_cfg = dataclasses.replace(cfg.sim, steps=40, observation="history", history_steps=k,
+                                  control_interval_steps=interval)
     winds = cubes.uniform(6.0, 8.0)
     sim = BatchSimulator(*winds, sim_cfg, 2, np.random.default_rng(0))
     base = len(obs_names(sim.n_levels))
-    assert sim.obs_dim == base + 3 * k + 2
+    assert sim.obs_dim == base + 6 * k
     assert sim.obs_names[base:] == history_names(k)
-    assert sim.obs_names[base:base + 3] == ("action1_descend", "action1_stay", "action1_ascend")
+    assert sim.obs_names[base:base + 6] == ("decision1_descend", "decision1_stay", "decision1_ascend",
+                                            "decision1_toward_home", "decision1_across_home", "decision1_altitude")
     ep = Episodes(np.array([33.0, 33.0]), np.array([-111.0, -111.0]), np.zeros(2), np.full(2, 20000.0))
     obs = sim.reset(episodes=ep)
-    assert np.all(obs[:, base:base + 3 * k] == 0)  # no action yet
-    obs, *_ = sim.step(np.array([2, 0]))
-    obs, *_ = sim.step(np.array([1, 0]))
-    hist = obs[:, base:base + 3 * k].reshape(2, k, 3)
-    np.testing.assert_array_equal(hist[0], [[0, 1, 0], [0, 0, 1], [0, 0, 0]])  # stay, then ascend (newest first)
-    np.testing.assert_array_equal(hist[1], [[1, 0, 0], [1, 0, 0], [0, 0, 0]])
+    assert np.all(obs[:, base:] == 0)  # no decision yet
+    alts = []
+    for a in ([2, 0], [2, 0], [1, 0], [1, 0]):  # two decisions of `interval` steps each
+        obs, *_ = sim.step(np.array(a))
+        alts.append(sim.alt.copy())
+    hist = obs[:, base:].reshape(2, k, 6)
+    np.testing.assert_array_equal(hist[0, :, :3], [[0, 1, 0], [0, 0, 1], [0, 0, 0]])  # stay, then ascend (newest first)
+    np.testing.assert_array_equal(hist[1, :, :3], [[1, 0, 0], [1, 0, 0], [0, 0, 0]])
+    # the altitude at the end of each decision (scaled as `altitude`), zero for the one not yet made
+    mid, half = 0.5 * (sim_cfg.altitude_min_m + sim_cfg.altitude_max_m), 0.5 * (sim_cfg.altitude_max_m - sim_cfg.altitude_min_m)
+    np.testing.assert_allclose(hist[:, 0, 5], (alts[3] - mid) / half, atol=1e-6)
+    np.testing.assert_allclose(hist[:, 1, 5], (alts[1] - mid) / half, atol=1e-6)
+    assert np.all(hist[:, 2, 3:] == 0)
+    assert alts[1][0] > 20000.0 and alts[1][1] < 20000.0
     # ground velocity: the uniform wind (6, 8) m/s = 10 m/s, blowing away from home once drifted
-    toward, across = obs[:, -2] * 30.0, obs[:, -1] * 30.0
+    toward, across = hist[:, :2, 3] * 30.0, hist[:, :2, 4] * 30.0
     np.testing.assert_allclose(np.hypot(toward, across), 10.0, rtol=1e-3)
     assert np.all(toward < -9.9)
     # the paper's entries are unchanged by the extension
     paper = BatchSimulator(*winds, dataclasses.replace(sim_cfg, observation="paper"), 2, np.random.default_rng(0))
     paper.reset(episodes=ep)
-    paper.step(np.array([2, 0]))
-    po, *_ = paper.step(np.array([1, 0]))
+    for a in ([2, 0], [2, 0], [1, 0], [1, 0]):
+        po, *_ = paper.step(np.array(a))
     np.testing.assert_array_equal(po, obs[:, :base])
     # a fresh reset clears the history
-    assert np.all(sim.reset(idx=[0], episodes=ep.take([0]))[0, base:base + 3 * k] == 0)
+    assert np.all(sim.reset(idx=[0], episodes=ep.take([0]))[0, base:] == 0)
     full = dataclasses.replace(cfg, sim=sim_cfg)
     env = gymnasium.make("hab/StationKeeping-v0", month="2023-07", config=full, winds=winds)
-    assert env.observation_space.shape == (base + 3 * k + 2,)
+    assert env.observation_space.shape == (base + 6 * k,)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         gym_check(env.unwrapped)

@@ -132,5 +132,5 @@ def branch_state(state: Any, copies: int) -> Any:
         X=np.repeat(state.X, copies, axis=1),
         obs=np.repeat(state.obs, copies, axis=0),
         started=np.repeat(state.started, copies, axis=0),
-        past_actions=None if state.past_actions is None else np.repeat(state.past_actions, copies, axis=0),
+        history=None if state.history is None else np.repeat(state.history, copies, axis=1),
     )

@@ -12,7 +12,7 @@ from hab.sim.actions import Action
 from hab.sim.core import BatchSimulator, SimState
 from hab.sim.episodes import Episodes
 from hab.sim.loading import load_winds
-from hab.sim.observation import obs_names
+from hab.sim.observation import history_names, obs_names
 from hab.sim.reward import reward
 
 if TYPE_CHECKING:
@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from hab.sim.vec_env import HabVecEnv
     from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
-__all__ = ["Action", "BatchSimulator", "Episodes", "SimState", "load_winds", "make_vec_env", "obs_names", "reward"]
+__all__ = ["Action", "BatchSimulator", "Episodes", "SimState", "history_names", "load_winds", "make_vec_env", "obs_names", "reward"]
 
 
 def make_vec_env(

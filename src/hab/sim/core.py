@@ -34,7 +34,7 @@ class SimState:
     obs: NDArray[np.float32]
     started: NDArray[np.bool_]
     rng_state: dict[str, Any] = field(repr=False)
-    past_actions: NDArray[np.int8] | None = None
+    history: NDArray[np.float64] | None = None
 
     @property
     def n(self) -> int:
@@ -94,7 +94,12 @@ class BatchSimulator:
         self.obs_names = names
         self.obs_dim = len(self.obs_names)
         self.obs_low, self.obs_high = low, high
-        self._past = np.full((int(n), self.history_steps), -1, dtype=np.int8)
+        # the history observation's memory, newest first, one column per simulator step, as far back
+        # as the k-th last decision: rows action (-1: none), ground velocity u, v (m/s), altitude (m)
+        self._interval = int(cfg.control_interval_steps)
+        span = (self.history_steps - 1) * self._interval + 1 if self.history_steps else 0
+        self._past = np.zeros((4, int(n), span))
+        self._past[0] = -1.0
         par = np.zeros(dyn.N_PAR)
         par[dyn.P_DT] = cfg.dt_s
         par[dyn.P_ALT_LO] = cfg.altitude_min_m
@@ -167,7 +172,8 @@ class BatchSimulator:
         self._check_episodes(ep)
         dyn.reset_kernel(ids, ep.target_lat, ep.target_lon, ep.t0_s, ep.alt0_m, self.X, *self._cubes[:3])
         self._started[ids] = True
-        self._past[ids] = -1
+        self._past[:, ids] = 0.0
+        self._past[0, ids] = -1.0
         self._observe(ids)
         return self._obs.copy()
 
@@ -198,8 +204,9 @@ class BatchSimulator:
                              "or 2 (ascend)")
         self._base = base
         if self.history_steps:
-            self._past[:, 1:] = self._past[:, :-1]
-            self._past[:, 0] = a
+            past, X = self._past, self.X
+            past[:, :, 1:] = past[:, :, :-1]
+            past[0, :, 0], past[1, :, 0], past[2, :, 0], past[3, :, 0] = a, X[dyn.WU], X[dyn.WV], X[dyn.ALT]
         self._obs = obs = self._compose()
         X = self.X
         flags = out[1:] > 0.5
@@ -246,8 +253,8 @@ class BatchSimulator:
             raise ValueError(f"set_state: state of {state.n} balloons for a simulator of {self.n}")
         self.X[...] = state.X
         self._obs = state.obs.copy()
-        if state.past_actions is not None and state.past_actions.shape == self._past.shape:
-            self._past[...] = state.past_actions
+        if state.history is not None and state.history.shape == self._past.shape:
+            self._past[...] = state.history
         self._started[...] = state.started
         self._all_started = bool(state.started.all())
         if restore_rng:
@@ -293,5 +300,7 @@ class BatchSimulator:
         dl = np.radians(X[dyn.TLON] - X[dyn.LON])
         east = np.sin(dl) * np.cos(p2)
         north = np.cos(p1) * np.sin(p2) - np.sin(p1) * np.cos(p2) * np.cos(dl)
-        hist = history_features(self._past, X[dyn.WU], X[dyn.WV], east, north)
+        past = self._past[:, :, ::self._interval]  # the end of each of the last k decisions
+        hist = history_features(past[0].astype(np.int8), past[1], past[2], past[3], east, north,
+                                self.par[dyn.P_ALT_MID], self.par[dyn.P_ALT_HALF])
         return np.concatenate([self._base, hist], axis=1)

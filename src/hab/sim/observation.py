@@ -75,42 +75,56 @@ def write_obs(obs, i, alt, d_km, he, hn, wu, wv, col, alt_mid, alt_half, half_ar
 
 
 # -- the history extension (`sim.observation: history`) ------------------------------------------
-# Appended after the paper's entries: the last k actions, one-hot (newest first; all zero before
-# the episode's first step), then the balloon's measured ground velocity (what a GPS gives: the
-# wind it moves with) as its component toward home and across (positive to the left of home),
-# scaled as the wind speeds (/ SPEED_SCALE_MS) and clipped to [-SPEED_CLIP, SPEED_CLIP].
+# Appended after the paper's entries, for each of the last k decisions j = 1..k (newest first; a
+# decision is sim.control_interval_steps simulator steps, as the learned controller holds its
+# action): the decision's action one-hot, then where it left the balloon: the measured ground
+# velocity (what a GPS gives: the true wind it moved with) as its component toward home and across
+# (positive to the left of home, both in the balloon's present frame) scaled as the wind speeds
+# (/ SPEED_SCALE_MS) and clipped to [-SPEED_CLIP, SPEED_CLIP], and its altitude scaled as
+# `altitude`. j = 1 is the present. A decision not yet made (early in an episode) is all zero.
+HISTORY_ENTRIES = ("descend", "stay", "ascend", "toward_home", "across_home", "altitude")
+N_HISTORY = len(HISTORY_ENTRIES)
+
+
 def history_names(k: int) -> tuple[str, ...]:
-    """Names of the history entries for k past actions."""
-    names = [f"action{j}_{a.name.lower()}" for j in range(1, k + 1) for a in Action]
-    return (*names, "ground_toward_home", "ground_across_home")
+    """Names of the history entries for the last k decisions."""
+    assert HISTORY_ENTRIES[:N_ACTIONS] == tuple(a.name.lower() for a in Action)
+    return tuple(f"decision{j}_{name}" for j in range(1, k + 1) for name in HISTORY_ENTRIES)
 
 
 def history_bounds(k: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     """(low, high) of the history entries, float32."""
-    low = [0.0] * (N_ACTIONS * k) + [-SPEED_CLIP, -SPEED_CLIP]
-    high = [1.0] * (N_ACTIONS * k) + [SPEED_CLIP, SPEED_CLIP]
+    low = ([0.0] * N_ACTIONS + [-SPEED_CLIP, -SPEED_CLIP, -1.0]) * k
+    high = ([1.0] * N_ACTIONS + [SPEED_CLIP, SPEED_CLIP, 1.0]) * k
     return np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32)
 
 
 def history_features(
     past_actions: NDArray[np.int8],
-    u_ms: NDArray[np.float64],
-    v_ms: NDArray[np.float64],
+    past_u_ms: NDArray[np.float64],
+    past_v_ms: NDArray[np.float64],
+    past_alt_m: NDArray[np.float64],
     home_east: NDArray[np.float64],
     home_north: NDArray[np.float64],
+    alt_mid_m: float,
+    alt_half_m: float,
 ) -> NDArray[np.float32]:
-    """The history entries (N, 3 k + 2): `past_actions` (N, k) newest first, -1 for none; the
-    ground velocity (u, v m/s) and the direction home (east, north components, any length;
-    zero at the target) of each balloon."""
+    """The history entries (N, 6 k) of the last k decisions: `past_actions` (N, k), newest first,
+    -1 for none yet; the ground velocity (u, v m/s) and altitude (m) at the end of each (N, k); the
+    present direction home (east, north components, any length; zero at the target) (N,);
+    `alt_mid_m`, `alt_half_m` the altitude scaling of the paper's `altitude` entry."""
     n, k = past_actions.shape
-    out = np.zeros((n, N_ACTIONS * k + 2), dtype=np.float32)
-    rows, cols = np.nonzero(past_actions >= 0)
-    out[rows, N_ACTIONS * cols + past_actions[rows, cols]] = 1.0
+    out = np.zeros((n, k, N_HISTORY), dtype=np.float32)
+    made = past_actions >= 0
+    rows, cols = np.nonzero(made)
+    out[rows, cols, past_actions[rows, cols]] = 1.0
     norm = np.hypot(home_east, home_north)
     safe = np.where(norm > 0, norm, 1.0)
-    ex, ey = np.where(norm > 0, home_east / safe, 0.0), np.where(norm > 0, home_north / safe, 0.0)
-    toward = u_ms * ex + v_ms * ey
-    across = -u_ms * ey + v_ms * ex
-    out[:, -2] = np.clip(toward / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP)
-    out[:, -1] = np.clip(across / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP)
-    return out
+    ex = np.where(norm > 0, home_east / safe, 0.0)[:, None]
+    ey = np.where(norm > 0, home_north / safe, 0.0)[:, None]
+    toward = past_u_ms * ex + past_v_ms * ey
+    across = -past_u_ms * ey + past_v_ms * ex
+    out[..., N_ACTIONS] = np.where(made, np.clip(toward / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP), 0.0)
+    out[..., N_ACTIONS + 1] = np.where(made, np.clip(across / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP), 0.0)
+    out[..., N_ACTIONS + 2] = np.where(made, np.clip((past_alt_m - alt_mid_m) / alt_half_m, -1.0, 1.0), 0.0)
+    return out.reshape(n, k * N_HISTORY)
