@@ -72,12 +72,13 @@ def test_dqn_flights_rerun_and_snapshot(tmp_path, cfg):
 
     from hab.evaluate import MonthData, evaluate_policy
     from hab.plots.results import draw_snapshot, month_trajectories
+    from hab.sim.observation import observation_names
     from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
     syn, fc = two_layer_cubes()
     data = MonthData("2023-07", SyntheticWinds.from_dataset(syn), ForecastWinds.from_dataset(fc), syn, fc)
     c = small_cfg(cfg, steps=200)
-    dim = 3 + 3 * data.forecast.n_levels
+    dim = len(observation_names(data.forecast.n_levels, c.sim.observation, c.sim.history_steps))
 
     class Spaces(gym.Env):
         observation_space = gym.spaces.Box(-4, 4, (dim,), np.float32)

@@ -97,7 +97,7 @@ def _known_column(observe: str) -> np.ndarray:
     """A balloon 30 km north of its target; synthetic wind blowing south (home), forecast east."""
     syn, _ = cubes.uniform(0.0, -10.0)
     _, fc = cubes.uniform(12.0, 0.0)
-    cfg = dataclasses.replace(SimConfig(steps=10), observe=observe)
+    cfg = dataclasses.replace(SimConfig(steps=10, observation="paper"), observe=observe)
     sim = BatchSimulator(syn, fc, cfg, 1, np.random.default_rng(0))
     lat = 33.0 + 30.0 / KM_PER_DEG_LAT
     sim.reset(episodes=Episodes([lat], [-111.0], [0.0], [17500.0]))
@@ -125,7 +125,7 @@ def test_observation_of_a_known_column() -> None:
 
 def test_observation_stays_in_bounds_and_matches_reference() -> None:
     winds = cubes.random(n_times=12, sd_ms=40.0)
-    cfg = SimConfig(steps=50)
+    cfg = SimConfig(steps=50, observation="paper")  # the layout the scalar reference computes
     sim = BatchSimulator(*winds, cfg, 64, np.random.default_rng(1))
     obs = sim.reset()
     rng = np.random.default_rng(2)

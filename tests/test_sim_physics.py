@@ -12,7 +12,7 @@ from hab.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT
 from hab.sim import BatchSimulator, Episodes, cubes
 from hab.sim.reference import ScalarReference
 
-CFG = SimConfig(steps=120)
+CFG = SimConfig(steps=120, observation="paper")  # the scalar reference computes the paper layout
 
 
 def _episodes(n: int, lat: float = 33.0, lon: float = -111.0, t0: float = 0.0, alt: float = 20000.0) -> Episodes:

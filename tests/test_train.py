@@ -193,7 +193,7 @@ def test_killed_run_resumes_keeps_the_best_and_finishes(cfg, toy_results, tmp_pa
     best_steps = int(val["steps"][val["val_twr50"].idxmax()])  # the earliest of equal scores
     model = DQN.load(paths["out_model"])
     assert model.num_timesteps == best_steps
-    assert model.observation_space.shape == (24,)
+    assert model.observation_space.shape == (24 + 6 * cfg.sim.history_steps,)  # Table 2, then the history
     assert validation_twr50(cfg, toy_results, paths["out_model"]) == pytest.approx(val["val_twr50"].max(), abs=1e-6)
     assert not paths["checkpoint_dir"].exists()  # cleared once the final model is written
     run = json.loads(run_json_path(paths["out_model"]).read_text())
@@ -364,7 +364,7 @@ def test_qrdqn_trains_on_the_vec_env_and_loads_with_its_library(cfg, toy_results
     model = QRDQN.load(out)
     assert model.num_timesteps == 3008  # 188 vec steps of 16 balloons
     pol = DQNPolicy.load(out, algorithm="qrdqn")
-    obs = np.random.default_rng(0).uniform(-1, 1, (5, 24)).astype(np.float32)
+    obs = np.random.default_rng(0).uniform(-1, 1, (5, model.observation_space.shape[0])).astype(np.float32)
     expected, _ = model.predict(obs, deterministic=True)
     np.testing.assert_array_equal(pol.act(obs, None), expected)
 

@@ -152,9 +152,9 @@ class SimConfig:
     descend_ms: Normal = Normal(2.80, 0.30)
     stay_ms: Normal = Normal(0.00, 1.25)
     observe: Literal["forecast", "synthetic"] = "forecast"
-    # the observation: the paper's Table 2, or those plus the last history_steps actions and the
-    # measured ground velocity relative to home (docs/simulator.md)
-    observation: Literal["paper", "history"] = "paper"
+    # the observation: the paper's Table 2, or those plus, for each of the last history_steps
+    # decisions, its action and the measured ground velocity and altitude at its end
+    observation: Literal["paper", "history"] = "history"
     history_steps: int = 4
     # the controller decides every this many steps and holds its action in between (1: every step)
     control_interval_steps: int = 10

@@ -128,3 +128,8 @@ def history_features(
     out[..., N_ACTIONS + 1] = np.where(made, np.clip(across / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP), 0.0)
     out[..., N_ACTIONS + 2] = np.where(made, np.clip((past_alt_m - alt_mid_m) / alt_half_m, -1.0, 1.0), 0.0)
     return out.reshape(n, k * N_HISTORY)
+
+
+def observation_names(n_levels: int, observation: str, history_steps: int) -> tuple[str, ...]:
+    """Names of the whole observation of `sim.observation` (`paper` or `history`)."""
+    return obs_names(n_levels) + (history_names(history_steps) if observation == "history" else ())
