@@ -173,7 +173,7 @@ train:
   select_best: true
   validation_episodes: 128
   dqn:
-    learning_rate: 0.00025
+    learning_rate: 0.0005             # 2.5e-4 with the history observation: 0.01-0.03 lower (docs/training.md)
     buffer_size: 500000
     learning_starts: 2500            # decisions (env steps of the learner)
     batch_size: 256
