@@ -148,7 +148,7 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
     from hab.config import load_config
-    from hab.sim.observation import history_names
+    from hab.sim.observation import history_names, observation_names
 
     cfg = load_config()
     k, interval = 3, 2
@@ -159,6 +159,7 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
     base = len(obs_names(sim.n_levels))
     assert sim.obs_dim == base + 6 * k
     assert sim.obs_names[base:] == history_names(k)
+    assert sim.obs_names == observation_names(sim.n_levels, "history", k)
     assert sim.obs_names[base:base + 6] == ("decision1_descend", "decision1_stay", "decision1_ascend",
                                             "decision1_toward_home", "decision1_across_home", "decision1_altitude")
     ep = Episodes(np.array([33.0, 33.0]), np.array([-111.0, -111.0]), np.zeros(2), np.full(2, 20000.0))
