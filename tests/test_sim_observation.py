@@ -182,6 +182,13 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
     toward, across = hist[:, :2, 3] * 30.0, hist[:, :2, 4] * 30.0
     np.testing.assert_allclose(np.hypot(toward, across), 10.0, rtol=1e-3)
     assert np.all(toward < -9.9)
+    # a branch restores the history too: the same step from a restored state gives the same observation
+    state = sim.get_state()
+    first, *_ = sim.step(np.array([0, 2]))
+    sim.set_state(state)
+    again, *_ = sim.step(np.array([0, 2]))
+    np.testing.assert_array_equal(first, again)
+    sim.set_state(state)
     # the paper's entries are unchanged by the extension
     paper = BatchSimulator(*winds, dataclasses.replace(sim_cfg, observation="paper"), 2, np.random.default_rng(0))
     paper.reset(episodes=ep)

@@ -27,7 +27,8 @@ class SimState:
 
     `X` is the (N_STATE, N) state matrix (rows named by `hab.sim.dynamics.STATE_ROWS`), `obs` the
     last observation, `started` which balloons have been reset, `rng_state` the generator's
-    `bit_generator.state`.
+    `bit_generator.state`, `history` the history observation's memory (4, N, span: action, ground
+    u, v m/s and altitude m per simulator step, newest first; see `BatchSimulator`).
     """
 
     X: NDArray[np.float64]
