@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from hab.config import SimConfig
 from hab.sim import dynamics as dyn
 from hab.sim.episodes import Episodes, extent
-from hab.sim.observation import history_bounds, history_features, history_names, obs_bounds, obs_names
+from hab.sim.observation import history_features, obs_names, observation_layout
 from hab.sim.reward import cliff_tau_km, reward_code
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
@@ -86,12 +86,8 @@ class BatchSimulator:
         self.n_levels = forecast.n_levels
         # sim.observation: the paper's Table 2 entries, or those plus the recent actions and drift
         self.history_steps = int(cfg.history_steps) if cfg.observation == "history" else 0
-        names, (low, high) = obs_names(self.n_levels), obs_bounds(self.n_levels)
-        self._base_dim = len(names)
-        if self.history_steps:
-            h_low, h_high = history_bounds(self.history_steps)
-            names, low, high = (*names, *history_names(self.history_steps)), np.concatenate([low, h_low]), \
-                np.concatenate([high, h_high])
+        names, low, high = observation_layout(self.n_levels, cfg.observation, self.history_steps)
+        self._base_dim = len(obs_names(self.n_levels))
         self.obs_names = names
         self.obs_dim = len(self.obs_names)
         self.obs_low, self.obs_high = low, high

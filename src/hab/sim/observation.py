@@ -82,13 +82,12 @@ def write_obs(obs, i, alt, d_km, he, hn, wu, wv, col, alt_mid, alt_half, half_ar
 # (positive to the left of home, both in the balloon's present frame) scaled as the wind speeds
 # (/ SPEED_SCALE_MS) and clipped to [-SPEED_CLIP, SPEED_CLIP], and its altitude scaled as
 # `altitude`. j = 1 is the present. A decision not yet made (early in an episode) is all zero.
-HISTORY_ENTRIES = ("descend", "stay", "ascend", "toward_home", "across_home", "altitude")
+HISTORY_ENTRIES = (*(a.name.lower() for a in Action), "toward_home", "across_home", "altitude")
 N_HISTORY = len(HISTORY_ENTRIES)
 
 
 def history_names(k: int) -> tuple[str, ...]:
     """Names of the history entries for the last k decisions."""
-    assert HISTORY_ENTRIES[:N_ACTIONS] == tuple(a.name.lower() for a in Action)
     return tuple(f"decision{j}_{name}" for j in range(1, k + 1) for name in HISTORY_ENTRIES)
 
 
@@ -130,6 +129,17 @@ def history_features(
     return out.reshape(n, k * N_HISTORY)
 
 
+def observation_layout(
+    n_levels: int, observation: str, history_steps: int
+) -> tuple[tuple[str, ...], NDArray[np.float32], NDArray[np.float32]]:
+    """(names, low, high) of the whole observation of `sim.observation` (`paper` or `history`)."""
+    names, (low, high) = obs_names(n_levels), obs_bounds(n_levels)
+    if observation != "history":
+        return names, low, high
+    h_low, h_high = history_bounds(history_steps)
+    return names + history_names(history_steps), np.concatenate([low, h_low]), np.concatenate([high, h_high])
+
+
 def observation_names(n_levels: int, observation: str, history_steps: int) -> tuple[str, ...]:
     """Names of the whole observation of `sim.observation` (`paper` or `history`)."""
-    return obs_names(n_levels) + (history_names(history_steps) if observation == "history" else ())
+    return observation_layout(n_levels, observation, history_steps)[0]
