@@ -117,6 +117,7 @@ class BatchSimulator:
         self.X = np.zeros((dyn.N_STATE, self.n))
         self._base = np.zeros((self.n, self._base_dim), dtype=np.float32)
         self._obs = np.zeros((self.n, self.obs_dim), dtype=np.float32)
+        self._stale = False  # a with_obs=False step has not composed self._obs
         self._started = np.zeros(self.n, dtype=bool)
         self._all_started = False
         self._col = np.zeros((3, self.n, self.n_levels))
@@ -174,13 +175,17 @@ class BatchSimulator:
         self._observe(ids)
         return self._obs.copy()
 
-    def step(self, actions: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], dict[str, NDArray]]:
+    def step(
+        self, actions: ArrayLike, with_obs: bool = True
+    ) -> tuple[NDArray[np.float32] | None, NDArray[np.float64], NDArray[np.bool_], dict[str, NDArray]]:
         """Advance every balloon one step with `actions` (N,) in {0 descend, 1 stay, 2 ascend}.
 
         Returns obs (N, obs_dim) float32, reward (N,), done (N,) (the episode reached `cfg.steps`:
         a time limit, i.e. truncation) and info, a dict of (N,) arrays: `distance_km`,
         `within_25/50/75` (bool), and the episode's accumulators `steps`, `twr25/50/75`,
-        `total_reward`. Done balloons are not reset here (call `reset(done)`).
+        `total_reward`. Done balloons are not reset here (call `reset(done)`). With `with_obs=False`
+        obs is None and the observation is composed only when asked for (`observe`, `get_state`): for
+        the steps inside a held action, whose observations nobody reads.
         """
         a = np.asarray(actions)
         if a.dtype.kind not in "iu":
@@ -204,7 +209,9 @@ class BatchSimulator:
             past, X = self._past, self.X
             past[:, :, 1:] = past[:, :, :-1]
             past[0, :, 0], past[1, :, 0], past[2, :, 0], past[3, :, 0] = a, X[dyn.WU], X[dyn.WV], X[dyn.ALT]
-        self._obs = obs = self._compose()
+        self._stale = not with_obs
+        if with_obs:
+            self._obs = self._compose()
         X = self.X
         flags = out[1:] > 0.5
         acc = X[dyn.STEPS:dyn.TOTAL + 1].copy()  # steps, n25, n50, n75, total
@@ -220,13 +227,20 @@ class BatchSimulator:
             "twr75": twr[2],
             "total_reward": acc[4],
         }
-        return obs.copy(), out[0], flags[0], info
+        return (self._obs.copy() if with_obs else None), out[0], flags[0], info
 
     def observe(self) -> NDArray[np.float32]:
         """The current observation (N, obs_dim) float32 (docs/simulator.md for the layout)."""
         if not self._started.all():
             raise RuntimeError("observe: reset every balloon first")
+        self._fresh()
         return self._obs.copy()
+
+    def _fresh(self) -> None:
+        """Compose the observation if a `with_obs=False` step left it out."""
+        if self._stale:
+            self._obs = self._compose()
+            self._stale = False
 
     def column(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """The observed wind column (u, v m/s; altitude m), each (N, L), as of the last observation."""
@@ -236,6 +250,7 @@ class BatchSimulator:
     # -- branching -------------------------------------------------------------------------------
     def get_state(self) -> SimState:
         """A copy of all state, including the generator's state (see `set_state`)."""
+        self._fresh()
         return SimState(self.X.copy(), self._obs.copy(), self._started.copy(),
                         copy.deepcopy(self.rng.bit_generator.state), self._past.copy())
 
@@ -287,6 +302,7 @@ class BatchSimulator:
     def _observe(self, ids: NDArray[np.int64]) -> None:
         dyn.observe_kernel(ids, self.par, self.X, *self._cubes, self._base, self._col)
         self._obs = self._compose()
+        self._stale = False
 
     def _compose(self) -> NDArray[np.float32]:
         """The observation: the kernel's paper entries, then (sim.observation history) the history."""

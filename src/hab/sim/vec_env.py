@@ -74,12 +74,14 @@ class HabVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         """Step all balloons at once (the action held for `sim.control_interval_steps` simulator
         steps, rewards summed); auto-reset the finished ones."""
-        obs, reward, done, info = self.sim.step(self._actions)
+        # the steps inside the held action skip composing observations nobody reads
+        reward, done, info = self.sim.step(self._actions, with_obs=False)[1:]
         for _ in range(self.sim.cfg.control_interval_steps - 1):
             if done.any():  # an episode ended inside the interval: the others decide again now
                 break
-            obs, more, done, info = self.sim.step(self._actions)
+            more, done, info = self.sim.step(self._actions, with_obs=False)[1:]
             reward = reward + more
+        obs = self.sim.observe()
         self.last_info = info
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         ended = np.flatnonzero(done)
