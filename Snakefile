@@ -5,7 +5,7 @@ from pathlib import Path
 
 from snakemake.utils import min_version
 
-from hab.config import from_dict
+from hab.core.config import from_dict
 
 min_version("8.20")
 

@@ -13,9 +13,9 @@ import argparse
 import dataclasses
 import time
 
-from hab.config import load_config
-from hab.evaluate import MonthData, evaluate_policy
-from hab.layout import Layout
+from hab.core.config import load_config
+from hab.evaluation.episodes import MonthData, evaluate_policy
+from hab.core.layout import Layout
 from hab.sim.loading import cube_paths
 
 

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hab.config import Config, load_config
-from hab.months import month_times
+from hab.core.config import Config, load_config
+from hab.core.months import month_times
 from hab.sources import offline
 from hab.sources.nature import NatureRun, has_opposing_winds
 

@@ -30,7 +30,7 @@ import torch
 
 from hab.agents.learners import dqn_kwargs, new_model
 from hab.agents.train import load_month, month_env_factory
-from hab.config import Config, load_config
+from hab.core.config import Config, load_config
 
 PAPER = {"n_envs": 100, "dqn": {"net_arch": [512, 512, 256], "batch_size": 512, "train_freq": 1,
                                 "gradient_steps": 1, "buffer_size": 1_000_000}}

@@ -5,7 +5,7 @@ training seed it trains a model on the month's cubes in `--results` (reused when
 exists), evaluates it on the month's evaluation set (the same episodes as the pipeline's), and
 sets it beside the pipeline's greedy and oracle evaluations (`results/eval/{month}/greedy.csv`,
 `oracle.csv`, which must exist: run `snakemake -c2 evaluation` first) with
-`hab.tables.policies_table`: mean TWR50 on the counted episodes with its 95 % interval over
+`hab.evaluation.tables.policies_table`: mean TWR50 on the counted episodes with its 95 % interval over
 seeds, the paired difference to greedy and the share of the greedy-to-oracle gap closed, plus
 the training wall time. Results go to `--out` (CSV) and are printed.
 
@@ -24,11 +24,11 @@ import pandas as pd
 import yaml
 
 from hab.agents.train import train_month
-from hab.config import deep_merge, from_dict, load_config
-from hab.evaluate import read_eval, run_evaluate
-from hab.io import atomic_path
-from hab.layout import Layout
-from hab.tables import policies_table
+from hab.core.config import deep_merge, from_dict, load_config
+from hab.evaluation.episodes import read_eval, run_evaluate
+from hab.core.io import atomic_path
+from hab.core.layout import Layout
+from hab.evaluation.tables import policies_table
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -27,7 +27,7 @@ def cfg():
     every simulator step (`sim.control_interval_steps: 1`), the unit the tests count in."""
     import dataclasses
 
-    from hab.config import load_config
+    from hab.core.config import load_config
 
     base = load_config()
     return dataclasses.replace(base, sim=dataclasses.replace(base.sim, control_interval_steps=1))

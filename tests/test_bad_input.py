@@ -18,7 +18,7 @@ import pytest
 import xarray as xr
 
 from hab.cli import main
-from hab.config import ConfigError, load_config
+from hab.core.config import ConfigError, load_config
 from hab.sources import sounding_import, uwyo
 from hab.sources.era5 import Era5Error, open_canonical
 from hab.sources.soundings import SoundingError

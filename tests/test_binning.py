@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from hab.config import WindsConfig
-from hab.geo import wind_components
+from hab.core.config import WindsConfig
+from hab.core.geo import wind_components
 from hab.winds.binning import altitude_levels, bin_ascent, nearest_in_window
 
 KNOT_MS = 0.514444

@@ -1,13 +1,13 @@
 import pytest
 
-from hab.config import ConfigError, deep_merge, from_dict, load_config
-from hab.months import month_times, parse_month
+from hab.core.config import ConfigError, deep_merge, from_dict, load_config
+from hab.core.months import month_times, parse_month
 
 
 def _data():
     import yaml
 
-    from hab.config import DEFAULT_CONFIG
+    from hab.core.config import DEFAULT_CONFIG
 
     return yaml.safe_load(DEFAULT_CONFIG.read_text())
 
@@ -58,7 +58,7 @@ def test_month_times():
 def test_load_config_overlay(tmp_path):
     p = tmp_path / "o.yaml"
     p.write_text("months: ['2023-07']\nsim: {steps: 10}\n")
-    from hab.config import DEFAULT_CONFIG
+    from hab.core.config import DEFAULT_CONFIG
 
     c = load_config(DEFAULT_CONFIG, p)
     assert c.months == ("2023-07",) and c.sim.steps == 10 and c.sim.dt_s == 60.0
@@ -70,8 +70,8 @@ def test_schema_choices_are_the_registries():
     import yaml
 
     from hab.agents.learners import LEARNERS
-    from hab.config import SCHEMA
-    from hab.layout import POLICIES
+    from hab.core.config import SCHEMA
+    from hab.core.layout import POLICIES
     from hab.sim.reward import REWARDS
     from hab.sources.plan import SERVICES
 

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hab.config import ConfigError, Region, load_config
-from hab.months import month_times
+from hab.core.config import ConfigError, Region, load_config
+from hab.core.months import month_times
 from hab.sources import coverage
 
 REGION = Region(lat_min=30.0, lat_max=45.0, lon_min=-125.0, lon_max=-100.0)

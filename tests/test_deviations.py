@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import yaml
 
-from hab.config import deep_merge, from_dict, load_config
-from hab.deviations import TOGGLES, Toggle, prepare
+from hab.core.config import deep_merge, from_dict, load_config
+from hab.experiments.deviations import TOGGLES, Toggle, prepare
 
 
 def test_every_toggle_is_a_valid_config_that_changes_something():

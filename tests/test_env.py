@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import hab.sim
-from hab.config import load_config
+from hab.core.config import load_config
 from hab.sim import BatchSimulator, Episodes, cubes
 
 WINDS = cubes.shear(n_times=12)
@@ -137,7 +137,7 @@ def test_missing_cubes_name_the_path(tmp_path, small_cfg) -> None:  # noqa: ANN0
 
 @pytest.mark.slow
 def test_default_make_on_the_built_cubes() -> None:
-    from hab.config import load_config
+    from hab.core.config import load_config
     from hab.sim.loading import cube_paths
 
     cfg = load_config()

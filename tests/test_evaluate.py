@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hab.evaluate import EVAL_COLUMNS, batch_slices, read_eval, real_start_times, write_eval
+from hab.evaluation.episodes import EVAL_COLUMNS, batch_slices, read_eval, real_start_times, write_eval
 
 
 def time_within(distance_km, radius_km):
@@ -60,7 +60,7 @@ def test_eval_csv_round_trip(tmp_path):
 def two_layer():
     from test_oracle import two_layer_cubes
 
-    from hab.evaluate import MonthData
+    from hab.evaluation.episodes import MonthData
     from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
     syn, fc = two_layer_cubes()
@@ -75,7 +75,7 @@ def small(cfg):
 
 
 def test_every_policy_gets_the_same_episodes(two_layer, small):
-    from hab.evaluate import evaluate_policy
+    from hab.evaluation.episodes import evaluate_policy
 
     frames = {p: evaluate_policy(p, two_layer, small) for p in ("stay", "random", "greedy")}
     cols = ["seed", "lat", "lon", "start_time", "initial_altitude_m", "fs_forecast", "fs_synthetic"]
@@ -94,7 +94,7 @@ def test_every_policy_gets_the_same_episodes(two_layer, small):
 
 
 def test_recorded_flights_reproduce_the_evaluation(two_layer, small):
-    from hab.evaluate import evaluate_policy, record_flights
+    from hab.evaluation.episodes import evaluate_policy, record_flights
 
     df = evaluate_policy("random", two_layer, small)
     rows = [20, 3]  # batches 1 and 0 of 16
@@ -135,8 +135,8 @@ def test_dqn_policy_matches_sb3_predict(tmp_path):
 
 def test_metrics_agree_with_the_simulators_counters(two_layer, small):
     from hab.agents.policies import RandomPolicy
-    from hab.evaluate import evaluation_set, run_batch
-    from hab.rng import generator
+    from hab.evaluation.episodes import evaluation_set, run_batch
+    from hab.core.rng import generator
     from hab.sim import BatchSimulator
 
     ep = evaluation_set("2023-07", small, two_layer).episodes.take(np.arange(8))
@@ -145,7 +145,7 @@ def test_metrics_agree_with_the_simulators_counters(two_layer, small):
     for r in (25, 50, 75):
         np.testing.assert_allclose(out[f"twr{r}"], sim.twr(r))
     # the kernel's TWR against the oracle on the recorded track's distances (after each step)
-    from hab import geo
+    from hab.core import geo
 
     d = geo.haversine_km(tracks.lat[1:], tracks.lon[1:], ep.target_lat[None, :], ep.target_lon[None, :])
     for r in (25, 50, 75):

@@ -1,4 +1,4 @@
-"""The paper's other findings (hab.experiments): tables from hand-made frames, the pooled cubes,
+"""The paper's other findings (hab.experiments.stages): tables from hand-made frames, the pooled cubes,
 config overlays, the figures, and (slow) `paper_experiments` end to end on the tiny config."""
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import pandas as pd
 import pytest
 from test_experiment_tables import frame
 
-from hab import experiment_tables as T
-from hab import experiments as X
-from hab.config import ConfigError, deep_merge, from_dict, load_config
-from hab.importance import importance_frame
+from hab.experiments import tables as T
+from hab.experiments import stages as X
+from hab.core.config import ConfigError, deep_merge, from_dict, load_config
+from hab.experiments.importance import importance_frame
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -88,7 +88,7 @@ def test_benchmark_summary(tmp_path):
 
 
 def test_figures_are_written(tmp_path):
-    from hab.plots import experiments as P
+    from hab.report.plots import experiments as P
 
     rng = np.random.default_rng(2)
     base = {m: [frame(rng.uniform(0, 1, 60), fs=rng.uniform(0, 1, 60))] for m in ("2023-01", "2023-07")}
@@ -134,7 +134,7 @@ def test_paper_experiments_end_to_end(tmp_path):
     timings = pd.read_csv(res / "tables/experiments_time.csv").set_index("part")
     assert timings.loc["rewards: training", "jobs"] == 2 and timings.loc["tuning", "job_s_sum"] > 0
     # the experiments' evaluation path gives the main pipeline's evaluation of the same model
-    from hab.evaluate import read_eval
+    from hab.evaluation.episodes import read_eval
 
     cfg = load_config(REPO / "config/config.yaml", REPO / ".test/config.yaml")
     out = tmp_path / "again.csv"

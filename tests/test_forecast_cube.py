@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from hab.config import Region
+from hab.core.config import Region
 from hab.sources.era5 import open_canonical
 from hab.winds.cube import open_cube, write_cube
 from hab.winds.forecast import build_forecast_cube, forecast_cube, geopotential_altitude_m

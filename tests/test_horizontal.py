@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hab.config import Region
-from hab.geo import haversine_km
+from hab.core.config import Region
+from hab.core.geo import haversine_km
 from hab.winds.horizontal import grid_axes, nearest_fields
 from hab.winds.smoothing import sigma_cells, smooth_fields
 

@@ -9,7 +9,7 @@ import pytest
 import requests
 import yaml
 
-from hab.config import Station
+from hab.core.config import Station
 from hab.sources import iastate
 from hab.sources.http import SpacedGetter
 from hab.sources.retry import DownloadError

@@ -11,7 +11,7 @@ import pytest
 import vcr
 import yaml
 
-from hab.config import Station
+from hab.core.config import Station
 from hab.sources import iastate, raw, soundings
 from hab.sources.http import SpacedGetter
 from hab.sources.soundings import KNOT_MS, NoSounding, SoundingError

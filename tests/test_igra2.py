@@ -12,7 +12,7 @@ import pytest
 import vcr
 import yaml
 
-from hab.config import Station
+from hab.core.config import Station
 from hab.sources import igra2, raw, soundings
 from hab.sources.soundings import NoSounding, SoundingError
 from hab.sources.stations import UNKNOWN_WMO

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hab.importance import importance_frame
+from hab.experiments.importance import importance_frame
 
 
 def test_importance_frame_ranks_parameters():

@@ -10,10 +10,10 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from hab.config import Region
-from hab.geo import G0
-from hab.months import month_times
-from hab.score import column_scores
+from hab.core.config import Region
+from hab.core.geo import G0
+from hab.core.months import month_times
+from hab.score.algorithm import column_scores
 from hab.sources import offline
 from hab.sources.nature import R_DRY, NatureRun
 

@@ -74,7 +74,7 @@ def test_branch_state_is_balloon_major():
 
 @pytest.fixture(scope="module")
 def two_layer_month():
-    from hab.evaluate import MonthData
+    from hab.evaluation.episodes import MonthData
     from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
     syn, fc = two_layer_cubes()
@@ -82,7 +82,7 @@ def two_layer_month():
 
 
 def test_oracle_beats_stay_and_random_when_it_must_switch_layers(two_layer_month, cfg):
-    from hab.evaluate import evaluate_policy
+    from hab.evaluation.episodes import evaluate_policy
 
     c = small_cfg(cfg)
     twr = {p: evaluate_policy(p, two_layer_month, c)["twr50"] for p in ("stay", "random", "oracle")}

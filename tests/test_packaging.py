@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 import hab
-from hab import config as C
+from hab.core import config as C
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -70,10 +70,10 @@ def test_config_and_schema_are_package_data_linking_to_config() -> None:
 
 
 SMOKE = """
-import gymnasium, hab, hab.config
+import gymnasium, hab, hab.core.config
 from hab.sim import cubes
 print(hab.__file__)
-print(hab.config.DEFAULT_CONFIG)
+print(hab.core.config.DEFAULT_CONFIG)
 env = gymnasium.make("hab/StationKeeping-v0", month="2023-07", winds=cubes.shear(n_times=12))
 obs, info = env.reset(seed=0)
 obs, reward, terminated, truncated, info = env.step(1)

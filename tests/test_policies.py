@@ -15,7 +15,7 @@ from hab.agents.policies import (
     greedy_target_altitude,
     homeward_alignment,
 )
-from hab.rng import generator
+from hab.core.rng import generator
 
 LEVELS = np.array([[16000.0, 18000.0, 20000.0, 22000.0]])
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hab.pooled import pooled_offsets, pooled_winds, shift_episodes
+from hab.experiments.pooled import pooled_offsets, pooled_winds, shift_episodes
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
 

@@ -6,7 +6,7 @@ import io
 
 from tqdm import tqdm
 
-from hab.progress import LineProgress, progress
+from hab.core.progress import LineProgress, progress
 
 
 def test_log_progress_is_plain_lines_with_counts_and_rate() -> None:

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from hab.months import month_times
+from hab.core.months import month_times
 from hab.sources import raw, soundings
 from hab.sources.era5 import Era5Error, open_canonical
 from hab.sources.retry import DownloadError
@@ -334,7 +334,7 @@ def test_three_services_write_one_layout(small, fixtures_dir, tmp_path):
     """Each service's real client code, replayed from its recorded responses, fills a month the same way."""
     import vcr
 
-    from hab.config import Station
+    from hab.core.config import Station
 
     oun = Station(id="OUN", wmo=72357, name="Norman, OK", lat=35.18, lon=-97.44, elevation_m=345)
     brw = Station(id="BRW", wmo=70026, name="Utqiagvik, AK", lat=71.29, lon=-156.78, elevation_m=12)
@@ -401,7 +401,7 @@ def test_snakemake_raw_target_builds_offline_then_has_nothing_to_do(tmp_path):
 
     import yaml
 
-    from hab.config import DEFAULT_CONFIG, REPO_ROOT
+    from hab.core.config import DEFAULT_CONFIG, REPO_ROOT
 
     data = yaml.safe_load(DEFAULT_CONFIG.read_text())
     data.update(months=["2023-07"], stations=data["stations"][:2])
@@ -440,7 +440,7 @@ def test_snakemake_reruns_of_a_real_era5_month_never_ask_the_cds_again(fixtures_
 
     import yaml
 
-    from hab.config import DEFAULT_CONFIG, REPO_ROOT, from_dict
+    from hab.core.config import DEFAULT_CONFIG, REPO_ROOT, from_dict
 
     data = yaml.safe_load(DEFAULT_CONFIG.read_text())
     data.update(source="real", months=["2023-07"], stations=data["stations"][:1])

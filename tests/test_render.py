@@ -10,7 +10,7 @@ from PIL import Image
 
 from hab.cli import main
 from hab.sim import cubes
-from hab.sim.render import simulate_to_file
+from hab.report.plots.episode import simulate_to_file
 
 WINDS = cubes.shear(n_times=12)
 

@@ -8,7 +8,7 @@ import re
 import pandas as pd
 import pytest
 
-from hab.report import column_groups, format_cell, read_paper_values, render_table, table_html
+from hab.report.html import column_groups, format_cell, read_paper_values, render_table, table_html
 
 
 def _cells(html_text: str) -> list[list[str]]:

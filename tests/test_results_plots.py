@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hab.plots.results import (
+from hab.report.plots.results import (
     Trajectory,
     choose_trajectories,
     heatmap_counts,
@@ -70,8 +70,8 @@ def test_dqn_flights_rerun_and_snapshot(tmp_path, cfg):
     from stable_baselines3 import DQN
     from test_oracle import small_cfg, two_layer_cubes
 
-    from hab.evaluate import MonthData, evaluate_policy
-    from hab.plots.results import draw_snapshot, month_trajectories
+    from hab.evaluation.episodes import MonthData, evaluate_policy
+    from hab.report.plots.results import draw_snapshot, month_trajectories
     from hab.sim.observation import observation_names
     from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
@@ -99,8 +99,8 @@ def test_dqn_flights_rerun_and_snapshot(tmp_path, cfg):
 def test_policies_figure_from_the_policy_table(tmp_path):
     from test_tables import eval_frame
 
-    from hab.plots.results import plot_policies
-    from hab.tables import policies_table
+    from hab.report.plots.results import plot_policies
+    from hab.evaluation.tables import policies_table
 
     fs = [0.5, 0.5, 0.0, 0.5]
     frames = {("2023-07", p): [eval_frame(4, v, fs)] for p, v in

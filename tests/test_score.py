@@ -10,9 +10,9 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from hab.geo import haversine_km
-from hab.score import column_scores, direction_bins, direction_toward_deg, window_scores
-from hab.score_tables import (
+from hab.core.geo import haversine_km
+from hab.score.algorithm import column_scores, direction_bins, direction_toward_deg, window_scores
+from hab.score.tables import (
     mean_table,
     read_scores,
     run_score_month,
@@ -365,7 +365,7 @@ def test_files_round_trip_and_stage(cfg, tmp_path):
 
 
 def test_filtered_histogram_and_figure(tmp_path):
-    from hab.plots.score import filtered_histogram, plot_distributions
+    from hab.report.plots.score import filtered_histogram, plot_distributions
 
     pct, edges = filtered_histogram([0.0, 0.0, 0.02, 0.5, 1.0, np.nan], n_bins=10)
     assert edges[0] == 0.0 and edges[-1] == 1.0 and len(pct) == 10
@@ -398,7 +398,7 @@ def _column_cube(step_h: float, columns: list[tuple[list[float], list[float]]]):
 
 
 def test_four_lookups_differ_from_every_snapshot(cfg):
-    from hab.score import episode_scores, lookup_scores
+    from hab.score.algorithm import episode_scores, lookup_scores
 
     east = ([5.0] * 7, [0.0] * 7)                      # all one way: score 0
     pair = ([5.0, -5.0] + [5.0] * 5, [0.0] * 7)         # one level opposing the six others: all 7 count

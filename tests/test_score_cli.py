@@ -9,7 +9,7 @@ import xarray as xr
 from test_score import brute_column, make_cube
 
 from hab.cli import main
-from hab.score import window_scores
+from hab.score.algorithm import window_scores
 from hab.winds.cube import write_cube
 
 
@@ -99,7 +99,7 @@ def test_missing_file(tmp_path, capsys):
 
 
 def test_era5_without_configured_levels(era5_dir, tmp_path, capsys):
-    from hab.config import DEFAULT_CONFIG
+    from hab.core.config import DEFAULT_CONFIG
 
     override = tmp_path / "levels.yaml"
     override.write_text("era5:\n  pressure_levels_hpa: [15, 12]\n")

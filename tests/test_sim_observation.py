@@ -8,9 +8,9 @@ import numba
 import numpy as np
 import pytest
 
-from hab import geo
-from hab.config import SimConfig
-from hab.geo import KM_PER_DEG_LAT
+from hab.core import geo
+from hab.core.config import SimConfig
+from hab.core.geo import KM_PER_DEG_LAT
 from hab.sim import BatchSimulator, Episodes, cubes, obs_names, reward
 from hab.sim import dynamics as dyn
 from hab.sim.geometry import acos_deg, angle_to_deg, range_home
@@ -147,7 +147,7 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
-    from hab.config import load_config
+    from hab.core.config import load_config
     from hab.sim.observation import history_names, observation_names
 
     cfg = load_config()

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hab.config import SimConfig
-from hab.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT
+from hab.core.config import SimConfig
+from hab.core.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT
 from hab.sim import BatchSimulator, Episodes, cubes
 from hab.sim.reference import ScalarReference
 

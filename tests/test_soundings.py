@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from hab.cli import main
-from hab.config import Station
+from hab.core.config import Station
 from hab.sources import soundings, uwyo
 from hab.sources.soundings import SoundingError
 

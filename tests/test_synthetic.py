@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from hab.config import Region, Station
+from hab.core.config import Region, Station
 from hab.sources.soundings import canonical_frame, write_canonical, write_manifest
 from hab.winds.binning import altitude_levels, bin_ascent
 from hab.winds.cube import CubeLayoutError, open_cube, write_cube
@@ -73,7 +73,7 @@ def write_month(root, times, stations, make=profile, skip=()):
 
 
 def month_times(cfg, n_days=3):
-    from hab.months import month_times as all_times
+    from hab.core.months import month_times as all_times
 
     return all_times(MONTH, cfg.soundings.hours_utc)[: 2 * n_days]
 
@@ -84,7 +84,7 @@ def restricted(monkeypatch):
     import hab.winds.synthetic as synthetic
 
     def few(month, hours):
-        from hab.months import month_times as all_times
+        from hab.core.months import month_times as all_times
 
         return all_times(month, hours)[:6]
 
@@ -118,7 +118,7 @@ def test_station_cell_takes_station_value_before_smoothing(small_cfg, tmp_path, 
     times = month_times(cfg)
     ds = build_synthetic_cube(write_month(tmp_path, times, STATIONS), MONTH, cfg, progress=False)
     levels = altitude_levels(cfg.winds)
-    from hab.geo import wind_components
+    from hab.core.geo import wind_components
 
     for si, st in enumerate(STATIONS):
         h, speed, direction = profile(si, 4)

@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from hab.evaluate import write_eval
-from hab.tables import policies_table, run_twr50_table, t_interval, twr50_table
+from hab.evaluation.episodes import write_eval
+from hab.evaluation.tables import policies_table, run_twr50_table, t_interval, twr50_table
 
 
 def eval_frame(n: int, twr50, fs, counted=None) -> pd.DataFrame:
@@ -101,7 +101,7 @@ def test_frames_of_different_episodes_are_refused():
 
 
 def test_summary_markdown_has_every_policy_and_the_paired_columns():
-    from hab.tables import summary_markdown
+    from hab.evaluation.tables import summary_markdown
 
     fs = [0.5, 0.5, 0.0, 0.5]
     frames = {

@@ -21,7 +21,7 @@ from hab.agents.learners import dqn_kwargs
 from hab.agents.pool import EpisodePool, build_pool, lowest_threshold, threshold_at
 from hab.agents.train import load_month, train, train_month
 from hab.agents.tune import validation_objective
-from hab.config import ConfigError
+from hab.core.config import ConfigError
 
 MONTH = "2023-07"
 SPLIT_LON = -109.5  # west of it both layers blow east (score 0); east of it they oppose (score 1)

@@ -11,7 +11,7 @@ from test_train import MONTH, short_sim, tiny, write_toy_cubes
 
 from hab.agents.studies import NET_ARCHS
 from hab.agents.tune import params_to_dqn, suggest_dqn, trial_config, tune_month
-from hab.config import DEFAULT_CONFIG, load_config
+from hab.core.config import DEFAULT_CONFIG, load_config
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +75,7 @@ def test_validation_needs_enough_episodes(cfg, toy_results, tmp_path):
 
 def test_study_name_follows_what_trials_depend_on(cfg):
     from hab.agents.studies import study_name
-    from hab.config import deep_merge, from_dict
+    from hab.core.config import deep_merge, from_dict
 
     def changed(overlay):
         return study_name(from_dict(deep_merge(cfg.to_dict(), overlay)), MONTH)
@@ -93,7 +93,7 @@ def test_study_name_follows_what_trials_depend_on(cfg):
 def test_every_choice_of_the_search_space_is_a_valid_config(cfg):
     """Each categorical choice and each float bound of SEARCH_SPACE makes a config the schema accepts."""
     from hab.agents.studies import SEARCH_SPACE
-    from hab.config import deep_merge, from_dict
+    from hab.core.config import deep_merge, from_dict
 
     for name, (kind, *args) in SEARCH_SPACE.items():
         values = args[:2] if kind == "float" else list(args[0])

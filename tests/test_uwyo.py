@@ -12,7 +12,7 @@ import pytest
 import requests
 import vcr
 
-from hab.config import Station
+from hab.core.config import Station
 from hab.sources import uwyo
 from hab.sources.retry import DownloadError
 from hab.sources.soundings import KNOT_MS, NoSounding, SoundingError

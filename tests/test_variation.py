@@ -128,7 +128,7 @@ def test_snapshot_index_by_real_time():
 
 
 def test_figures_are_written_and_report_the_snapshot_stats(tmp_path):
-    from hab.plots.winds import plot_level_maps, plot_model_variation
+    from hab.report.plots.winds import plot_level_maps, plot_model_variation
 
     alt = np.full((2, 2, 2, 3), 15500.0)
     syn, fc = cubes((10.0, 0.0), (0.0, 10.0), alt)

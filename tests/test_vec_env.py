@@ -106,7 +106,7 @@ def test_rgb_array_frames_for_video(small_cfg) -> None:  # noqa: ANN001
 
 def test_control_interval_holds_the_action_and_sums_rewards(small_cfg) -> None:  # noqa: ANN001
     from hab.agents.policies import DQNPolicy
-    from hab.rng import generator
+    from hab.core.rng import generator
     from hab.sim import BatchSimulator
 
     k = 5

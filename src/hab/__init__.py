@@ -19,7 +19,7 @@ def _register_envs() -> None:
         return
     if ENV_ID in gymnasium.registry:
         return
-    from hab.config import SimConfig
+    from hab.core.config import SimConfig
 
     gymnasium.register(
         id=ENV_ID,

@@ -33,8 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `hab` console script."""
-    from hab.config import ConfigError
-    from hab.errors import HabError
+    from hab.core.config import ConfigError
+    from hab.core.errors import HabError
 
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -1,11 +1,11 @@
-# The paper's other findings (hab.experiments): rewards (section 2.5), perfect forecasts and transfer
+# The paper's other findings (hab.experiments.stages): rewards (section 2.5), perfect forecasts and transfer
 # across months (section 4.2), hyperparameter importance (section 2.6). Variants are config overlays
-# with their own results under results/experiments/<variant>/ (hab.layout's naming); the main
+# with their own results under results/experiments/<variant>/ (hab.core.layout's naming); the main
 # pipeline's models and evaluations are reused where a variant equals it. `paper_experiments`
 # builds every table and figure; it is not part of `all`.
-from hab.experiments import (PERFECT, POOLED, ExperimentLayout, experiment_seeds, flat_paths, reward_variant,
+from hab.experiments.stages import (PERFECT, POOLED, ExperimentLayout, experiment_seeds, flat_paths, reward_variant,
                              score_bin_edges)
-from hab.importance import importance_study
+from hab.experiments.importance import importance_study
 
 EXP = ExperimentLayout("results")
 EXP_SEEDS = experiment_seeds(CFG)

@@ -1,5 +1,5 @@
 # The report (`snakemake --report results/report.html`): categories that follow the paper's
-# sections, and every results table as a readable HTML page (hab.report), pivoted month x policy
+# sections, and every results table as a readable HTML page (hab.report.html), pivoted month x policy
 # where it has a policy column, with the paper's Tables 3-5 beside the measured values.
 
 # Report categories, named after the paper's sections (the report lists them in this order).

@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.plots.results import plot_policies_file
+from hab.report.plots.results import plot_policies_file
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     plot_policies_file(snakemake.input[0], snakemake.output[0], snakemake.config["source"])

@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.tables import run_policies_table
+from hab.evaluation.tables import run_policies_table
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     files = {(m, p): paths for m, p, paths in snakemake.params.files}

@@ -2,8 +2,8 @@
 
 import contextlib
 
-from hab.config import from_dict
-from hab.evaluate import run_evaluate
+from hab.core.config import from_dict
+from hab.evaluation.episodes import run_evaluate
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     policy = snakemake.wildcards.get("policy", "dqn")

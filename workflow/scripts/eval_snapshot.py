@@ -2,8 +2,8 @@
 
 import contextlib
 
-from hab.config import from_dict
-from hab.plots.results import run_snapshot
+from hab.core.config import from_dict
+from hab.report.plots.results import run_snapshot
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     tr = run_snapshot(

@@ -2,8 +2,8 @@
 
 import contextlib
 
-from hab.config import from_dict
-from hab.plots.results import run_trajectories
+from hab.core.config import from_dict
+from hab.report.plots.results import run_trajectories
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     flights = run_trajectories(

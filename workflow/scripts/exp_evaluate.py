@@ -3,8 +3,8 @@
 import contextlib
 import logging
 
-from hab.config import from_dict
-from hab.experiments import run_evaluate_models, variant_config
+from hab.core.config import from_dict
+from hab.experiments.stages import run_evaluate_models, variant_config
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     logging.basicConfig(stream=log, level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", force=True)

@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.importance import run_importance_table
+from hab.experiments.importance import run_importance_table
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     table = run_importance_table(list(snakemake.input), snakemake.output.table, snakemake.output.figure)

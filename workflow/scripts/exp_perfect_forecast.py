@@ -2,8 +2,8 @@
 
 import contextlib
 
-from hab.config import from_dict
-from hab.experiments import run_perfect_forecast
+from hab.core.config import from_dict
+from hab.experiments.stages import run_perfect_forecast
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     table = run_perfect_forecast(snakemake.params.paths, from_dict(snakemake.config), snakemake.output.table,

@@ -2,8 +2,8 @@
 
 import contextlib
 
-from hab.config import from_dict
-from hab.experiments import run_transfer
+from hab.core.config import from_dict
+from hab.experiments.stages import run_transfer
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     table = run_transfer(snakemake.params.paths, snakemake.output.table, snakemake.output.figure,

@@ -4,8 +4,8 @@ import contextlib
 import dataclasses
 import logging
 
-from hab.config import from_dict
-from hab.importance import run_importance
+from hab.core.config import from_dict
+from hab.experiments.importance import run_importance
 
 with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     logging.basicConfig(stream=log, level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", force=True)

@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.config import from_dict
+from hab.core.config import from_dict
 from hab.sources.raw import build_era5_month
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):

@@ -1,7 +1,7 @@
 """Snakemake: the plan of the raw downloads (rule raw_plan); reads only, asks no service."""
 
-from hab.config import from_dict
-from hab.io import write_text_atomic
+from hab.core.config import from_dict
+from hab.core.io import write_text_atomic
 from hab.sources.plan import format_plan, raw_plan
 
 text = format_plan(raw_plan(from_dict(snakemake.config)))

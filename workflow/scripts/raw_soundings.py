@@ -3,7 +3,7 @@
 import contextlib
 from pathlib import Path
 
-from hab.config import from_dict
+from hab.core.config import from_dict
 from hab.sources.raw import build_soundings_month, fetcher_for, summary
 
 cfg = from_dict(snakemake.config)

@@ -1,8 +1,8 @@
-"""Snakemake: one results table as the report's HTML page (hab.report.render_table)."""
+"""Snakemake: one results table as the report's HTML page (hab.report.html.render_table)."""
 
 import contextlib
 
-from hab.report import render_table
+from hab.report.html import render_table
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     render_table(snakemake.input[0], snakemake.output[0], snakemake.params.title)

@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.plots.score import plot_score_files
+from hab.report.plots.score import plot_score_files
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     plot_score_files(dict(zip(snakemake.params.months, snakemake.input)), snakemake.output[0])

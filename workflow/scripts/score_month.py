@@ -2,8 +2,8 @@
 
 import contextlib
 
-from hab.config import from_dict
-from hab.score_tables import run_score_month
+from hab.core.config import from_dict
+from hab.score.tables import run_score_month
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     df = run_score_month(

@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.score_tables import run_tables
+from hab.score.tables import run_tables
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     run_tables(dict(zip(snakemake.params.months, snakemake.input)), snakemake.output.zero, snakemake.output.mean,

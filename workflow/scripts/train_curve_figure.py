@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.plots.training import plot_learning_curve_files
+from hab.report.plots.training import plot_learning_curve_files
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     plot_learning_curve_files(list(snakemake.input), snakemake.output[0], snakemake.wildcards.month)

@@ -5,7 +5,7 @@ import dataclasses
 import logging
 
 from hab.agents.train import train_month
-from hab.config import from_dict
+from hab.core.config import from_dict
 
 with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     logging.basicConfig(stream=log, level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", force=True)

@@ -3,7 +3,7 @@
 import contextlib
 import logging
 
-from hab.config import from_dict
+from hab.core.config import from_dict
 from hab.winds.cube import write_cube
 from hab.winds.forecast import build_forecast_cube
 

@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.plots.winds import plot_level_maps
+from hab.report.plots.winds import plot_level_maps
 from hab.winds.cube import open_cube
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):

@@ -3,7 +3,7 @@
 import contextlib
 import logging
 
-from hab.config import from_dict
+from hab.core.config import from_dict
 from hab.winds.cube import write_cube
 from hab.winds.synthetic import build_synthetic_cube
 

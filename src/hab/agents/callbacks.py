@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from stable_baselines3.common.callbacks import BaseCallback
 
-from hab.io import atomic_path
+from hab.core.io import atomic_path
 
 CURVE_COLUMNS = ("steps", "mean_reward", "twr25", "twr50", "twr75", "episodes", "exploration_rate", "val_twr50")
 # Columns a curve file may lack (curves written before they existed): read as NaN.
@@ -186,7 +186,7 @@ class PeriodicCallback(BaseCallback):
 
 class TqdmCallback(BaseCallback):
     """Progress in env steps (stable-baselines3's own bar needs `rich`): a tqdm bar on a terminal,
-    a plain line every `log_every_s` seconds in a log (`hab.progress`)."""
+    a plain line every `log_every_s` seconds in a log (`hab.core.progress`)."""
 
     def __init__(self, total_steps: int, desc: str = "train", mininterval_s: float = 1.0,
                  log_every_s: float = 30.0) -> None:
@@ -199,7 +199,7 @@ class TqdmCallback(BaseCallback):
         self._shown = 0
 
     def _on_training_start(self) -> None:
-        from hab.progress import progress
+        from hab.core.progress import progress
 
         self._shown = self.num_timesteps
         self._bar = progress(total=self.total_steps, initial=self._shown, desc=self.desc, unit="step",

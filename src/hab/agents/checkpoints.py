@@ -19,9 +19,9 @@ from stable_baselines3 import DQN
 
 from hab.agents.callbacks import LearningCurve
 from hab.agents.studies import model_keys
-from hab.config import Config
-from hab.errors import HabError
-from hab.io import atomic_path, write_text_atomic
+from hab.core.config import Config
+from hab.core.errors import HabError
+from hab.core.io import atomic_path, write_text_atomic
 
 log = logging.getLogger(__name__)
 

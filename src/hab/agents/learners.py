@@ -13,8 +13,8 @@ from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
 from stable_baselines3.common.vec_env import VecEnv
 
-from hab.config import Config, ConfigError
-from hab.rng import generator
+from hab.core.config import Config, ConfigError
+from hab.core.rng import generator
 
 
 def dqn_kwargs(cfg: Config) -> dict[str, Any]:

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hab.agents.policies import altitude_actions
-from hab.config import OracleConfig, SimConfig
+from hab.core.config import OracleConfig, SimConfig
 
 
 def planner_sim_config(cfg: SimConfig, plan_dt_s: float) -> tuple[SimConfig, int]:

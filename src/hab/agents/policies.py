@@ -16,7 +16,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hab import geo
+from hab.core import geo
 from hab.sim.actions import N_ACTIONS, Action
 
 DESCEND, STAY, ASCEND = int(Action.DESCEND), int(Action.STAY), int(Action.ASCEND)

@@ -2,7 +2,7 @@
 
 The paper trained "only on forecasts with decent wind diversity". A pool is a seeded sample of
 candidate episodes (`hab.sim.Episodes.sample`), each scored with the Forecast Score
-(`hab.score.episode_scores`, the same function evaluation uses) of the forecast cube over the
+(`hab.score.algorithm.episode_scores`, the same function evaluation uses) of the forecast cube over the
 episode's own window (`sim.steps * sim.dt_s`) at its target; training resets draw from the candidates whose score
 exceeds `train.score_threshold`. With a curriculum (`train.curriculum_final_threshold`) the
 threshold falls linearly to the final one over the first `train.curriculum_fraction` of
@@ -18,9 +18,9 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
-from hab.config import Config, TrainConfig
-from hab.rng import generator
-from hab.score import episode_scores
+from hab.core.config import Config, TrainConfig
+from hab.core.rng import generator
+from hab.score.algorithm import episode_scores
 from hab.sim.episodes import Episodes
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
@@ -69,7 +69,7 @@ def episode_start_times(forecast: xr.Dataset, episodes: Episodes) -> NDArray[np.
 
 
 def score_episodes(ds: xr.Dataset, episodes: Episodes, cfg: Config) -> NDArray[np.float64]:
-    """Forecast Score (0-1) of each episode on the cube `ds` (`hab.score.episode_scores`: the one
+    """Forecast Score (0-1) of each episode on the cube `ds` (`hab.score.algorithm.episode_scores`: the one
     definition training pools and evaluation share) at its target over its `sim.steps * sim.dt_s`."""
     hours = cfg.sim.steps * cfg.sim.dt_s / 3600.0
     return episode_scores(ds, episodes.target_lat, episodes.target_lon, episode_start_times(ds, episodes), hours,

@@ -14,7 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 
-from hab.config import Config
+from hab.core.config import Config
 
 # Train settings that are not what a seed's model is: how many seeds, where and how fast it runs.
 NOT_MODEL_TRAIN_KEYS = ("seeds", "device", "torch_threads")

@@ -17,7 +17,7 @@ atomically and the checkpoints are then removed.
 With `train.select_best` (and a validation function, as `train_month` gives) the model is also
 scored at every checkpoint and at the end: the deterministic policy's mean TWR50 on a fixed,
 seeded set of `train.validation_episodes` validation episodes (`hab.agents.validation.validation_objective`,
-a stream apart from training's and from hab.evaluate's episodes). The score goes into the
+a stream apart from training's and from hab.evaluation.episodes's episodes). The score goes into the
 learning curve (`val_twr50`) and the log; the best-scoring model so far is kept in the checkpoint
 directory (its file, steps and score are in `state.json`, so the choice survives a resume), and
 the written final model is the best one (the earliest on ties), not the last snapshot.
@@ -49,9 +49,9 @@ from hab.agents.callbacks import (
 from hab.agents.checkpoints import Best, CheckpointStore, run_json_path, run_record, training_fingerprint
 from hab.agents.learners import learner_class, new_model, require_device
 from hab.agents.validation import validation_objective
-from hab.config import Config
-from hab.io import atomic_path, write_text_atomic
-from hab.rng import generator
+from hab.core.config import Config
+from hab.core.io import atomic_path, write_text_atomic
+from hab.core.rng import generator
 from hab.winds.month import MonthData
 
 log = logging.getLogger(__name__)

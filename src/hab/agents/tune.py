@@ -33,9 +33,9 @@ from hab.agents.pool import build_pool
 from hab.agents.studies import NET_ARCHS, SEARCH_SPACE
 from hab.agents.train import load_month, month_env_factory, run_seed
 from hab.agents.validation import validation_objective
-from hab.config import Config
-from hab.io import write_text_atomic
-from hab.rng import generator
+from hab.core.config import Config
+from hab.core.io import write_text_atomic
+from hab.core.rng import generator
 
 log = logging.getLogger(__name__)
 

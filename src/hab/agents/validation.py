@@ -12,9 +12,9 @@ from stable_baselines3 import DQN
 
 from hab.agents.policies import DQNPolicy
 from hab.agents.pool import EpisodePool, build_pool
-from hab.config import Config
-from hab.rng import generator
-from hab.rollout import run_batch
+from hab.core.config import Config
+from hab.core.rng import generator
+from hab.agents.rollout import run_batch
 from hab.sim import BatchSimulator
 from hab.sim.episodes import Episodes
 from hab.winds.month import MonthData
@@ -45,8 +45,8 @@ def validation_objective(cfg: Config, month: str, data: MonthData, n: int, strea
 
     The episodes are the first `n` above `train.score_threshold` of a pool of 4 n candidates (or, when
     fewer than n of those qualify, `train.pool_candidates`, as many as training's pool) drawn from
-    `hab.rng.generator(cfg.seed, "pool", "validation", month)` (a stream of its own, apart from
-    training's pool and hab.evaluate's evaluation episodes); the BatchSimulator of each evaluation is
+    `hab.core.rng.generator(cfg.seed, "pool", "validation", month)` (a stream of its own, apart from
+    training's pool and hab.evaluation.episodes's evaluation episodes); the BatchSimulator of each evaluation is
     seeded with `generator(cfg.seed, stream, month, "sim")`. `data` is the month's
     `hab.winds.month.MonthData`.
     """

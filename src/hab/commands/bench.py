@@ -10,8 +10,8 @@ from pathlib import Path
 import pandas as pd
 
 from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
-from hab.config import Config, load_config
-from hab.io import atomic_path
+from hab.core.config import Config, load_config
+from hab.core.io import atomic_path
 
 
 def run_benchmarks(month: str | None = None, results_dir: str | Path = "results", out: str | Path | None = None,

@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from hab.config import Config, ConfigError, load_config
+from hab.core.config import Config, ConfigError, load_config
 
 
 def add_config_arg(parser: argparse.ArgumentParser) -> None:
@@ -44,7 +44,7 @@ def option_overrides(section: str, **values: Any) -> dict[str, Any] | None:
 
 def month_arg(text: str) -> str:
     """An argparse type: a month as YYYY-MM (the error says the format)."""
-    from hab.months import parse_month
+    from hab.core.months import parse_month
 
     try:
         parse_month(text)
@@ -88,7 +88,7 @@ def latitude_arg(text: str) -> float:
 
 def longitude_arg(text: str) -> float:
     """An argparse type: a longitude (deg E), any finite value, wrapped into [-180, 180) as the library does."""
-    from hab.geo import wrap_lon
+    from hab.core.geo import wrap_lon
 
     try:
         x = float(text)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from hab.config import DEFAULT_CONFIG, load_config
+from hab.core.config import DEFAULT_CONFIG, load_config
 
 
 def _check(args: argparse.Namespace) -> int:

@@ -6,12 +6,12 @@ import argparse
 from pathlib import Path
 
 from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
-from hab.layout import POLICIES
+from hab.core.layout import POLICIES
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hab.evaluate import run_evaluate
-    from hab.layout import LEARNED, Layout
+    from hab.evaluation.episodes import run_evaluate
+    from hab.core.layout import LEARNED, Layout
 
     cfg = config_from_args(args)
     lay = Layout(args.results)
@@ -30,8 +30,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _tables(args: argparse.Namespace) -> int:
-    from hab.layout import LEARNED, POLICIES, Layout
-    from hab.tables import run_policies_table, run_twr50_table
+    from hab.core.layout import LEARNED, POLICIES, Layout
+    from hab.evaluation.tables import run_policies_table, run_twr50_table
 
     lay = Layout(args.results)
     months = sorted(p.name for p in (lay.root / "eval").glob("*") if p.is_dir())

@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 
 from hab.commands.common import add_config_arg, config_from_args, latitude_arg, longitude_arg, option_overrides
-from hab.score import nearest_index, vertical_dim, window_indices, window_scores
-from hab.score_tables import open_for_scoring
+from hab.score.algorithm import nearest_index, vertical_dim, window_indices, window_scores
+from hab.score.tables import open_for_scoring
 
 DESCRIPTION = """\
 Print the Forecast Score (the paper's section 4.1) of the grid column nearest to LAT, LON over

@@ -10,7 +10,7 @@ from hab.commands.common import add_config_arg, config_from_args
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from hab.io import write_text_atomic
+    from hab.core.io import write_text_atomic
     from hab.sources.plan import format_plan, raw_plan
 
     cfg = config_from_args(args)

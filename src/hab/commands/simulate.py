@@ -10,7 +10,7 @@ from hab.commands.common import (add_config_arg, add_results_arg, config_from_ar
 
 def _run(args: argparse.Namespace) -> int:
     from hab.sim.loading import load_winds, resolve_month
-    from hab.sim.render import simulate_to_file
+    from hab.report.plots.episode import simulate_to_file
 
     cfg = config_from_args(args)
     month = resolve_month(args.month, cfg)

@@ -15,7 +15,7 @@ def _train(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     # the options are checked by the config's own rules (schema and cross-field checks)
     cfg = config_from_args(args, option_overrides("train", total_timesteps=args.steps, device=args.device))
-    from hab.layout import Layout
+    from hab.core.layout import Layout
 
     lay = Layout(args.results)
     month, seed = args.month, args.seed
@@ -35,7 +35,7 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _curve(args: argparse.Namespace) -> int:
-    from hab.plots.training import plot_learning_curve_file
+    from hab.report.plots.training import plot_learning_curve_file
 
     plot_learning_curve_file(args.curve, args.out, args.month)
     print(args.out)

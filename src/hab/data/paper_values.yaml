@@ -1,6 +1,6 @@
 # The published values of Schuler, Prasad, Kiselev, Sofge: "Seasonal Station-Keeping of Short Duration
 # High Altitude Balloons using Deep Reinforcement Learning" (real SW USA data, 2023), by the paper's
-# table numbers. The report's HTML tables (hab.report) show each beside the measured column group
+# table numbers. The report's HTML tables (hab.report.html) show each beside the measured column group
 # named in `beside` (the first group the CSV has: the tables' columns may carry an episode-set prefix).
 # Values are as printed: percent for Table 3, forecast scores and TWR50 as fractions (0-1).
 tables:

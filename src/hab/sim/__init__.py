@@ -1,6 +1,8 @@
 """hab.sim: the batched SHAB-V station-keeping simulator, its Gymnasium env and its SB3 VecEnv.
 
 Importing `hab` (and so this package) registers the Gymnasium env `hab/StationKeeping-v0`.
+
+May import: hab.winds, hab.sources, hab.core.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import RegularGridInterpolator
 
-from hab.config import Config, SimConfig
+from hab.core.config import Config, SimConfig
 from hab.sim import cubes
 from hab.sim.core import BatchSimulator
 from hab.sim.episodes import Episodes

@@ -16,7 +16,7 @@ import numpy as np
 
 def compile_kernels() -> float:
     """Run every cached kernel once on small random cubes; returns the seconds it took."""
-    from hab.config import SimConfig
+    from hab.core.config import SimConfig
     from hab.sim import cubes
     from hab.sim.core import BatchSimulator
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hab.config import SimConfig
+from hab.core.config import SimConfig
 from hab.sim import dynamics as dyn
 from hab.sim.episodes import Episodes, extent
 from hab.sim.observation import history_features, obs_names, observation_layout

@@ -27,7 +27,7 @@ class StationKeepingEnv(gym.Env):
     `gymnasium.make("hab/StationKeeping-v0", **kwargs)` takes these keyword arguments:
 
     - `month`: "YYYY-MM" whose cubes to fly (default: the config's first month);
-    - `config`: a `hab.config.Config`, a YAML path, or None (the packaged config/config.yaml);
+    - `config`: a `hab.core.config.Config`, a YAML path, or None (the packaged config/config.yaml);
     - `results_dir`: the folder holding winds/synthetic/{month}.zarr and winds/forecast/{month}.zarr;
     - `winds`: (SyntheticWinds, ForecastWinds) already loaded, instead of reading the cubes;
     - `episodes`: an `Episodes` pool to draw starts from (default: fresh random starts);

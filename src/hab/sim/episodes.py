@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from hab.config import SimConfig
-from hab.geo import KM_PER_DEG_LAT
+from hab.core.config import SimConfig
+from hab.core.geo import KM_PER_DEG_LAT
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
 WindsArg = SyntheticWinds | tuple[SyntheticWinds, ForecastWinds]

@@ -1,6 +1,6 @@
-"""Scalar spherical geometry for the numba kernels (deg, km, m/s), the same formulas as `hab.geo`.
+"""Scalar spherical geometry for the numba kernels (deg, km, m/s), the same formulas as `hab.core.geo`.
 
-Positions live on the sphere (radius `hab.geo.EARTH_RADIUS_KM`). A step moves a balloon by
+Positions live on the sphere (radius `hab.core.geo.EARTH_RADIUS_KM`). A step moves a balloon by
 `v * dt` north and `u * dt` east along the local east/north axes at the step's mid-latitude; for
 a 60 s step this differs from the exact rhumb-line move by far less than a metre
 (docs/simulator.md). Distances to the target are great-circle (haversine) distances, exact on
@@ -13,7 +13,7 @@ import math
 
 import numba
 
-from hab.geo import EARTH_RADIUS_KM
+from hab.core.geo import EARTH_RADIUS_KM
 from hab.winds.lookup import FASTMATH
 
 R_M = EARTH_RADIUS_KM * 1000.0

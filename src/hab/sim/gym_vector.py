@@ -17,8 +17,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from hab.config import Config
-from hab.rng import generator
+from hab.core.config import Config
+from hab.core.rng import generator
 from hab.sim.actions import N_ACTIONS
 from hab.sim.core import BatchSimulator
 from hab.sim.episodes import Episodes

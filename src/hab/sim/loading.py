@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hab.config import Config, ConfigError, load_config
-from hab.months import parse_month
+from hab.core.config import Config, ConfigError, load_config
+from hab.core.months import parse_month
 from hab.winds.lookup import ForecastWinds, SyntheticWinds, set_time_interpolation
 
 ConfigArg = Config | str | Path | None

@@ -1,7 +1,7 @@
 """A plain scalar simulator: one balloon, scipy interpolation every step, as such envs are usually written.
 
 It implements the same model as `BatchSimulator` (docs/simulator.md) independently (numpy and
-`hab.geo` on scalars, angles by atan2 differences instead of the kernels' arccos), so it serves
+`hab.core.geo` on scalars, angles by atan2 differences instead of the kernels' arccos), so it serves
 both as the speed baseline of the benchmark and as a test oracle for the fused kernels.
 """
 
@@ -13,8 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import RegularGridInterpolator
 
-from hab import geo
-from hab.config import SimConfig
+from hab.core import geo
+from hab.core.config import SimConfig
 from hab.sim.observation import DISTANCE_CLIP, LEVEL_ALT_CLIP, SPEED_CLIP, SPEED_SCALE_MS
 from hab.sim.reward import cliff_tau_km, reward
 from hab.winds.lookup import ForecastWinds, SyntheticWinds

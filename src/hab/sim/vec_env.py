@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from hab.rng import generator
+from hab.core.rng import generator
 from hab.sim.actions import N_ACTIONS
 from hab.sim.core import BatchSimulator
 from hab.sim.episodes import Episodes
@@ -162,7 +162,7 @@ def make_vec_env(
 ) -> HabVecEnv:
     """An SB3 VecEnv of `n_envs` balloons on `month`'s cubes (loaded unless `winds` is given).
 
-    The simulator's generator is `hab.rng.generator(seed, "vec_env", month)`; with `episodes`
+    The simulator's generator is `hab.core.rng.generator(seed, "vec_env", month)`; with `episodes`
     the balloons draw their episodes uniformly from that pool. `threads` numba threads (default
     the config's sim.threads; above 1 the parallel kernel, same results) step the balloons.
     """

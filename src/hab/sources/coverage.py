@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from hab.config import Region
+from hab.core.config import Region
 
 _TOL_DEG = 1e-3  # a grid coordinate this close to a region edge counts as on it
 

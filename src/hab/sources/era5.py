@@ -18,9 +18,9 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from hab.config import Config, ConfigError
-from hab.io import atomic_path
-from hab.months import days_in_month, parse_month
+from hab.core.config import Config, ConfigError
+from hab.core.io import atomic_path
+from hab.core.months import days_in_month, parse_month
 from hab.sources.retry import with_retries
 
 CDS_HOWTO = "https://cds.climate.copernicus.eu/how-to-api"

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import requests
 
-from hab.config import SoundingsConfig
+from hab.core.config import SoundingsConfig
 from hab.sources.retry import with_retries
 
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hab.config import SoundingsConfig, Station
+from hab.core.config import SoundingsConfig, Station
 from hab.sources.http import SpacedGetter
 from hab.sources.soundings import NoSounding, SoundingError, station_frame
 

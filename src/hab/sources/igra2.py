@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hab.config import SoundingsConfig, Station
-from hab.months import parse_month
+from hab.core.config import SoundingsConfig, Station
+from hab.core.months import parse_month
 from hab.sources import store
 from hab.sources.http import SpacedGetter
 from hab.sources.soundings import NoSounding, SoundingError, station_frame

@@ -15,7 +15,7 @@ The temperature follows hydrostatically: T = T_ref(zeta) (1 + d offset / d zeta)
 
 Winds = a monthly climatological profile (tables below, documented with their sources in
 docs/offline-source.md) + anomalies: sums of random non-divergent plane waves drawn per month
-from `hab.rng`: small-scale modes (horizontal wavelengths 300-4000 km, vertical 1.5-12 km,
+from `hab.core.rng`: small-scale modes (horizontal wavelengths 300-4000 km, vertical 1.5-12 km,
 periods 1-10 days, drifting with the flow) and deep planetary-scale ones (2500-8000 km,
 10-30 km, 5-25 days; strongest in winter).
 
@@ -35,10 +35,10 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from hab.config import OfflineConfig, Region
-from hab.geo import G0, KM_PER_DEG_LAT
-from hab.months import parse_month
-from hab.rng import generator
+from hab.core.config import OfflineConfig, Region
+from hab.core.geo import G0, KM_PER_DEG_LAT
+from hab.core.months import parse_month
+from hab.core.rng import generator
 
 R_DRY = 287.05  # J kg-1 K-1
 OMEGA = 7.292115e-5  # s-1, Earth's rotation rate

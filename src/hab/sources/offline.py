@@ -23,11 +23,11 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
-from hab.config import Config, OfflineConfig, Region, Station
-from hab.geo import G0, wind_direction_from_deg
-from hab.io import atomic_path
-from hab.months import month_times
-from hab.rng import generator
+from hab.core.config import Config, OfflineConfig, Region, Station
+from hab.core.geo import G0, wind_direction_from_deg
+from hab.core.io import atomic_path
+from hab.core.months import month_times
+from hab.core.rng import generator
 from hab.sources.nature import M_PER_DEG, NatureRun
 
 UWYO_CSV_HEADER = (

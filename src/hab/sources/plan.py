@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hab.config import Config
-from hab.months import month_times
+from hab.core.config import Config
+from hab.core.months import month_times
 from hab.sources import era5, soundings, store
 
 # The CDS refuses a request whose cost exceeds a limit; for ERA5 the cost is the number of fields

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from hab.config import Config, Station
-from hab.io import atomic_path, write_text_atomic
-from hab.months import month_times
-from hab.progress import progress as progress_bar
+from hab.core.config import Config, Station
+from hab.core.io import atomic_path, write_text_atomic
+from hab.core.months import month_times
+from hab.core.progress import progress as progress_bar
 from hab.sources import era5, soundings, store
 from hab.sources.soundings import NoSounding
 

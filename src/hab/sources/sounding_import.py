@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hab.config import Station
+from hab.core.config import Station
 from hab.sources.soundings import SoundingError
 from hab.sources.uwyo import parse_file
 
@@ -82,7 +82,7 @@ def plan_import(
     and time (in two files, or one already in `out` with other content) are an error unless
     `replace` (the later file wins, the file on disk is overwritten).
     """
-    from hab.months import parse_month
+    from hab.core.months import parse_month
     from hab.sources import soundings
 
     out = Path(out)

@@ -34,8 +34,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hab.config import Station
-from hab.io import atomic_path, write_text_atomic
+from hab.core.config import Station
+from hab.core.io import atomic_path, write_text_atomic
 from hab.sources.stations import UNKNOWN_WMO
 
 KNOT_MS = 0.514444  # m/s per knot (1852 m / 3600 s)

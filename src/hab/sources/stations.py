@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from hab.config import Station
+from hab.core.config import Station
 
 UNKNOWN_WMO = 0  # a Station's wmo when the number is not known (written as an empty field)
 

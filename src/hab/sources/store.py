@@ -9,7 +9,7 @@ queue). So downloads go to a store that is never a Snakemake output::
 
 `key` is a hash of the request itself (dataset and CDS request fields; an IGRA2 file name), so
 the same request finds its file and a different one gets a new file. Entries are only ever
-added, each written under a temporary name and renamed once complete (`hab.io.atomic_path`),
+added, each written under a temporary name and renamed once complete (`hab.core.io.atomic_path`),
 and nothing here deletes one (a ``.lock`` file beside an entry only serialises parallel jobs). The rule's declared output is *derived* from the entry -- a hard
 link, or a copy across file systems -- so a rerun re-derives it at once without the service.
 """
@@ -25,7 +25,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from hab.io import atomic_path, write_text_atomic
+from hab.core.io import atomic_path, write_text_atomic
 
 STORE_DIR = Path("data/raw/store")  # relative to the working directory (Snakemake's --directory)
 

@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 import requests
 
-from hab.config import SoundingsConfig, Station
+from hab.core.config import SoundingsConfig, Station
 from hab.sources.retry import with_retries
 from hab.sources.soundings import NoSounding, SoundingError, canonical_frame, station_frame
 from hab.sources.stations import UNKNOWN_WMO, resolve_station

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hab.config import WindsConfig
+from hab.core.config import WindsConfig
 
 
 def altitude_levels(winds: WindsConfig) -> NDArray[np.float64]:

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from hab.io import atomic_path
+from hab.core.io import atomic_path
 
 CubeKind = Literal["synthetic", "forecast"]
 

@@ -10,8 +10,8 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
-from hab.config import Config
-from hab.geo import G0
+from hab.core.config import Config
+from hab.core.geo import G0
 from hab.winds.cube import open_cube
 from hab.winds.synthetic import CF_CONVENTIONS, SYNTHETIC_HASH_SECTIONS, cube_coords, iso
 

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from hab.config import Region
+from hab.core.config import Region
 
 
 def grid_axes(region: Region, grid_deg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

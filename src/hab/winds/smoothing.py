@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter
 
-from hab.geo import KM_PER_DEG_LAT
+from hab.core.geo import KM_PER_DEG_LAT
 
 
 def sigma_cells(sigma_km: float, grid_deg: float, mean_lat_deg: float) -> tuple[float, float]:

@@ -20,9 +20,9 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
-from hab.config import Config
-from hab.months import month_times
-from hab.progress import progress as progress_bar
+from hab.core.config import Config
+from hab.core.months import month_times
+from hab.core.progress import progress as progress_bar
 from hab.winds.binning import altitude_levels, bin_ascent
 from hab.winds.horizontal import grid_axes, nearest_from_order, station_order
 from hab.winds.smoothing import sigma_cells, smooth_fields

@@ -171,7 +171,7 @@ def model_variation_table(
 
 def write_table(table: pd.DataFrame, path: str) -> None:
     """Write the model-variation table to CSV atomically (no NaN allowed)."""
-    from hab.io import atomic_path
+    from hab.core.io import atomic_path
 
     if table.isna().any().any():
         raise ValueError(f"{path}: refusing to write a model-variation table with NaN")

@@ -7,7 +7,7 @@ from pathlib import Path
 import pandas as pd
 
 from hab.agents.callbacks import LearningCurve
-from hab.io import atomic_path
+from hab.core.io import atomic_path
 
 
 def plot_learning_curve(curve: pd.DataFrame, path: str | Path, title: str = "") -> None:

@@ -2,7 +2,7 @@
 
 `score_month` draws `cfg.score.samples` (lat, lon, start) windows uniformly by area at least
 `cfg.score.edge_km` from the region's edges and scores each in the forecast and the synthetic
-cube with `hab.score.sample_scores` (the algorithm lives there); `zero_table` and `mean_table`
+cube with `hab.score.algorithm.sample_scores` (the algorithm lives there); `zero_table` and `mean_table`
 are Tables 3 and 4; the functions at the end are the thin file I/O of the Snakemake rules.
 """
 
@@ -16,11 +16,11 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
-from hab.config import Config
-from hab.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT
-from hab.io import atomic_path, read_table_checked, write_table_atomic
-from hab.rng import generator
-from hab.score import sample_scores
+from hab.core.config import Config
+from hab.core.geo import EARTH_RADIUS_KM, KM_PER_DEG_LAT
+from hab.core.io import atomic_path, read_table_checked, write_table_atomic
+from hab.core.rng import generator
+from hab.score.algorithm import sample_scores
 from hab.winds.cube import open_cube
 
 SCORE_COLUMNS = ("lat", "lon", "start_time", "fs_forecast", "fs_synthetic")

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hab.config import Config, deep_merge, from_dict
-from hab.tables import write_table
+from hab.core.config import Config, deep_merge, from_dict
+from hab.evaluation.tables import write_table
 
 
 def importance_frame(month: str, importances: Mapping[str, float], n_complete: int, best: float) -> pd.DataFrame:
@@ -76,7 +76,7 @@ def run_importance(cfg: Config, month: str, cubes: tuple[str | Path, str | Path]
 
 def run_importance_table(paths: Sequence[str | Path], out_csv: str | Path, out_png: str | Path) -> pd.DataFrame:
     """Every month's importance CSV stacked into one table, and its figure."""
-    from hab.plots.experiments import plot_importance
+    from hab.report.plots.experiments import plot_importance
 
     table = pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
     write_table(table, out_csv)

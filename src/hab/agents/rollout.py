@@ -2,7 +2,7 @@
 batches with seeded noise (`simulate_policy`), and recorded tracks.
 
 The simulator's vertical-speed noise of batch `b` comes from
-`hab.rng.generator(cfg.seed, "eval", month, "sim", b)`, so every policy meets the same noise and
+`hab.core.rng.generator(cfg.seed, "eval", month, "sim", b)`, so every policy meets the same noise and
 rerunning one batch reproduces its flights exactly.
 """
 
@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hab.agents.policies import Policy
-from hab.config import Config
-from hab.rng import generator
+from hab.core.config import Config
+from hab.core.rng import generator
 from hab.sim import BatchSimulator, Episodes
 from hab.sim.dynamics import TWR_RADII_KM
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
@@ -104,7 +104,7 @@ def simulate_policy(
     tracks: dict[int, Tracks] = {}
     bar: Any = None
     if progress:  # counts episodes (a month is often one batch, and "1/1 batch" says nothing)
-        from hab.progress import progress as progress_bar
+        from hab.core.progress import progress as progress_bar
 
         bar = progress_bar(total=sum(slices[b].stop - slices[b].start for b in chosen), desc=f"eval {month}",
                            unit="episode")

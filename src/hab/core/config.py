@@ -29,9 +29,9 @@ from typing import Any, Literal
 
 import yaml
 
-from hab.errors import ConfigError
+from hab.core.errors import ConfigError
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+REPO_ROOT = Path(__file__).resolve().parents[3]
 # Shipped as package data (src/hab/data/*.yaml link to config/*.yaml, which setuptools copies into
 # the wheel), so an installed hab finds the same defaults and schema as the Snakemake workflow.
 DEFAULT_CONFIG = Path(str(importlib.resources.files("hab") / "data" / "config.yaml"))
@@ -236,7 +236,7 @@ class EvalConfig:
 
 @dataclass(frozen=True)
 class ExperimentsConfig:
-    """The paper's other findings (hab.experiments): budgets of the variant runs."""
+    """The paper's other findings (hab.experiments.stages): budgets of the variant runs."""
 
     # training seeds of each variant (the first ones of train.seeds; null: all of train.seeds)
     seeds: int | None = 1
@@ -424,7 +424,7 @@ def from_dict(data: dict[str, Any], validate: bool = True) -> Config:
 
 def check(cfg: Config) -> None:
     """Consistency checks that a JSON schema cannot express."""
-    from hab.months import parse_month
+    from hab.core.months import parse_month
 
     for m in cfg.months:
         parse_month(m)

@@ -1,6 +1,6 @@
 """The experiments' tables: per-episode evaluation frames in, one table per experiment out.
 
-Pure functions (no files). Uncertainty follows `hab.tables`: with two or more seeds a 95 %
+Pure functions (no files). Uncertainty follows `hab.evaluation.tables`: with two or more seeds a 95 %
 Student-t interval over seed means, with one over episodes; paired differences are per seed
 index on the same episodes (`paired_seeds`). `ALL_MONTHS` rows pool the months' episodes.
 """
@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hab.tables import episode_mask, summary, t_interval
+from hab.evaluation.tables import episode_mask, summary, t_interval
 
 # The main pipeline's reward (what the reward variants are compared with).
 MAIN_REWARD = "piecewise"

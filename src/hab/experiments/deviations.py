@@ -1,4 +1,4 @@
-"""Measure each difference from the authors' choices alone: `python -m hab.deviations`.
+"""Measure each difference from the authors' choices alone: `python -m hab.experiments.deviations`.
 
 Every row of `TOGGLES` is one element of docs/deviations.md: a config overlay that switches hab's
 default to the authors' choice (config/authors.yaml holds them all together). Each runs the
@@ -33,7 +33,7 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from hab.io import atomic_path
+from hab.core.io import atomic_path
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ TOGGLES: tuple[Toggle, ...] = (
     Toggle("no_select_best", {"train": {"select_best": False}}, "train", "keep the last model"),
 )
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 def _link(src: Path, dst: Path) -> None:
@@ -147,9 +147,9 @@ def quick_scores(base_results: Path) -> pd.DataFrame:
     toggle and month, the zero shares and filtered means of both cubes, on the same windows."""
     import dataclasses
 
-    from hab.config import load_config
-    from hab.layout import Layout
-    from hab.score_tables import generator_for, mean_table, read_scores, score_month, zero_table
+    from hab.core.config import load_config
+    from hab.core.layout import Layout
+    from hab.score.tables import generator_for, mean_table, read_scores, score_month, zero_table
     from hab.winds.cube import open_cube
 
     cfg = load_config()
@@ -174,9 +174,9 @@ def quick_scores(base_results: Path) -> pd.DataFrame:
 def quick_eval(base_results: Path, policies: list[str]) -> pd.DataFrame:
     """Table 5 (counted and all episodes) of `policies` under each evaluation-only toggle, with the
     default run's cubes and first-seed models (no pipeline run, nothing retrained)."""
-    from hab.config import deep_merge, from_dict, load_config
-    from hab.evaluate import evaluate_policy
-    from hab.layout import Layout
+    from hab.core.config import deep_merge, from_dict, load_config
+    from hab.evaluation.episodes import evaluate_policy
+    from hab.core.layout import Layout
     from hab.winds.month import MonthData
 
     base = load_config()
@@ -199,7 +199,7 @@ def quick_eval(base_results: Path, policies: list[str]) -> pd.DataFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hab.deviations", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m hab.experiments.deviations", description=__doc__.splitlines()[0])
     p.add_argument("--base", default=".", help="the default run's folder (holding data/ and results/)")
     p.add_argument("--only", nargs="*", default=None, help="toggle names to run (default: all)")
     p.add_argument("--seeds", type=int, default=1, help="training seeds of the retrained toggles (default 1)")

@@ -1,6 +1,6 @@
 """The evaluation tables: the paper's Table 5 (`twr50_table`) and the per-policy table.
 
-Inputs are per-episode evaluation frames (`hab.evaluate.read_eval`), keyed by month and policy,
+Inputs are per-episode evaluation frames (`hab.evaluation.episodes.read_eval`), keyed by month and policy,
 with one frame per training seed for learned policies (a list of one frame for the baselines,
 which have no training seed). Every frame of a month holds the same episodes in the same order
 (the month's evaluation set), so differences between policies are paired episode by episode.
@@ -10,7 +10,7 @@ Two episode sets, in columns with their own prefix:
 - `counted_*`: the episodes of the paper's protocol, whose forecast score is above
   `eval.score_threshold` (the `counted` column of the frames). The paper's Table 5 is these.
 - `all_*`: every drawn episode, score 0 included (the draw's stream prefix, see
-  `hab.evaluate.evaluation_set`).
+  `hab.evaluation.episodes.evaluation_set`).
 
 Uncertainty: a learned policy's mean is the mean over its seeds of each seed's mean over
 episodes; with two or more seeds its 95 % interval is Student's t over the seed means (the
@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from hab.io import atomic_path
+from hab.core.io import atomic_path
 
 METRICS: tuple[str, ...] = ("twr25", "twr50", "twr75")
 SETS: tuple[str, ...] = ("counted", "all")
@@ -170,7 +170,7 @@ def write_table(df: pd.DataFrame, path: str | Path) -> None:
 
 def read_frames(paths: Mapping[Key, Sequence[str | Path]]) -> dict[Key, list[pd.DataFrame]]:
     """The evaluation frames of every (month, policy), one per path (seed)."""
-    from hab.evaluate import read_eval
+    from hab.evaluation.episodes import read_eval
 
     out = {k: [read_eval(p) for p in ps] for k, ps in paths.items()}
     empty = [k for k, v in out.items() if not v]

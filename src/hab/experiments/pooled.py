@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hab.config import Config
+from hab.core.config import Config
 
 log = logging.getLogger(__name__)
 
@@ -100,8 +100,8 @@ def train_pooled(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Path]]
 
     from hab.agents.pool import build_pool
     from hab.agents.train import train
-    from hab.io import atomic_path
-    from hab.rng import generator
+    from hab.core.io import atomic_path
+    from hab.core.rng import generator
     from hab.sim.episodes import Episodes
     from hab.sim.gym_vector import build_simulator
     from hab.sim.vec_env import HabVecEnv

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pandas as pd
 
-from hab.errors import ConfigError
+from hab.core.errors import ConfigError
 
 _MONTH = re.compile(r"^(\d{4})-(0[1-9]|1[0-2])$")
 

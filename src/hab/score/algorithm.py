@@ -18,7 +18,7 @@ Conventions (see docs/forecast-score.md):
   (both ends included), on the dataset's own `time` axis (the warped time of a wind cube).
 
 The algorithms are pure numpy, vectorised over samples, snapshots and levels. Sampling a month's
-windows, Tables 3 and 4 and the stage's files are in `hab.score_tables`.
+windows, Tables 3 and 4 and the stage's files are in `hab.score.tables`.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from hab.config import ScoreConfig
-from hab.geo import wrap_lon
+from hab.core.config import ScoreConfig
+from hab.core.geo import wrap_lon
 
 VERTICAL_DIMS = ("level", "altitude")
 # Directions are rounded to this many decimals (deg) before binning, so that a wind built at a

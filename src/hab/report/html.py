@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from hab.io import write_text_atomic
+from hab.core.io import write_text_atomic
 
 PAPER_VALUES = Path(str(importlib.resources.files("hab") / "data" / "paper_values.yaml"))
 ID_COLUMNS = ("month", "seed", "level_hpa")

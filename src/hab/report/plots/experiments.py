@@ -1,4 +1,4 @@
-"""Figures of the paper's other findings (hab.experiments): rewards, perfect forecasts, transfer
+"""Figures of the paper's other findings (hab.experiments.stages): rewards, perfect forecasts, transfer
 across months, hyperparameter importance. Each takes the experiment's table (or frames) and
 writes a PNG atomically with matplotlib's Agg backend."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hab.plots.results import Heatmap, _save, heatmap_counts
+from hab.report.plots.results import Heatmap, _save, heatmap_counts
 
 
 def _figure(ncols: int = 1, width: float = 6.5, height: float = 4.2):

@@ -9,15 +9,15 @@ Each experiment trains or evaluates variants of the main pipeline and tabulates 
   observation, not the full 250 m synthetic column) beside the main `observe: forecast` models,
   per forecast-score bin.
 - transfer: every month's model on every month's evaluation set, and a model trained on all
-  months at once (`hab.pooled`). The tables are `hab.experiment_tables`, the study `hab.importance`.
+  months at once (`hab.experiments.pooled`). The tables are `hab.experiments.tables`, the study `hab.experiments.importance`.
 - tuning: a small Optuna study per month and `optuna.importance.get_param_importances`.
 
 A variant is the loaded Config with an overlay (`variant_config`); its results live under
-`results/experiments/<variant>/` with `hab.layout.Layout`'s naming (`ExperimentLayout`). Every
+`results/experiments/<variant>/` with `hab.core.layout.Layout`'s naming (`ExperimentLayout`). Every
 variant is trained with the first `experiments.seeds` training seeds and evaluated on the same
 evaluation sets as the main pipeline (the set depends only on the seed, the month and the sim and
 score settings that draw and score episodes, none of which a variant changes). The tables reuse
-`hab.tables`' uncertainty rules: with two or more seeds a 95 % Student-t interval over seed
+`hab.evaluation.tables`' uncertainty rules: with two or more seeds a 95 % Student-t interval over seed
 means, with one over episodes; paired differences are per seed index on the same episodes.
 """
 
@@ -32,11 +32,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hab.config import Config, ConfigError, deep_merge, from_dict
-from hab.experiment_tables import MAIN_REWARD, benchmark_summary, rewards_table, score_bin_table, transfer_table
-from hab.layout import Layout
-from hab.pooled import POOLED
-from hab.tables import write_table
+from hab.core.config import Config, ConfigError, deep_merge, from_dict
+from hab.experiments.tables import MAIN_REWARD, benchmark_summary, rewards_table, score_bin_table, transfer_table
+from hab.core.layout import Layout
+from hab.experiments.pooled import POOLED
+from hab.evaluation.tables import write_table
 
 log = logging.getLogger(__name__)
 
@@ -149,8 +149,8 @@ def flat_paths(paths: Mapping[str, Mapping[str, Sequence[str]]]) -> list[str]:
 def evaluate_models(data: Any, cfg: Config, models: Sequence[str | Path], out_paths: Sequence[str | Path]
                     ) -> list[pd.DataFrame]:
     """Fly each DQN model on `data`'s month's evaluation set (built once) and write one
-    per-episode frame each (the same frames `hab.evaluate.run_evaluate` writes for that model)."""
-    from hab.evaluate import (
+    per-episode frame each (the same frames `hab.evaluation.episodes.run_evaluate` writes for that model)."""
+    from hab.evaluation.episodes import (
         episode_frame,
         episode_start_times,
         evaluation_set,
@@ -180,15 +180,15 @@ def evaluate_models(data: Any, cfg: Config, models: Sequence[str | Path], out_pa
 def run_evaluate_models(month: str, cfg: Config, cubes: tuple[str | Path, str | Path], models: Sequence[str | Path],
                         out_paths: Sequence[str | Path]) -> list[pd.DataFrame]:
     """Load `month`'s cubes and `evaluate_models`."""
-    from hab.evaluate import MonthData
+    from hab.evaluation.episodes import MonthData
 
     data = MonthData.load(month, *cubes, time_interpolation=cfg.winds.time_interpolation)
     return evaluate_models(data, cfg, models, out_paths)
 
 
 def read_variant_frames(paths: Mapping[str, Mapping[str, Sequence[str | Path]]]) -> dict[str, dict[str, list]]:
-    """`paths[a][b]` (lists of evaluation CSVs) read as frames (`hab.evaluate.read_eval`)."""
-    from hab.evaluate import read_eval
+    """`paths[a][b]` (lists of evaluation CSVs) read as frames (`hab.evaluation.episodes.read_eval`)."""
+    from hab.evaluation.episodes import read_eval
 
     return {a: {b: [read_eval(p) for p in ps] for b, ps in inner.items()} for a, inner in paths.items()}
 
@@ -200,7 +200,7 @@ def run_rewards(paths: PathsByMonth, out_csv: str | Path, out_png: str | Path, s
                 reference: str = MAIN_REWARD) -> pd.DataFrame:
     """The rewards table and figure from `paths[reward][month]` (evaluation CSVs, one per seed),
     differences paired to the `reference` reward's frames."""
-    from hab.plots.experiments import plot_rewards
+    from hab.report.plots.experiments import plot_rewards
 
     table = rewards_table(read_variant_frames(paths), reference=reference)
     write_table(table, out_csv)
@@ -215,7 +215,7 @@ PERFECT_LABELS = {"forecast": "observe: forecast (main models)",
 def run_perfect_forecast(paths: PathsByMonth, cfg: Config, out_csv: str | Path, out_png: str | Path) -> pd.DataFrame:
     """The perfect-forecast table (per score bin) and the side-by-side heatmaps (every month's
     first-seed episodes) from `paths[model][month]`, model `forecast` or `synthetic`."""
-    from hab.plots.experiments import plot_perfect_forecast
+    from hab.report.plots.experiments import plot_perfect_forecast
 
     frames = read_variant_frames(paths)
     table = score_bin_table(frames, score_bin_edges(cfg), reference="forecast" if "forecast" in frames else None)
@@ -230,7 +230,7 @@ def run_perfect_forecast(paths: PathsByMonth, cfg: Config, out_csv: str | Path, 
 
 def run_transfer(paths: PathsByMonth, out_csv: str | Path, out_png: str | Path, source: str = "") -> pd.DataFrame:
     """The transfer table and matrix figure from `paths[train month][eval month]`."""
-    from hab.plots.experiments import plot_transfer
+    from hab.report.plots.experiments import plot_transfer
 
     table = transfer_table(read_variant_frames(paths))
     write_table(table, out_csv)

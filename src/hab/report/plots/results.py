@@ -15,12 +15,12 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from hab import geo
-from hab.config import Config
+from hab.core import geo
+from hab.core.config import Config
 
 if TYPE_CHECKING:
-    from hab.evaluate import MonthData
-from hab.io import atomic_path
+    from hab.evaluation.episodes import MonthData
+from hab.core.io import atomic_path
 
 
 @dataclass(frozen=True)
@@ -198,7 +198,7 @@ def run_heatmaps(
     months: Sequence[str], eval_paths: Sequence[str | Path], out_path: str | Path, cfg: Config
 ) -> dict[str, Heatmap]:
     """Fig. 6 from one DQN evaluation file per month (in the order of `months`)."""
-    from hab.evaluate import read_eval
+    from hab.evaluation.episodes import read_eval
 
     frames = {m: read_eval(p) for m, p in zip(months, eval_paths, strict=True)}
     return plot_twr50_vs_score(frames, out_path, cfg.eval.heatmap_bins, cfg.eval.heatmap_min_count, cfg.source)
@@ -209,7 +209,7 @@ def month_trajectories(
 ) -> list[Trajectory]:
     """Rerun the DQN on episodes `rows` (positions in the month's eval frame `df`) recording
     positions; the rerun reproduces the evaluated flights (a mismatch is an error)."""
-    from hab.evaluate import record_flights
+    from hab.evaluation.episodes import record_flights
 
     month = data.month
     rows = np.asarray(rows, dtype=np.int64)
@@ -235,7 +235,7 @@ def run_trajectories(
     cfg: Config,
 ) -> dict[str, list[Trajectory]]:
     """Fig. 7: per month the DQN flights with the highest TWR50, drawn around their targets."""
-    from hab.evaluate import MonthData, read_eval
+    from hab.evaluation.episodes import MonthData, read_eval
 
     flights = {}
     for m, e, mp, s, f in zip(months, eval_paths, model_paths, synthetic_paths, forecast_paths, strict=True):
@@ -258,7 +258,7 @@ def run_snapshot(
 ) -> Trajectory:
     """Fig. 1: the simulator's renderer (`hab.sim.render.draw_episode`) on the DQN episode with
     the highest TWR50 over all months (rerun with its seed)."""
-    from hab.evaluate import MonthData, read_eval
+    from hab.evaluation.episodes import MonthData, read_eval
 
     frames = [read_eval(e) for e in eval_paths]
     best = max(
@@ -286,7 +286,7 @@ def draw_snapshot(data: MonthData, tr: Trajectory, cfg: Config, out_path: str | 
 
 def plot_policies(table: pd.DataFrame, out_path: str | Path, source: str = "") -> None:
     """TWR50 per month and policy on the counted episodes (the paper's protocol), with the 95 %
-    intervals of `hab.tables.policies_table`, to the PNG `out_path`."""
+    intervals of `hab.evaluation.tables.policies_table`, to the PNG `out_path`."""
     import matplotlib
 
     matplotlib.use("Agg")

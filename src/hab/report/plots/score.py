@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from hab.io import atomic_path
-from hab.score_tables import read_scores
+from hab.core.io import atomic_path
+from hab.score.tables import read_scores
 
 CUBES = (("fs_forecast", "Forecast cube (ERA5 pressure levels)"), ("fs_synthetic", "Synthetic cube (250 m levels)"))
 

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from hab.io import atomic_path
+from hab.core.io import atomic_path
 from hab.winds.variation import compare_levels, snapshot_index, variation_stats
 
 

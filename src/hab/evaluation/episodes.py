@@ -1,12 +1,12 @@
 """Evaluation: a month's seeded evaluation set -> per-episode results of every policy.
 
-For a month, `evaluation_set` draws episodes from `hab.rng.generator(cfg.seed, "eval", month)`
+For a month, `evaluation_set` draws episodes from `hab.core.rng.generator(cfg.seed, "eval", month)`
 until `cfg.eval.episodes` of them have a forecast score above `cfg.eval.score_threshold` (the
 episodes the paper's Table 5 counts), keeping the others before the last for the all-episode
-view: the same episodes for every policy. The tables are in `hab.tables`. They run in
+view: the same episodes for every policy. The tables are in `hab.evaluation.tables`. They run in
 batches of `cfg.eval.batch_size` through the batched simulator, one policy call per step for the
 whole batch. The simulator's vertical-speed noise of batch `b` comes from
-`hab.rng.generator(cfg.seed, "eval", month, "sim", b)` (and a random policy's draws from
+`hab.core.rng.generator(cfg.seed, "eval", month, "sim", b)` (and a random policy's draws from
 `(..., "policy", name, b)`), so rerunning one batch (to record trajectories) gives the very same
 flights.
 
@@ -28,11 +28,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from hab.agents.policies import DQNPolicy, GreedyPolicy, RandomPolicy, StayPolicy
 from hab.agents.pool import score_episodes
-from hab.config import Config
-from hab.io import read_table_checked, write_table_atomic
-from hab.layout import POLICIES
-from hab.rng import generator
-from hab.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
+from hab.core.config import Config
+from hab.core.io import read_table_checked, write_table_atomic
+from hab.core.layout import POLICIES
+from hab.core.rng import generator
+from hab.agents.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
 from hab.sim import Episodes
 from hab.winds.month import MonthData
 

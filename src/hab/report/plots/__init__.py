@@ -1,0 +1,1 @@
+"""hab.report.plots: the figures, one module per stage (winds, score, training, results, experiments)."""
