@@ -78,6 +78,9 @@ offline:
   era5_horizontal_cutoff_km: 500.0   # ... and below this horizontal wavelength
   sounding_noise_ms: 0.7             # radiosonde wind measurement noise per component (m/s)
   ascent_rate_ms: 5.0                # mean balloon ascent rate (m/s)
+  # Share of ascents given one flaw of real archives (a repeated level, a step back, the descent,
+  # a sentinel, a wind glitch, an early burst) that the level QC must undo (docs/soundings-qc.md).
+  sounding_quirk_rate: 0.03
   # Sites that launch irregularly (the military ranges): their share of missing ascents.
   station_missing_fraction: {VBG: 0.35, EDW: 0.5}
 

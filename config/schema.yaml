@@ -107,6 +107,11 @@ properties:
       era5_horizontal_cutoff_km: {$ref: "#/$defs/nonneg"}
       sounding_noise_ms: {$ref: "#/$defs/nonneg"}
       ascent_rate_ms: {$ref: "#/$defs/positive"}
+      sounding_quirk_rate:
+        type: number
+        minimum: 0
+        maximum: 1
+        description: share of offline ascents given one flaw of real archives (docs/soundings-qc.md)
       station_missing_fraction:
         type: object
         description: per-station share of missing ascents (ICAO id -> fraction), overriding missing_ascent_fraction

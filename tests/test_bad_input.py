@@ -202,14 +202,28 @@ def test_a_directory_imports_its_files_and_a_missing_path_is_named(fixtures_dir,
     no_traceback(proc)
 
 
-def test_pressure_rising_with_height_is_refused(fixtures_dir, tmp_path):
+def test_a_level_whose_pressure_rises_with_height_costs_that_level(fixtures_dir, tmp_path):
     text = (fixtures_dir / "uwyo-csv" / "extracted" / "wyoming_sounding.csv").read_text()
+    good = tmp_path / "good.csv"
+    good.write_text(text)
     bad = text.replace(" 925.0,  671,", " 935.0,  671,", 1)  # a mistyped pressure: 935 hPa above 931.3 hPa
     path = tmp_path / "oun.csv"
     path.write_text(bad)
-    with pytest.raises(SoundingError, match=r"oun\.csv: pressure_hpa rises with height at data rows 2-3 \(931\.3 hPa "
-                                            r"at 610 m, then 935 hPa at 671 m\)"):
-        uwyo.parse_file(path, station=uwyo.resolve_station([], station_id="OUN", wmo=72357))
+    oun = uwyo.resolve_station([], station_id="OUN", wmo=72357)
+    df = uwyo.parse_file(path, station=oun)[0]
+    ref = uwyo.parse_file(good, station=oun)[0]
+    assert df.attrs["qc"].dropped["not_rising"] == 1 and 671.0 not in set(df["height_m"])
+    assert df.equals(ref[ref["height_m"] != 671.0].reset_index(drop=True))
+    # a canonical file read back stays strict: pressure that rises with height is refused
+    soundings_csv = tmp_path / "cache.csv"
+    from hab.sources import soundings
+
+    soundings.write_canonical(ref, soundings_csv)
+    lines = soundings_csv.read_text().splitlines()
+    lines[3] = lines[3].replace(",925,", ",935,")
+    soundings_csv.write_text("\n".join(lines) + "\n")
+    with pytest.raises(SoundingError, match=r"cache\.csv: pressure_hpa rises with height at data rows 2-3"):
+        soundings.read_canonical(soundings_csv)
 
 
 # --------------------------------------------------------------------------- wind cubes

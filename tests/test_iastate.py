@@ -14,7 +14,7 @@ import yaml
 from hab.core.config import Station
 from hab.sources import iastate, raw, soundings
 from hab.sources.http import SpacedGetter
-from hab.sources.soundings import KNOT_MS, NoSounding, SoundingError
+from hab.sources.soundings import KNOT_MS, NoSounding, RejectedAscent, ServiceFormatError, SoundingError
 
 OUN = Station(id="OUN", wmo=72357, name="Norman, OK", lat=35.18, lon=-97.44, elevation_m=345)
 BOI = Station(id="BOI", wmo=72681, name="Boise, ID", lat=43.57, lon=-116.22, elevation_m=874)
@@ -75,7 +75,7 @@ def test_the_bulk_response_is_split_into_the_configured_stations(replay, fast, f
     assert iastate.match_code(Station(id="CWPL", wmo=71845, name="x", lat=0, lon=0), ["KOUN", "CWPL"]) == "CWPL"
 
 
-def test_bare_nan_tokens_are_missing_values_and_a_profile_without_wind_is_missing(replay, fast, fixtures_dir):
+def test_bare_nan_tokens_are_missing_values_and_a_profile_without_wind_is_rejected(replay, fast, fixtures_dir):
     assert "NaN" in _body(fixtures_dir, "iastate_sounding_with_nans.yaml")
     with replay.use_cassette("iastate_sounding_with_nans.yaml"):
         df = iastate.IastateFetcher(fast, bulk=False)(OUN, pd.Timestamp("2011-04-14 18:00"))
@@ -84,8 +84,9 @@ def test_bare_nan_tokens_are_missing_values_and_a_profile_without_wind_is_missin
     # KYXY's only level in the bulk body has "drct": NaN, "sknt": NaN: no wind at all
     yxy = Station(id="YXY", wmo=71964, name="Whitehorse", lat=60.7, lon=-135.1)
     with replay.use_cassette("iastate_all_data_single_pressure.yaml"):
-        with pytest.raises(NoSounding, match="KYXY at 1999-05-04 00Z has no wind"):
+        with pytest.raises(RejectedAscent, match="KYXY 1999-05-04 00Z: no level with a wind") as info:
             iastate.IastateFetcher(fast, pressure_hpa=500)(yxy, T_OUN)
+    assert info.value.reason == "no_wind" and info.value.qc.levels_in == 1
 
 
 def test_no_data_and_empty_bodies_are_missing_ascents(replay, fast):
@@ -98,9 +99,9 @@ def test_no_data_and_empty_bodies_are_missing_ascents(replay, fast):
 
 
 def test_a_body_that_is_not_the_service_json_is_an_error_naming_the_request():
-    with pytest.raises(SoundingError, match="Iowa State 1999: not JSON"):
+    with pytest.raises(ServiceFormatError, match="Iowa State 1999: not JSON"):
         iastate.parse_profiles("<html>busy</html>", "Iowa State 1999")
-    with pytest.raises(SoundingError, match="without a 'profiles' list"):
+    with pytest.raises(ServiceFormatError, match="without a 'profiles' list"):
         iastate.parse_profiles('{"error": "x"}', "Iowa State 1999")
     prof = {"station": "KOUN", "valid": "1999-05-04T12:00:00Z", "profile": [{"pres": 500, "hght": 5600, "drct": 1, "sknt": 2}]}
     with pytest.raises(SoundingError, match="valid at 1999-05-04T12:00:00Z, not 1999-05-04 00Z"):
@@ -114,9 +115,13 @@ def test_a_month_through_the_pipeline_writes_the_uwyo_layout(cfg, replay, fast, 
         fetch = raw.fetcher_for(one)
         assert isinstance(fetch, iastate.IastateFetcher) and not fetch.bulk  # one station: its own request
         manifest = raw.build_soundings_month(one, "1999-05", tmp_path, fetch, progress=False, times=[T_OUN])
-    assert list(manifest.columns) == soundings.MANIFEST_COLUMNS and list(manifest["status"]) == ["ok"]
+    # the ascent is written, but its top (10517 m) is below the flight layer: rejected, never in a cube
+    assert list(manifest.columns) == soundings.MANIFEST_COLUMNS and list(manifest["status"]) == ["rejected"]
+    assert list(manifest["reason"]) == ["top_below_layer"]
     df = soundings.read_canonical(tmp_path / "OUN" / "1999050400.csv")
     assert len(df) == 59 and manifest["rows"].iloc[0] == 59 and manifest["file"].iloc[0] == "OUN/1999050400.csv"
+    assert manifest["levels_kept"].iloc[0] == 59 and manifest["levels_in"].iloc[0] == 59 + 1  # 1000 hPa: no data
+    assert manifest["dropped_incomplete"].iloc[0] == 1
     assert (tmp_path / "provenance.txt").read_text() == "real: Iowa State RAOB archive\n"
 
     several = dataclasses.replace(one, stations=(OUN, BOI, NOWHERE))
@@ -125,7 +130,9 @@ def test_a_month_through_the_pipeline_writes_the_uwyo_layout(cfg, replay, fast, 
         fetch = iastate.IastateFetcher(fast, getter=SpacedGetter(fast), pressure_hpa=500)
         manifest = raw.build_soundings_month(several, "1999-05", out, fetch, progress=False, times=[T_OUN])
     assert fetch.getter.requests_sent == 1
-    assert list(manifest["station"]) == ["OUN", "BOI", "ZZZ"] and list(manifest["status"]) == ["ok", "ok", "missing"]
+    assert list(manifest["station"]) == ["OUN", "BOI", "ZZZ"]
+    assert list(manifest["status"]) == ["rejected", "rejected", "missing"]  # one level at 500 hPa each
+    assert list(manifest["reason"]) == ["top_below_layer", "top_below_layer", ""]
     assert "has no station ZZZ" in (out / "ZZZ" / "1999050400.missing").read_text()
     uwyo_dir = tmp_path / "uwyo"
     uwyo_dir.mkdir()

@@ -13,6 +13,7 @@ import vcr
 import yaml
 
 from hab.core.config import Station
+from hab.core.errors import ConfigError
 from hab.sources import igra2, raw, soundings
 from hab.sources.soundings import NoSounding, SoundingError
 from hab.sources.stations import UNKNOWN_WMO
@@ -44,7 +45,7 @@ def test_igra2_ids_from_wmo_numbers_or_the_config():
     tus = Station(id="TUS", wmo=72274, name="Tucson", lat=32.2, lon=-111.0)
     assert igra2.igra2_id(tus) == "USM00072274"
     assert igra2.igra2_id(tus, {"TUS": "USW00023160"}) == "USW00023160"
-    with pytest.raises(SoundingError, match="station X: no WMO number .*soundings.igra2_ids"):
+    with pytest.raises(ConfigError, match="station X: no WMO number .*soundings.igra2_ids"):
         igra2.igra2_id(Station(id="X", wmo=UNKNOWN_WMO, name="x", lat=0, lon=0))
     assert igra2.por_url("USM00070026") == "https://www1.ncdc.noaa.gov/pub/data/igra/data/data-por/USM00070026-data.txt.zip"
 
@@ -102,16 +103,28 @@ def test_a_month_is_one_download_kept_in_the_store(cfg, replay, fast, tmp_path):
         again(BRW, pd.Timestamp("2011-01-01 00:00"))
 
 
-def test_a_truncated_ascent_stops_the_month_naming_it(cfg, replay, fast, tmp_path):
+def test_a_truncated_ascent_is_rejected_naming_it_and_the_month_completes(cfg, replay, fast, tmp_path):
     """The recorded zip is cut after the header of 2010-06-02 00Z (147 levels declared, none there)."""
     one = dataclasses.replace(cfg, source="real", stations=(BRW,), soundings=fast)
     with replay.use_cassette("igra2_sounding.yaml"):
         fetch = raw.fetcher_for(one, store_root=tmp_path / "store")
-        with pytest.raises(raw.SoundingFetchError,
-                           match=r"BRW \(70026\) 2010-06-02 00Z: .*declares 147 levels, the file has 0"):
-            raw.build_soundings_month(one, "2010-06", tmp_path / "m", fetch, progress=False,
-                                      times=[T0, pd.Timestamp("2010-06-02 00:00")])
-    assert (tmp_path / "m/BRW/2010060100.csv").is_file() and not (tmp_path / "m/manifest.csv").exists()
+        manifest = raw.build_soundings_month(one, "2010-06", tmp_path / "m", fetch, progress=False,
+                                             times=[T0, pd.Timestamp("2010-06-02 00:00")])
+    assert list(manifest["status"]) == ["ok", "rejected"] and list(manifest["reason"]) == ["", "invalid"]
+    reason, message, _ = soundings.read_rejected(tmp_path / "m/BRW/2010060200.rejected")
+    assert reason == "invalid" and "2010-06-02 00Z declares 147 levels, the file has 0" in message
+    assert (tmp_path / "m/BRW/2010060100.csv").is_file() and (tmp_path / "m/manifest.csv").is_file()
+
+
+def test_a_download_that_is_not_a_zip_stops_the_month_naming_it(cfg, fast, tmp_path):
+    one = dataclasses.replace(cfg, source="real", stations=(BRW,), soundings=fast)
+    fetch = raw.fetcher_for(one, store_root=tmp_path / "store")
+    entry = fetch.entry("USM00070026")
+    entry.parent.mkdir(parents=True)
+    entry.write_text("<html><body>Service unavailable</body></html>")
+    with pytest.raises(raw.SoundingFetchError, match=r"BRW \(70026\) 2010-06-01 00Z: .*USM00070026-data.txt.zip: not a zip"):
+        raw.build_soundings_month(one, "2010-06", tmp_path / "m", fetch, progress=False, times=[T0])
+    assert not (tmp_path / "m/manifest.csv").exists()
 
 
 def test_a_garbled_level_line_is_an_error_naming_ascent_and_level(fixtures_dir):

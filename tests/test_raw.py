@@ -86,7 +86,9 @@ def test_a_month_of_soundings_with_manifest_and_summary(small, tmp_path, capsys)
     back = soundings.read_manifest(out / "manifest.csv")
     assert len(back) == len(manifest) and list(back["status"]) == list(manifest["status"])
     text = capsys.readouterr().out
-    assert "soundings 2023-02: 110 ok, 2 missing of 112" in text and f"{tus.id} 55/56" in text
+    assert "soundings 2023-02: 110 ok (0 with levels dropped), 0 rejected, 2 missing of 112" in text
+    assert f"{tus.id} 55/56" in text
+    assert (back["levels_in"] == back["levels_kept"]).all() and (back.loc[back["status"] == "ok", "levels_kept"] >= 40).all()
 
 
 def test_an_interrupted_month_resumes_without_asking_again(small, tmp_path):
@@ -352,7 +354,10 @@ def test_three_services_write_one_layout(small, fixtures_dir, tmp_path):
                                                  progress=False, times=[t])
         csv = out / station.id / f"{t:%Y%m%d%H}.csv"
         df = soundings.read_canonical(csv)
-        assert list(manifest["status"]) == ["ok"] and manifest["rows"].iloc[0] == len(df) > 20
+        # OUN 1999-05-04 00Z tops out at 10.5 km: written, but rejected as below the flight layer
+        want = ("ok", "") if service == "igra2" else ("rejected", "top_below_layer")
+        assert (manifest["status"].iloc[0], manifest["reason"].iloc[0]) == want
+        assert manifest["rows"].iloc[0] == manifest["levels_kept"].iloc[0] == len(df) > 20
         assert (out / "provenance.txt").read_text() == f"real: {raw.SERVICES[service]}\n"
         assert manifest["file"].iloc[0] == f"{station.id}/{t:%Y%m%d%H}.csv"
         layouts[service] = (list(manifest.columns), csv.read_text().splitlines()[0],

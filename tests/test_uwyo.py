@@ -214,13 +214,25 @@ def test_m_per_s_values_labelled_knots_are_an_error(fixtures_dir):
         uwyo.parse_csv_text(text, OUN, None, source="mislabelled.csv")
 
 
-def test_a_jet_faster_than_any_real_wind_is_a_unit_error(fixtures_dir):
+def test_one_impossible_wind_is_blanked_and_many_are_a_unit_error(fixtures_dir):
     rows = _body(fixtures_dir, "wyoming_high_alt_sounding.csv").splitlines()
+    good = uwyo.parse_csv_text("\n".join(rows), BOI, None, source="boise.csv")
     f = rows[60].split(",")
-    f[-1] = "140.0"  # 140 "m/s": knots or km/h read as m/s
-    rows[60] = ",".join(f)
-    with pytest.raises(SoundingError, match=r"boise.csv: speed_ms 140 m/s .* wrong unit"):
-        uwyo.parse_csv_text("\n".join(rows), BOI, None, source="boise.csv")
+    f[-1] = "140.0"  # a 140 m/s glitch at one level: its wind is blanked, the level and the ascent stay
+    one = [*rows[:60], ",".join(f), *rows[61:]]
+    df = uwyo.parse_csv_text("\n".join(one), BOI, None, source="boise.csv")
+    assert df.attrs["qc"].winds_blanked == 1 and len(df) == len(good)
+    assert np.isnan(df["speed_ms"].iloc[59]) and np.isnan(df["u_ms"].iloc[59]) and df["speed_ms"].iloc[58] > 0
+    assert df.drop(index=59).equals(good.drop(index=59))
+    assert df["temperature_c"].iloc[59] == good["temperature_c"].iloc[59]
+    # every speed 3.6 times too large (km/h read as m/s): the fastest exceed 120 m/s in many levels
+    def in_kmh(row: str) -> str:
+        *rest, speed = row.split(",")
+        return ",".join([*rest, f"{float(speed) * 3.6:.1f}" if speed.strip() else speed])
+
+    kmh = [rows[0], *(in_kmh(r) for r in rows[1:])]
+    with pytest.raises(SoundingError, match=r"boise.csv: \d+ of \d+ wind levels are faster .* wrong unit"):
+        uwyo.parse_csv_text("\n".join(kmh), BOI, None, source="boise.csv")
 
 
 # --------------------------------------------------------------------------- CSV bad input
@@ -233,8 +245,6 @@ def test_csv_bad_inputs_are_errors_naming_the_source(fixtures_dir):
         "": "empty response",
         header + "\n": "header only",
         "\n".join([header, *rows[:3], rows[3].replace(" 899.3", " 89x.3"), *rows[4:]]): "non-numeric pressure_hpa '89x.3' in data row 4",
-        "\n".join([header, rows[5], rows[3], *rows[6:]]): "decreasing height_m",
-        "\n".join([header, rows[3], rows[4].replace(" 984,", " 914,"), *rows[5:]]): "duplicated height_m",
         "PRES,whatever\n1,2\n": "not a UWyo CSV sounding",
     }
     for body, message in cases.items():
@@ -245,7 +255,20 @@ def test_csv_bad_inputs_are_errors_naming_the_source(fixtures_dir):
 def test_exact_duplicate_rows_are_dropped(fixtures_dir):
     header, *rows = _body(fixtures_dir, "wyoming_sounding.csv").splitlines()
     df = uwyo.parse_csv_text("\n".join([header, rows[0], *rows]), OUN, None)
-    assert len(df) == len(rows)
+    assert len(df) == len(rows) and df.attrs["qc"].dropped["duplicate"] == 1
+
+
+def test_levels_that_do_not_rise_are_dropped_and_the_ascent_kept(fixtures_dir):
+    header, *rows = _body(fixtures_dir, "wyoming_sounding.csv").splitlines()
+    good = uwyo.parse_csv_text("\n".join([header, *rows]), OUN, None, source="good.csv")
+    back = uwyo.parse_csv_text("\n".join([header, *rows[:6], rows[3].replace(" 18.4,", " 18.5,"), *rows[6:]]), OUN, None,
+                              source="b.csv")  # 914 m again after 1219 m
+    same_height = uwyo.parse_csv_text("\n".join([header, rows[3], rows[4].replace(" 984,", " 914,"), *rows[5:]]),
+                                      OUN, None, source="c.csv")
+    assert back.attrs["qc"].dropped["not_rising"] == 1 and back.equals(good)
+    assert same_height.attrs["qc"].dropped["not_rising"] == 1
+    assert len(good) == len(rows)
+    assert same_height.equals(good.iloc[[3, *range(5, len(good))]].reset_index(drop=True))
 
 
 def test_launch_time_rounds_to_the_nominal_synoptic_time(fixtures_dir):
@@ -299,13 +322,16 @@ def test_the_tucson_month_parses_all_60_ascents(fixtures_dir, cfg):
     assert (first["pressure_hpa"] == 17.2).sum() == 1
 
 
-def test_decreasing_heights_in_a_legacy_page_are_an_error_naming_the_ascent(fixtures_dir, tmp_path):
+def test_a_height_that_steps_back_in_a_legacy_page_costs_that_level(fixtures_dir, tmp_path):
     text = (fixtures_dir / "uwyo-text/TUS_72274_2019-09.txt").read_text()
+    good = uwyo.parse_file(fixtures_dir / "uwyo-text/TUS_72274_2019-09.txt")[0]
     bad = text.replace("  850.0   1511 ", "  850.0   1011 ", 1)
     path = tmp_path / "tus.txt"
     path.write_text(bad)
-    with pytest.raises(SoundingError, match=r"tus.txt \(72274 TUS Tucson Observations at 00Z 01 Sep 2019\): decreasing height_m"):
-        uwyo.parse_file(path)
+    first = uwyo.parse_file(path)[0]
+    assert first.attrs["qc"].dropped["not_rising"] == good.attrs["qc"].dropped["not_rising"] + 1
+    assert 850.0 not in set(first["pressure_hpa"]) and len(first) == len(good) - 1
+    assert first.equals(good[good["pressure_hpa"] != 850.0].reset_index(drop=True))
 
 
 # --------------------------------------------------------------------------- RadioWinds

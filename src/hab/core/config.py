@@ -103,6 +103,7 @@ class OfflineConfig:
     era5_horizontal_cutoff_km: float = 500.0
     sounding_noise_ms: float = 0.7
     ascent_rate_ms: float = 5.0
+    sounding_quirk_rate: float = 0.03  # share of offline ascents with one flaw of real archives
     station_missing_fraction: dict[str, float] = field(default_factory=dict)
 
 

@@ -12,8 +12,11 @@ Wind speed ``sknt`` is in **knots**; missing values are ``null`` or bare ``NaN``
 valid JSON, but Python's parser reads them). Station codes are 4-letter ICAO (``KOUN`` for the
 config's ``OUN``). We fetch the bulk form once per ascent time and split it into the configured
 stations (`IastateFetcher`): a month of two sounding hours is ~62 requests for any number of
-stations. A configured station absent from a response, with an empty profile, or with no level
-that has a wind, is a missing ascent (`NoSounding`, recorded as ``.missing``), not an error.
+stations. A configured station absent from a response, or with an empty profile, is a missing
+ascent (`NoSounding`, recorded as ``.missing``); a profile whose levels all fail the level QC
+(`hab.sources.qc`: the sentinels `qc.SENTINELS["iastate"]`, step-backs, the descent) or that
+has no wind is a rejected one (``.rejected``). A body that is not the service's JSON is a
+`ServiceFormatError`, which stops the month naming the request.
 We parse the body ourselves rather than through siphon's `_get_data`, which concatenates the
 profiles of a bulk response into one table and cuts it at the first level with a temperature.
 """
@@ -30,7 +33,8 @@ import pandas as pd
 
 from hab.core.config import SoundingsConfig, Station
 from hab.sources.http import SpacedGetter
-from hab.sources.soundings import NoSounding, SoundingError, station_frame
+from hab.sources.qc import SENTINELS
+from hab.sources.soundings import NoSounding, ServiceFormatError, SoundingError, station_frame
 
 _FIELDS = {"pres": "pressure_hpa", "hght": "height_m", "tmpc": "temperature_c", "dwpc": "dewpoint_c",
            "drct": "direction_deg", "sknt": "speed"}
@@ -57,7 +61,7 @@ def request_query(time: pd.Timestamp, station: str | None = None, pressure_hpa: 
 def parse_profiles(text: str, where: str) -> dict[str, dict[str, Any]]:
     """The profiles of a response body by station code (``KOUN``); an empty body holds none.
 
-    A body that is not JSON or lacks ``profiles`` is a `SoundingError` naming `where`. When a
+    A body that is not JSON or lacks ``profiles`` is a `ServiceFormatError` naming `where`. When a
     station appears twice, its profile with more levels is kept.
     """
     if not text.strip():
@@ -65,13 +69,13 @@ def parse_profiles(text: str, where: str) -> dict[str, dict[str, Any]]:
     try:
         data = json.loads(text)  # accepts the bare NaN tokens of bulk responses
     except json.JSONDecodeError as exc:
-        raise SoundingError(f"{where}: not JSON ({exc}): {text[:120]!r}") from None
+        raise ServiceFormatError(f"{where}: not JSON ({exc}): {text[:120]!r}") from None
     if not isinstance(data, dict) or not isinstance(data.get("profiles"), list):
-        raise SoundingError(f"{where}: JSON without a 'profiles' list (keys {sorted(data)[:6] if isinstance(data, dict) else type(data).__name__})")
+        raise ServiceFormatError(f"{where}: JSON without a 'profiles' list (keys {sorted(data)[:6] if isinstance(data, dict) else type(data).__name__})")
     out: dict[str, dict[str, Any]] = {}
     for k, prof in enumerate(data["profiles"]):
         if not isinstance(prof, dict) or "station" not in prof or not isinstance(prof.get("profile"), list):
-            raise SoundingError(f"{where}: profile {k + 1} lacks 'station' or a 'profile' list")
+            raise ServiceFormatError(f"{where}: profile {k + 1} lacks 'station' or a 'profile' list")
         code = str(prof["station"]).strip().upper()
         if code not in out or len(prof["profile"]) > len(out[code]["profile"]):
             out[code] = prof
@@ -92,10 +96,11 @@ def match_code(station: Station, codes: Sequence[str] | Mapping[str, Any]) -> st
 
 
 def profile_frame(profile: dict[str, Any], station: Station, time: pd.Timestamp, where: str) -> pd.DataFrame:
-    """One station's profile as a canonical ascent (knots converted to m/s).
+    """One station's profile as a canonical ascent (knots converted to m/s), after level QC.
 
-    NoSounding when it has no level, or no level with both a wind direction and a speed
-    (such an ascent cannot tell a balloon anything).
+    NoSounding when it has no level; `RejectedAscent` (from `canonical_frame`) when no level,
+    or no level with both a wind direction and a speed, is left (such an ascent cannot tell a
+    balloon anything).
     """
     points = profile.get("profile") or []
     if not points:
@@ -111,10 +116,6 @@ def profile_frame(profile: dict[str, Any], station: Station, time: pd.Timestamp,
                 except (TypeError, ValueError):
                     raise SoundingError(f"{where}: non-numeric {key} {x!r} in level {i + 1}") from None
         levels[col] = values
-    winds = ~np.isnan(levels["direction_deg"]) & ~np.isnan(levels["speed"])
-    if not winds.any():
-        raise NoSounding(f"{SERVICE} profile {profile.get('station')} at {time:%Y-%m-%d %HZ} has no wind "
-                         f"(direction and speed missing at all {len(points)} levels)")
     valid = profile.get("valid")
     if valid:
         got = pd.Timestamp(str(valid))
@@ -122,7 +123,7 @@ def profile_frame(profile: dict[str, Any], station: Station, time: pd.Timestamp,
             got = got.tz_convert("UTC").tz_localize(None)
         if got != pd.Timestamp(time):
             raise SoundingError(f"{where}: profile {profile.get('station')} is valid at {valid}, not {time:%Y-%m-%d %HZ}")
-    return station_frame(levels, station, time, "knot", where)
+    return station_frame(levels, station, time, "knot", where, sentinels=SENTINELS["iastate"])
 
 
 @dataclass

@@ -10,12 +10,14 @@ The text format (IGRA2 "igra2-data-format.txt"; the column specs siphon uses): a
 ``#ID YYYY MM DD HH RELT NUML ... LAT LON`` then NUML level lines with, by column,
 pressure (Pa, 10-15), geopotential height (m, 17-21), temperature (tenths of deg C, 23-27),
 dewpoint depression (tenths of deg C, 35-39), wind direction (deg, 41-45) and wind speed
-(**tenths of m/s**, 47-51); -9999 missing, -8888 removed by quality control. So ``51`` is
+(**tenths of m/s**, 47-51); -9999 missing, -8888 removed by quality control (`qc.SENTINELS`). So ``51`` is
 5.1 m/s (siphon divides by 10 as we do; `tests/test_igra2.py` checks both against the fixture).
 Levels without a pressure (wind levels reported by height only, listed after the pressure
 levels) get one interpolated in log-pressure between the pressure levels around them, inside
 the ascent only, and all levels are sorted by height; levels without a height are dropped by
-`canonical_frame`. HOUR 99 (unknown nominal hour) ascents are not used.
+the level QC of `canonical_frame` (`hab.sources.qc`), and an ascent without wind is rejected.
+HOUR 99 (unknown nominal hour) ascents are not used. A download that is not a zip file is a
+`ServiceFormatError` (it stops the month); a truncated ascent is rejected.
 """
 
 from __future__ import annotations
@@ -31,14 +33,16 @@ import numpy as np
 import pandas as pd
 
 from hab.core.config import SoundingsConfig, Station
+from hab.core.errors import ConfigError
 from hab.core.months import parse_month
 from hab.sources import store
 from hab.sources.http import SpacedGetter
-from hab.sources.soundings import NoSounding, SoundingError, station_frame
+from hab.sources.qc import SENTINELS
+from hab.sources.soundings import NoSounding, ServiceFormatError, SoundingError, station_frame
 from hab.sources.stations import UNKNOWN_WMO
 
 SERVICE = "NOAA IGRA2"
-MISSING = (-9999, -8888)
+MISSING = tuple(int(x) for x in SENTINELS["igra2"])  # -9999 missing, -8888 removed by NOAA QC
 # (start, end) character columns of a level line, 0-based half-open (the format's 1-based ranges)
 _LEVEL_COLUMNS = {"pressure_pa": (9, 15), "height_m": (16, 21), "temperature_dc": (22, 27),
                   "depression_dc": (34, 39), "direction_deg": (40, 45), "speed_dms": (46, 51)}
@@ -49,7 +53,7 @@ def igra2_id(station: Station, ids: Mapping[str, str] | None = None) -> str:
     if ids and station.id in ids:
         return ids[station.id]
     if station.wmo == UNKNOWN_WMO or not 0 < station.wmo < 100000:
-        raise SoundingError(f"station {station.id}: no WMO number to derive its IGRA2 id from; "
+        raise ConfigError(f"station {station.id}: no WMO number to derive its IGRA2 id from; "
                             "set soundings.igra2_ids")
     return f"USM000{station.wmo:05d}"
 
@@ -98,7 +102,7 @@ def _header(line: str, where: str) -> tuple[pd.Timestamp | None, pd.Timestamp | 
         rel, numlev = int(line[27:31]), int(line[32:36])
         lat, lon = int(line[55:62]) / 1e4, int(line[63:71]) / 1e4
     except ValueError:
-        raise SoundingError(f"{where}: bad IGRA2 header line {line.rstrip()!r}") from None
+        raise ServiceFormatError(f"{where}: bad IGRA2 header line {line.rstrip()!r}") from None
     if hour == 99:
         return None, None, lat, lon, numlev
     time = pd.Timestamp(year=year, month=month, day=day, hour=hour)
@@ -174,8 +178,6 @@ def ascent_frame(ascent: Ascent, station: Station, where: str) -> pd.DataFrame:
     # IGRA2 lists the pressure levels first, then the wind levels reported by height (type 3)
     order = np.argsort(np.where(np.isnan(levels["height_m"]), np.inf, levels["height_m"]), kind="stable")
     levels = {k: v[order] for k, v in levels.items()}
-    if not (~np.isnan(levels["direction_deg"]) & ~np.isnan(levels["speed"])).any():
-        raise NoSounding(f"{SERVICE} ascent {station.id} {ascent.time:%Y-%m-%d %HZ} has no wind level")
     return station_frame(levels, station, ascent.time, "m/s", where, latitude=ascent.latitude,
                          longitude=ascent.longitude, launch_time=ascent.launch_time)
 
@@ -185,12 +187,12 @@ def _zip_lines(path: Path) -> Iterator[str]:
         with zipfile.ZipFile(path) as zf:
             names = [n for n in zf.namelist() if n.endswith(".txt")]
             if not names:
-                raise SoundingError(f"{path}: IGRA2 zip without a .txt file ({zf.namelist()[:3]})")
+                raise ServiceFormatError(f"{path}: IGRA2 zip without a .txt file ({zf.namelist()[:3]})")
             with zf.open(names[0]) as raw:
                 for line in io.TextIOWrapper(raw, encoding="ascii", errors="replace"):
                     yield line
     except zipfile.BadZipFile as exc:
-        raise SoundingError(f"{path}: not a zip file ({exc}); delete it to download it again") from None
+        raise ServiceFormatError(f"{path}: not a zip file ({exc}); delete it to download it again") from None
 
 
 @dataclass
@@ -233,7 +235,7 @@ class Igra2Fetcher:
         def write(tmp: Path) -> None:
             tmp.write_bytes(resp.content)
             if not zipfile.is_zipfile(tmp):
-                raise SoundingError(f"{url}: the response is not a zip file ({resp.content[:60]!r})")
+                raise ServiceFormatError(f"{url}: the response is not a zip file ({resp.content[:60]!r})")
 
         store.fetch_once(path, write, request={"url": url})
         print(f"{SERVICE}: stored {path} ({path.stat().st_size / 1e6:.1f} MB)", file=sys.stderr)

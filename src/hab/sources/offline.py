@@ -10,6 +10,12 @@ simulation described in docs/offline-source.md):
   service (m/s, blank = missing, `time` = launch time), or None for a missing ascent.
 
 Both are deterministic from the config's seed: the same config gives byte-identical output.
+A share `offline.sounding_quirk_rate` of the ascents carries one flaw of real archives
+(`add_quirk`), so that the offline pipeline runs the level QC that real data need.
+
+Why one module of ~390 lines: each product is the nature run written in one real service's
+format, and the soundings' quirks edit that format's text; splitting them would spread one
+format over several modules.
 """
 
 from __future__ import annotations
@@ -304,10 +310,74 @@ def format_uwyo_csv(ascent: Ascent) -> str:
     return "\n".join(lines) + "\n"
 
 
+# --- quirks: the flaws of real archives, so that the offline demo runs the level QC ---------
+QUIRKS = ("duplicate", "step_back", "descent", "sentinel", "wind_spike", "early_burst")
+SENTINEL_PRESSURE_HPA = 9999.9  # the pressure Iowa State's bulk responses give a wind-only level
+SPIKE_SPEED_MS = 199.9  # a telemetry glitch: faster than any upper-air wind
+EARLY_BURST_M = 12000.0  # the balloon bursts below the flight layer
+
+
+def _with_height(line: str, height_m: int) -> str:
+    """A UWyo CSV data line with its height field (the 5th) replaced, in the service's width."""
+    fields = line.split(",")
+    fields[4] = "%5d" % height_m
+    return ",".join(fields)
+
+
+def add_quirk(text: str, kind: str, rng: np.random.Generator) -> str:
+    """The UWyo CSV text of one ascent with one flaw of a real archive (`QUIRKS`), placed by `rng`.
+
+    Every flaw leaves the other levels as they were, and the level QC (`hab.sources.qc`) undoes
+    it: ``duplicate`` repeats a level (merged); ``step_back`` adds, near the top, a level at the
+    previous pressure 10-60 m lower (not rising); ``descent`` appends 3-8 levels of the descent
+    after burst; ``sentinel`` adds a wind-only level with the pressure `SENTINEL_PRESSURE_HPA`;
+    ``wind_spike`` sets one level's speed to `SPIKE_SPEED_MS` (wind blanked); ``early_burst`` cuts
+    the ascent at `EARLY_BURST_M` (rejected: its top is below the flight layer).
+    """
+    header, *rows = text.rstrip("\n").split("\n")
+    n = len(rows)
+    heights = [int(r.split(",")[4]) for r in rows]
+    if kind == "duplicate":
+        k = int(rng.integers(1, n - 1))
+        rows.insert(k + 1, rows[k])
+    elif kind == "step_back":
+        k = int(rng.integers(max(1, int(0.8 * n)), n - 1))
+        rows.insert(k + 1, _with_height(rows[k], heights[k] - int(rng.integers(10, 61))))
+    elif kind == "descent":
+        m = int(rng.integers(3, 9))
+        rows.extend(_with_height(rows[n - 1 - j], heights[n - 1 - j] - 7) for j in range(1, m + 1))
+    elif kind == "sentinel":
+        k = int(rng.integers(1, n - 2))
+        fields = rows[k].split(",")
+        fields[3] = "%6.1f" % SENTINEL_PRESSURE_HPA
+        fields[4] = "%5d" % ((heights[k] + heights[k + 1]) // 2)
+        fields[5:11] = [""] * 6
+        rows.insert(k + 1, ",".join(fields))
+    elif kind == "wind_spike":
+        k = int(rng.integers(1, n - 1))
+        fields = rows[k].split(",")
+        fields[12] = "%4.1f" % SPIKE_SPEED_MS
+        rows[k] = ",".join(fields)
+    elif kind == "early_burst":
+        rows = [r for r, h in zip(rows, heights, strict=True) if h < EARLY_BURST_M] or rows[:2]
+    else:
+        raise ValueError(f"unknown sounding quirk {kind!r}; choose one of {', '.join(QUIRKS)}")
+    return "\n".join([header, *rows]) + "\n"
+
+
+def sounding_quirk(rate: float, rng: np.random.Generator) -> str | None:
+    """The quirk of one ascent (a `QUIRKS` name) with probability `rate`, else None; no draw at rate 0."""
+    if rate <= 0.0 or rng.random() >= rate:
+        return None
+    return QUIRKS[int(rng.integers(len(QUIRKS)))]
+
+
 def sounding_csv_text(cfg: Config, station: Station, time: pd.Timestamp) -> str | None:
     """One offline ascent of `station` at nominal `time` (UTC) as UWyo CSV text; None if missing.
 
-    Deterministic from (cfg.seed, station id, time): the same config gives the same text.
+    Deterministic from (cfg.seed, station id, time): the same config gives the same text. A share
+    `offline.sounding_quirk_rate` of the ascents gets one quirk (`add_quirk`), drawn from a
+    generator of its own, so the ascent itself is the same with or without it.
     """
     time = pd.Timestamp(time)
     if time.tzinfo is not None:
@@ -316,4 +386,7 @@ def sounding_csv_text(cfg: Config, station: Station, time: pd.Timestamp) -> str 
     if rng.random() < missing_fraction(cfg.offline, station.id):
         return None
     month = f"{time.year:04d}-{time.month:02d}"
-    return format_uwyo_csv(simulate_ascent(nature_run(cfg, month), station, time, cfg.offline, rng))
+    text = format_uwyo_csv(simulate_ascent(nature_run(cfg, month), station, time, cfg.offline, rng))
+    quirk_rng = generator(cfg.seed, "sounding quirk", station.id, time.isoformat())
+    kind = sounding_quirk(cfg.offline.sounding_quirk_rate, quirk_rng)
+    return text if kind is None else add_quirk(text, kind, quirk_rng)

@@ -1,11 +1,16 @@
 """Building one month of raw data: ERA5 file and sounding folder, from the real or offline source.
 
-`build_soundings_month` resumes: an ascent already on disk (``.csv`` or ``.missing``) is not
-fetched again, every file is written atomically, and the manifest -- the month's "done"
-marker that Snakemake tracks -- is written last. `build_era5_month` keeps every CDS download
+`build_soundings_month` resumes: an ascent already on disk (``.csv``, ``.missing`` or
+``.rejected``) is not fetched again, every file is written atomically, and the manifest -- the
+month's "done" marker that Snakemake tracks -- is written last. A bad level costs a level and
+a bad ascent an ascent (`hab.sources.qc`); only a systematic failure stops the month. `build_era5_month` keeps every CDS download
 in the download store (`hab.sources.store`), whose entries a Snakemake rerun never deletes,
 and derives the month's file from it; a month the user already holds (`era5.files`) is
 checked for coverage and taken from that file.
+
+Why one module of ~390 lines: both raw products of a month share the same resumable, atomic
+month-building contract and the Snakemake params that decide when it reruns; the soundings'
+QC table is built from the manifests this module writes.
 """
 
 from __future__ import annotations
@@ -19,11 +24,11 @@ from pathlib import Path
 import pandas as pd
 
 from hab.core.config import Config, Station
-from hab.core.io import atomic_path, write_text_atomic
+from hab.core.io import atomic_path, write_table_atomic, write_text_atomic
 from hab.core.months import month_times
 from hab.core.progress import progress as progress_bar
-from hab.sources import era5, soundings, store
-from hab.sources.soundings import NoSounding
+from hab.sources import era5, qc, soundings, store
+from hab.sources.soundings import NoSounding, RejectedAscent, ServiceFormatError, SoundingError
 
 Fetch = Callable[[Station, pd.Timestamp], pd.DataFrame]
 PROVENANCE = "provenance.txt"
@@ -93,13 +98,15 @@ def soundings_params(cfg: Config) -> str:
 
     Real: the service, the stations and the sounding hours (not request spacing, retries or
     the seed, so changing those does not rerun the month); offline: the generator's inputs.
-    Either way a rerun deletes only the manifest: the ascents on disk are kept and reused.
+    Both: the flight layer, which decides the ascents' outcome (`flight_layer`). Either way a
+    rerun deletes only the manifest: the ascents on disk are kept and reused.
     """
+    layer = " layer {:g}-{:g} m".format(*flight_layer(cfg))
     if cfg.source == "real":
         return "real " + store.request_key({"service": cfg.soundings.service, "hours": list(cfg.soundings.hours_utc),
                                             "stations": [dataclasses.asdict(s) for s in cfg.stations],
-                                            "igra2_ids": dict(cfg.soundings.igra2_ids)})
-    return "offline " + cfg.hash("source", "seed", "region", "soundings", "stations", "offline")
+                                            "igra2_ids": dict(cfg.soundings.igra2_ids)}) + layer
+    return "offline " + cfg.hash("source", "seed", "region", "soundings", "stations", "offline") + layer
 
 
 def _reset_if_stale(cfg: Config, out_dir: Path) -> None:
@@ -121,6 +128,11 @@ def _reset_if_stale(cfg: Config, out_dir: Path) -> None:
     write_text_atomic(marker, want)
 
 
+def flight_layer(cfg: Config) -> tuple[float, float]:
+    """The altitudes (m) an ascent must serve to be used: the wind cubes' layer."""
+    return (cfg.winds.altitude_min_m, cfg.winds.altitude_max_m)
+
+
 def build_soundings_month(
     cfg: Config,
     month: str,
@@ -134,13 +146,18 @@ def build_soundings_month(
 
     `times` (UTC, inside `month`) replaces the month's sounding hours, e.g. to fetch a few days.
 
-    Each ascent becomes ``{out_dir}/{station}/{YYYYMMDDHH}.csv`` (canonical, atomic) or, when
-    `fetch` raises `NoSounding`, ``.missing`` with the reason. Ascents already on disk are
-    kept (resumption); ``.missing`` ones are asked again only with `refetch_missing`
-    (default `cfg.soundings.refetch_missing`). Any other error stops the month with a
-    `SoundingFetchError` naming station and time (what was fetched so far stays). Finally
-    ``manifest.csv`` (station, wmo, time, status, rows, top_height_m, file) is written
-    atomically and a summary printed.
+    Each ascent becomes ``{out_dir}/{station}/{YYYYMMDDHH}.csv`` (canonical, atomic, after the
+    level QC of `hab.sources.qc`, whose counts go beside it as ``.qc.json``); when `fetch` raises
+    `NoSounding`, ``.missing`` with the reason; when the ascent is unusable (`RejectedAscent`:
+    no level or no wind left; or a `SoundingError`: an ascent that is not one), ``.rejected``
+    with the reason. An ascent written but unable to serve the flight layer (`qc.assess`) is
+    rejected in the manifest, its file kept. Only a systematic failure stops the month: the
+    service unreachable after its retries, a refused authentication, a body that is not the
+    service's format (`ServiceFormatError`); the `SoundingFetchError` names station, time and
+    request (what was fetched so far stays). Ascents already on disk are kept (resumption);
+    ``.missing`` and ``.rejected`` ones are asked again only with `refetch_missing` (default
+    `cfg.soundings.refetch_missing`). Finally ``manifest.csv`` (`soundings.MANIFEST_COLUMNS`)
+    is written atomically and a summary printed.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -150,26 +167,12 @@ def build_soundings_month(
     outside = [t for t in times if f"{t:%Y-%m}" != month]
     if outside:
         raise SoundingFetchError(f"soundings {month}: time {outside[0]} is not in the month")
+    layer = flight_layer(cfg)
     # time by time, all stations of one time together (Iowa State answers them in one request)
     jobs = [(s, t) for t in times for s in cfg.stations]
     rows = []
     for station, time in (progress_bar(jobs, desc=f"soundings {month}", unit="ascent") if progress else jobs):
-        csv = soundings.ascent_path(out_dir, station.id, time)
-        miss = soundings.missing_path(out_dir, station.id, time)
-        df = None
-        if not csv.exists() and not (miss.exists() and not refetch):
-            try:
-                df = fetch(station, time)
-                soundings.write_canonical(df, csv)
-            except NoSounding as exc:
-                soundings.write_missing(miss, exc.reason)
-            except Exception as exc:
-                raise SoundingFetchError(f"sounding {station.id} ({station.wmo}) {time:%Y-%m-%d %HZ}: {exc}") from exc
-            else:
-                miss.unlink(missing_ok=True)
-        elif csv.exists():
-            df = soundings.read_canonical(csv)
-        rows.append(_manifest_row(station, time, df, csv if df is not None else miss, out_dir))
+        rows.append(_ascent_row(station, time, out_dir, fetch, refetch, layer))
     order = {s.id: k for k, s in enumerate(cfg.stations)}
     rows.sort(key=lambda r: (order[r["station"]], r["time"]))  # station by station, as listed
     manifest = pd.DataFrame(rows, columns=soundings.MANIFEST_COLUMNS)
@@ -178,21 +181,105 @@ def build_soundings_month(
     return manifest
 
 
-def _manifest_row(station: Station, time: pd.Timestamp, df: pd.DataFrame | None, path: Path, out_dir: Path) -> dict:
-    ok = df is not None
-    return {"station": station.id, "wmo": station.wmo, "time": time, "status": "ok" if ok else "missing",
-            "rows": len(df) if ok else 0, "top_height_m": float(df["height_m"].iloc[-1]) if ok else float("nan"),
-            "file": soundings.relpath(path, out_dir)}
+def _ascent_row(station: Station, time: pd.Timestamp, out_dir: Path, fetch: Fetch, refetch: bool,
+                layer: tuple[float, float]) -> dict:
+    """Fetch (or find on disk) one ascent, write its file or marker, and return its manifest row."""
+    csv = soundings.ascent_path(out_dir, station.id, time)
+    miss = soundings.missing_path(out_dir, station.id, time)
+    rej = soundings.rejected_path(out_dir, station.id, time)
+    if csv.exists():
+        df = soundings.read_canonical(csv)
+        return _manifest_row(station, time, df, csv, out_dir, soundings.read_qc(soundings.qc_path(csv)), layer)
+    if rej.exists() and not refetch:
+        reason, _, counts = soundings.read_rejected(rej)
+        return _marker_row(station, time, "rejected", rej, out_dir, counts, reason)
+    if miss.exists() and not refetch:
+        return _marker_row(station, time, "missing", miss, out_dir, None, "")
+    try:
+        df = fetch(station, time)
+    except NoSounding as exc:
+        soundings.write_missing(miss, exc.reason)
+        rej.unlink(missing_ok=True)
+        return _marker_row(station, time, "missing", miss, out_dir, None, "")
+    except RejectedAscent as exc:
+        return _reject(station, time, rej, miss, out_dir, exc.reason, str(exc), exc.qc)
+    except ServiceFormatError as exc:
+        raise SoundingFetchError(f"sounding {station.id} ({station.wmo}) {time:%Y-%m-%d %HZ}: {exc}") from exc
+    except SoundingError as exc:
+        return _reject(station, time, rej, miss, out_dir, "invalid", str(exc), None)
+    except Exception as exc:
+        raise SoundingFetchError(f"sounding {station.id} ({station.wmo}) {time:%Y-%m-%d %HZ}: {exc}") from exc
+    report = df.attrs.get("qc") or qc.LevelQc(levels_in=len(df))
+    try:  # a fetcher that hands back a frame that is not canonical is a bug: stop
+        soundings.write_canonical(df, csv)
+    except SoundingError as exc:
+        raise SoundingFetchError(f"sounding {station.id} ({station.wmo}) {time:%Y-%m-%d %HZ}: {exc}") from exc
+    soundings.write_qc(soundings.qc_path(csv), report)
+    miss.unlink(missing_ok=True)
+    rej.unlink(missing_ok=True)
+    return _manifest_row(station, time, df, csv, out_dir, report.as_row(), layer)
+
+
+def _reject(station: Station, time: pd.Timestamp, rej: Path, miss: Path, out_dir: Path, reason: str,
+            message: str, report: qc.LevelQc | None) -> dict:
+    soundings.write_rejected(rej, reason, message, report)
+    miss.unlink(missing_ok=True)
+    return _marker_row(station, time, "rejected", rej, out_dir, report.as_row() if report else None, reason)
+
+
+def _marker_row(station: Station, time: pd.Timestamp, status: str, path: Path, out_dir: Path,
+                counts: dict | None, reason: str) -> dict:
+    row = {"station": station.id, "wmo": station.wmo, "time": time, "status": status, "rows": 0,
+           "top_height_m": float("nan"), "file": soundings.relpath(path, out_dir), "reason": reason}
+    row.update(_counts(counts, 0))
+    row["levels_kept"] = 0
+    return row
+
+
+def _counts(counts: dict | None, rows: int) -> dict:
+    """The QC columns from a `LevelQc.as_row` (none recorded: every level kept, nothing dropped)."""
+    base = qc.LevelQc(levels_in=rows).as_row()
+    base.update(counts or {})
+    return base
+
+
+def _manifest_row(station: Station, time: pd.Timestamp, df: pd.DataFrame, path: Path, out_dir: Path,
+                  counts: dict | None, layer: tuple[float, float]) -> dict:
+    reason, _ = qc.assess(df, layer)
+    row = {"station": station.id, "wmo": station.wmo, "time": time, "status": "rejected" if reason else "ok",
+           "rows": len(df), "top_height_m": float(df["height_m"].iloc[-1]),
+           "file": soundings.relpath(path, out_dir), "reason": reason}
+    row.update(_counts(counts, len(df)))
+    return row
 
 
 def summary(manifest: pd.DataFrame, month: str) -> str:
-    """A few lines: ascents ok/missing in total and per station, and the median top height (m)."""
-    ok = manifest["status"] == "ok"
-    lines = [f"soundings {month}: {int(ok.sum())} ok, {int((~ok).sum())} missing of {len(manifest)}; "
-             f"median top {manifest.loc[ok, 'top_height_m'].median():.0f} m"]
-    per = manifest.assign(ok=ok).groupby("station", sort=False)["ok"].agg(["sum", "size"])
+    """A few lines: ascents ok (with levels dropped), rejected (by reason) and missing, in total and
+    per station (usable/all), and the median top height (m) of the usable ones."""
+    m = soundings.with_qc_columns(manifest)
+    ok = m["status"] == "ok"
+    rejected = m["status"] == "rejected"
+    dropped = ok & (m["levels_kept"] < m["levels_in"])
+    reasons = m.loc[rejected, "reason"].value_counts()
+    why = ", ".join(f"{int(n)} {qc.REJECT_REASONS.get(r, r)}" for r, n in reasons.items())
+    lines = [f"soundings {month}: {int(ok.sum())} ok ({int(dropped.sum())} with levels dropped), "
+             f"{int(rejected.sum())} rejected{f' ({why})' if why else ''}, "
+             f"{int((m['status'] == 'missing').sum())} missing of {len(m)}; "
+             f"median top {m.loc[ok, 'top_height_m'].median():.0f} m"]
+    per = m.assign(ok=ok).groupby("station", sort=False)["ok"].agg(["sum", "size"])
     lines.append("  " + "  ".join(f"{st} {int(r['sum'])}/{int(r['size'])}" for st, r in per.iterrows()))
     return "\n".join(lines)
+
+
+def write_qc_table(manifests: Sequence[str | Path], months: Sequence[str], path: str | Path) -> pd.DataFrame:
+    """The soundings' QC table (`qc.station_table`, one row per month and station) of the months'
+    manifests (in the order of `months`), written to `path` atomically; returned."""
+    if len(manifests) != len(months):
+        raise ValueError(f"{len(manifests)} manifests for {len(months)} months")
+    table = pd.concat([qc.station_table(soundings.read_manifest(m), month) for m, month in zip(manifests, months, strict=True)],
+                      ignore_index=True)
+    write_table_atomic(table, path, qc.TABLE_COLUMNS, "soundings QC table", time_columns=())
+    return table
 
 
 def era5_params(cfg: Config, month: str) -> str:

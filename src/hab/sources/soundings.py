@@ -1,24 +1,23 @@
 """The canonical sounding: one ascent as a validated DataFrame and as a CSV file.
 
-Every source (UWyo download, the offline simulation, imported legacy pages and RadioWinds
-tables) ends in `canonical_frame`, so one set of rules decides what a valid ascent is:
+Every source (UWyo download, Iowa State, IGRA2, the offline simulation, imported legacy pages
+and RadioWinds tables) ends in `canonical_frame`, so one set of rules decides what a valid ascent is:
 
-- rows without any measurement (no temperature, dewpoint, direction or speed: the service's
-  below-ground extrapolations such as ``1000.0  -7``) and rows without a height are dropped;
-- exact duplicate rows (a level reported twice) are dropped; so is a row that repeats the
-  previous level's *pressure* with a height at most `REPEAT_TOLERANCE_M` lower: the UWyo tables
-  list a fixed-height wind level (e.g. 27432 m = 90 kft) and a pressure level that coincide,
-  with heights from two computations a few metres apart (the September 2019 Tucson month has
-  87 such pairs, at most 30 m apart). Every other height that does not **strictly increase**
-  (a duplicated height at a new pressure, a decrease) is an error naming the source and rows,
-  since it cannot be an ascent; the canonical files' heights strictly increase, and pressure never
-  rises with height;
+- the level quality control of `hab.sources.qc` (docs/soundings-qc.md): sentinels, incomplete,
+  duplicate, descending and non-rising levels are dropped and counted by rule, impossible winds
+  blanked; the counts ride along as ``frame.attrs["qc"]`` (a `LevelQc`);
+- an ascent left without any level or without any wind is a `RejectedAscent` (recorded as
+  ``.rejected``), an ascent that is not one at all (a field that is not a number, knots that
+  are really m/s) a `SoundingError`; a body that is not the service's format at all is a
+  `ServiceFormatError`, the one kind that stops a month;
 - winds are converted to m/s (1 knot = 0.514444 m/s); `u = -speed sin(dir)`,
   `v = -speed cos(dir)` (meteorological direction, the wind blows FROM `dir`);
-- speeds plainly in the wrong unit are errors: above `MAX_SPEED_MS` (faster than any observed
-  upper-air wind: m/s values that were really knots or km/h), or, for sources labelled knots,
-  decimal fractions in most speeds (UWyo and RadioWinds tables give knots as whole numbers, so
-  fractional values are m/s mislabelled as knots).
+- for sources labelled knots, decimal fractions in most speeds are an error (UWyo and
+  RadioWinds tables give knots as whole numbers, so fractional values are m/s mislabelled as
+  knots).
+
+`validate` stays strict on the result and on every file read back: heights strictly increase,
+pressure never rises with height, no speed above `MAX_SPEED_MS`.
 
 See docs/formats.md for the file layout.
 
@@ -28,6 +27,7 @@ every sounding service writes to; each service module (uwyo, iastate, igra2, off
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -36,11 +36,11 @@ import pandas as pd
 
 from hab.core.config import Station
 from hab.core.io import atomic_path, write_text_atomic
+from hab.sources import qc
+from hab.sources.qc import MAX_SPEED_MS, RejectedAscent
 from hab.sources.stations import UNKNOWN_WMO
 
 KNOT_MS = 0.514444  # m/s per knot (1852 m / 3600 s)
-MAX_SPEED_MS = 120.0  # faster than any upper-air wind on record (jet cores reach ~110 m/s)
-REPEAT_TOLERANCE_M = 50.0  # a same-pressure repeat this much lower is dropped, not an error
 TIME_FORMAT = "%Y-%m-%dT%H:%M:%S"  # ISO 8601, UTC (tz-naive)
 
 COLUMNS = [
@@ -48,12 +48,21 @@ COLUMNS = [
     "height_m", "direction_deg", "speed_ms", "u_ms", "v_ms", "temperature_c", "dewpoint_c",
 ]
 LEVEL_COLUMNS = ["pressure_hpa", "height_m", "temperature_c", "dewpoint_c", "direction_deg", "speed"]
-_MEASURED = ["temperature_c", "dewpoint_c", "direction_deg", "speed"]
-MANIFEST_COLUMNS = ["station", "wmo", "time", "status", "rows", "top_height_m", "file"]
+BASE_MANIFEST_COLUMNS = ["station", "wmo", "time", "status", "rows", "top_height_m", "file"]
+QC_COLUMNS = ["levels_in", "levels_kept", *(f"dropped_{r}" for r in qc.LEVEL_RULES), "winds_blanked", "reason"]
+MANIFEST_COLUMNS = [*BASE_MANIFEST_COLUMNS, *QC_COLUMNS]
+STATUSES = ("ok", "rejected", "missing")
+
+__all__ = ["RejectedAscent", "MAX_SPEED_MS"]  # re-exported: callers catch and compare them here
 
 
 class SoundingError(ValueError):
     """An ascent that is not valid (the message names the file or station and time)."""
+
+
+class ServiceFormatError(SoundingError):
+    """A body that is not the service's format at all (an HTML page where JSON or CSV was expected):
+    systematic, so it stops the month (the message names the request)."""
 
 
 class NoSounding(Exception):
@@ -104,37 +113,6 @@ def _numeric(levels: pd.DataFrame | dict, source: str) -> dict[str, np.ndarray]:
     return out
 
 
-def _select(lv: dict[str, np.ndarray], keep: np.ndarray) -> dict[str, np.ndarray]:
-    return {k: v[keep] for k, v in lv.items()}
-
-
-def _drop_exact_duplicates(lv: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Drop rows identical (NaN equal to NaN) to an earlier row."""
-    table = np.column_stack([np.nan_to_num(lv[c], nan=np.inf) for c in LEVEL_COLUMNS])
-    if table.shape[0] < 2:
-        return lv
-    _, first = np.unique(table, axis=0, return_index=True)
-    if first.size == table.shape[0]:
-        return lv
-    return _select(lv, np.sort(first))
-
-
-def _drop_repeated_levels(lv: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Drop rows at the previous row's pressure whose height is not above it (by <= tolerance)."""
-    h = lv["height_m"]
-    if h.size < 2 or (np.diff(h) > 0).all():
-        return lv
-    p = lv["pressure_hpa"]
-    keep = np.ones(h.size, dtype=bool)
-    last = 0
-    for i in range(1, h.size):
-        if h[i] > h[last]:
-            last = i
-        elif abs(p[i] - p[last]) <= 0.05 and h[last] - h[i] <= REPEAT_TOLERANCE_M:
-            keep[i] = False
-    return _select(lv, keep)
-
-
 def station_frame(
     levels: pd.DataFrame | dict,
     station: Station,
@@ -144,6 +122,7 @@ def station_frame(
     latitude: float | None = None,
     longitude: float | None = None,
     launch_time: pd.Timestamp | None = None,
+    sentinels: tuple[float, ...] = (),
 ) -> pd.DataFrame:
     """`canonical_frame` of a configured station's ascent: its id and WMO number (none when
     unknown), and its coordinates (deg) unless the sounding reports its own."""
@@ -157,6 +136,7 @@ def station_frame(
         launch_time=launch_time,
         speed_unit=speed_unit,
         source=source,
+        sentinels=sentinels,
     )
 
 
@@ -171,25 +151,33 @@ def canonical_frame(
     launch_time: pd.Timestamp | None,
     speed_unit: str,
     source: str,
+    sentinels: tuple[float, ...] = (),
 ) -> pd.DataFrame:
-    """Build the validated canonical ascent from the levels of one sounding.
+    """Build the validated canonical ascent from the levels of one sounding, after level QC.
 
     `levels` (a DataFrame or a mapping of equal-length arrays) has the columns
     `LEVEL_COLUMNS` (hPa, m, deg C, deg C, deg, speed in `speed_unit`: ``"m/s"`` or
     ``"knot"``), numbers or numeric strings (blank = missing); absent columns are missing.
-    `time` is the nominal UTC time; `source` names the file or request in errors.
+    `sentinels` are the service's values for "missing" (`hab.sources.qc.SENTINELS`). `time`
+    is the nominal UTC time; `source` names the file or request in errors. The level counts of
+    `hab.sources.qc.clean_levels` are in ``frame.attrs["qc"]``; `RejectedAscent` when no level
+    or no wind is left.
     """
     if speed_unit not in ("m/s", "knot"):
         raise SoundingError(f"{source}: unknown wind speed unit {speed_unit!r} (expected m/s or knot)")
-    lv = _numeric(levels, source)
-    measured = np.zeros(lv["height_m"].size, dtype=bool)
-    for col in _MEASURED:
-        measured |= ~np.isnan(lv[col])
-    lv = _select(lv, measured & ~np.isnan(lv["height_m"]))
-    lv = _drop_repeated_levels(_drop_exact_duplicates(lv))
+    lv, report = qc.clean_levels(_numeric(levels, source), sentinels, KNOT_MS if speed_unit == "knot" else 1.0)
     n = lv["height_m"].size
     if n == 0:
-        raise SoundingError(f"{source}: no levels with data")
+        raise RejectedAscent("no_levels", f"{source}: no usable level (of {report.levels_in})", report)
+    winds = int((~np.isnan(lv["speed"]) & ~np.isnan(lv["direction_deg"])).sum())
+    if report.winds_blanked >= 2 and report.winds_blanked > qc.WRONG_UNIT_SHARE * (winds + report.winds_blanked):
+        raise SoundingError(
+            f"{source}: {report.winds_blanked} of {winds + report.winds_blanked} wind levels are faster than any "
+            f"upper-air wind (> {MAX_SPEED_MS:g} m/s) or point outside [0, 360] deg: wrong unit (knots or km/h "
+            "read as m/s)?"
+        )
+    if winds == 0:
+        raise RejectedAscent("no_wind", f"{source}: no level with a wind (direction and speed) of {n} levels", report)
     speed = lv["speed"]
     if speed_unit == "knot":
         given = speed[~np.isnan(speed)]
@@ -218,6 +206,7 @@ def canonical_frame(
         "dewpoint_c": lv["dewpoint_c"],
     })
     validate(frame, source)
+    frame.attrs["qc"] = report
     return frame
 
 
@@ -354,25 +343,83 @@ def write_missing(path: str | Path, reason: str) -> None:
     write_text_atomic(path, " ".join(reason.split()) + "\n")
 
 
+def rejected_path(month_dir: str | Path, station: str, time: pd.Timestamp) -> Path:
+    """`{month_dir}/{station}/{YYYYMMDDHH}.rejected` (reason key, sentence and level counts)."""
+    return Path(month_dir) / station / f"{ascent_stem(time)}.rejected"
+
+
+def qc_path(csv_path: str | Path) -> Path:
+    """The level counts beside a written ascent: `{YYYYMMDDHH}.qc.json`."""
+    return Path(csv_path).with_suffix(".qc.json")
+
+
+def write_rejected(path: str | Path, reason: str, message: str, report: qc.LevelQc | None) -> None:
+    """Record a rejected ascent (atomic JSON): its `qc.REJECT_REASONS` key, the sentence, the level counts."""
+    data = {"reason": reason, "message": " ".join(message.split()),
+            "qc": report.as_row() if report is not None else None}
+    write_text_atomic(path, json.dumps(data, sort_keys=True) + "\n")
+
+
+def read_rejected(path: str | Path) -> tuple[str, str, dict | None]:
+    """(reason key, sentence, level counts or None) of a `.rejected` marker."""
+    try:
+        data = json.loads(Path(path).read_text())
+        return str(data["reason"]), str(data["message"]), data.get("qc")
+    except (ValueError, KeyError, TypeError) as exc:
+        raise SoundingError(f"{path}: not a rejected-ascent marker ({exc}); delete it to fetch the ascent again") from None
+
+
+def write_qc(path: str | Path, report: qc.LevelQc) -> None:
+    """Write the level counts of a written ascent beside it (atomic JSON)."""
+    write_text_atomic(path, json.dumps(report.as_row(), sort_keys=True) + "\n")
+
+
+def read_qc(path: str | Path) -> dict | None:
+    """The level counts beside an ascent, or None when it has none (written before level QC)."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        return {k: int(v) for k, v in json.loads(path.read_text()).items()}
+    except (ValueError, AttributeError) as exc:
+        raise SoundingError(f"{path}: not a level-count file ({exc})") from None
+
+
+def with_qc_columns(manifest: pd.DataFrame) -> pd.DataFrame:
+    """The manifest with the QC columns a manifest written before level QC lacks (levels = rows)."""
+    out = manifest.copy()
+    for col in QC_COLUMNS:
+        if col not in out.columns:
+            if col in ("levels_in", "levels_kept"):
+                out[col] = out["rows"]
+            else:
+                out[col] = "" if col == "reason" else 0
+    out["reason"] = out["reason"].fillna("").astype(str)
+    return out
+
+
 def write_manifest(manifest: pd.DataFrame, path: str | Path) -> None:
     """Write the month's manifest (columns `MANIFEST_COLUMNS`) atomically."""
-    text = format_csv(manifest.assign(time=pd.to_datetime(manifest["time"])), MANIFEST_COLUMNS)
+    full = with_qc_columns(manifest)
+    text = format_csv(full.assign(time=pd.to_datetime(full["time"])), MANIFEST_COLUMNS)
     with atomic_path(path) as tmp:
         tmp.write_text(text)
 
 
 def read_manifest(path: str | Path) -> pd.DataFrame:
-    """Read a month's manifest: station, wmo, time, status (ok | missing), rows, top_height_m, file."""
+    """Read a month's manifest: station, wmo, time, status (ok | rejected | missing), rows,
+    top_height_m, file, and the QC columns (filled in for a manifest written before them)."""
     path = Path(path)
-    df = pd.read_csv(path, dtype={"station": str, "wmo": "Int64", "status": str, "file": str})
-    missing = [c for c in MANIFEST_COLUMNS if c not in df.columns]
+    df = pd.read_csv(path, dtype={"station": str, "wmo": "Int64", "status": str, "file": str, "reason": str},
+                     keep_default_na=False, na_values={"top_height_m": [""], "wmo": [""]})
+    missing = [c for c in BASE_MANIFEST_COLUMNS if c not in df.columns]
     if missing:
         raise SoundingError(f"{path}: missing column(s) {missing}")
     df["time"] = pd.to_datetime(df["time"], format=TIME_FORMAT)
-    bad = ~df["status"].isin(["ok", "missing"])
+    bad = ~df["status"].isin(STATUSES)
     if bad.any():
         raise SoundingError(f"{path}: bad status {df['status'][bad].iloc[0]!r}")
-    return df
+    return with_qc_columns(df)
 
 
 def relpath(path: Path, start: Path) -> str:

@@ -39,7 +39,7 @@ import requests
 
 from hab.core.config import SoundingsConfig, Station
 from hab.sources.retry import with_retries
-from hab.sources.soundings import NoSounding, SoundingError, canonical_frame, station_frame
+from hab.sources.soundings import NoSounding, ServiceFormatError, SoundingError, canonical_frame, station_frame
 from hab.sources.stations import UNKNOWN_WMO, resolve_station
 
 # Header of the current service's CSV (wind speed column: "wind speed_m/s").
@@ -132,21 +132,21 @@ def parse_csv_text(
     """
     where = source or f"UWyo CSV {station.id} {'' if time is None else f'{pd.Timestamp(time):%Y-%m-%d %HZ}'}".strip()
     if not text.strip():
-        raise SoundingError(f"{where}: empty response (no header, no data)")
+        raise ServiceFormatError(f"{where}: empty response (no header, no data)")
     if _looks_like_html(text):
-        raise SoundingError(f"{where}: an HTML page where CSV was expected: {_html_summary(text)!r}")
+        raise ServiceFormatError(f"{where}: an HTML page where CSV was expected: {_html_summary(text)!r}")
     header = [c.strip() for c in text.lstrip().splitlines()[0].split(",")]
     speed_cols = [c for c in header if c.startswith("wind speed_")]
     required = ["time", "latitude", "longitude", *_CSV_LEVELS]
     absent = [c for c in required if c not in header]
     if absent or len(speed_cols) != 1:
-        raise SoundingError(
+        raise ServiceFormatError(
             f"{where}: not a UWyo CSV sounding: header lacks {absent or ['wind speed_<unit>']} "
             f"(got {header[:6]}...)"
         )
     unit = _SPEED_UNITS.get(speed_cols[0].split("_", 1)[1])
     if unit is None:
-        raise SoundingError(f"{where}: unknown wind speed unit in column {speed_cols[0]!r}")
+        raise ServiceFormatError(f"{where}: unknown wind speed unit in column {speed_cols[0]!r}")
     cols = split_csv(text, where)
     levels = {new: cols[old] for old, new in _CSV_LEVELS.items()}
     levels["speed"] = cols[speed_cols[0]]
