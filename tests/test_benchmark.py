@@ -4,16 +4,23 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from hab.sim import cubes
 from hab.sim.benchmark import bench_sim, format_table
 
 
 def test_sim_table_has_the_vec_env_beside_the_kernel(cfg) -> None:  # noqa: ANN001
-    small = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=20))
+    small = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=20, control_interval_steps=5))
     df = bench_sim(cubes.shear(n_times=12), small, sizes=(1, 8), repeats=1, min_s=0.01, threads=1)
-    whats = list(df["what"])
-    assert whats == ["scalar reference (scipy RGI per step)", "BatchSimulator.step + obs", "BatchSimulator.step + obs",
-                     "HabVecEnv step_async + step_wait", "gymnasium.make env.step"]
+    per_obs = ["BatchSimulator.step + obs", "BatchSimulator.step + obs", "HabVecEnv step_async + step_wait",
+               "gymnasium.make env.step"]
+    assert list(df["what"]) == ["scalar reference (scipy RGI per step)", *per_obs, *per_obs]
+    assert list(df["observation"]) == ["paper"] * 5 + ["history"] * 4
     vec = df[df["what"].str.startswith("HabVecEnv")].iloc[0]
     assert vec["n"] == 8 and vec["impl"] == "numba 1 thread" and vec["per_s"] > 0
-    assert "HabVecEnv" in format_table(df)
+    # the envs decide every control_interval_steps simulator steps; the core's rows every step
+    envs = df["what"].str.startswith(("HabVecEnv", "gymnasium"))
+    assert np.allclose(df.loc[envs, "decisions_per_s"] * 5, df.loc[envs, "per_s"], rtol=1e-12)
+    assert (df.loc[~envs, "decisions_per_s"] == df.loc[~envs, "per_s"]).all()
+    assert "HabVecEnv" in format_table(df) and "decisions_per_s" in format_table(df)

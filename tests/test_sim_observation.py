@@ -204,3 +204,73 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
         warnings.simplefilter("error")
         gym_check(env.unwrapped)
         sb3_check(env.unwrapped, warn=True)
+
+
+def _history_numpy(sim: BatchSimulator, past: np.ndarray, interval: int) -> np.ndarray:
+    """The history entries (N, 6 k) composed in numpy from a memory kept apart from the simulator's:
+    the composition the kernels replaced, kept as the reference they must equal bit for bit."""
+    X = sim.X
+    p1, p2 = np.radians(X[dyn.LAT]), np.radians(X[dyn.TLAT])
+    dl = np.radians(X[dyn.TLON] - X[dyn.LON])
+    east = np.sin(dl) * np.cos(p2)
+    north = np.cos(p1) * np.sin(p2) - np.sin(p1) * np.cos(p2) * np.cos(dl)
+    cols = past[:, :, ::interval]
+    acts, u, v, alt = cols[0].astype(np.int8), cols[1], cols[2], cols[3]
+    n, k = acts.shape
+    out = np.zeros((n, k, 6), dtype=np.float32)
+    made = acts >= 0
+    rows, ks = np.nonzero(made)
+    out[rows, ks, acts[rows, ks]] = 1.0
+    norm = np.hypot(east, north)
+    safe = np.where(norm > 0, norm, 1.0)
+    ex = np.where(norm > 0, east / safe, 0.0)[:, None]
+    ey = np.where(norm > 0, north / safe, 0.0)[:, None]
+    mid, half = sim.par[dyn.P_ALT_MID], sim.par[dyn.P_ALT_HALF]
+    out[..., 3] = np.where(made, np.clip((u * ex + v * ey) / 30.0, -4.0, 4.0), 0.0)
+    out[..., 4] = np.where(made, np.clip((-u * ey + v * ex) / 30.0, -4.0, 4.0), 0.0)
+    out[..., 5] = np.where(made, np.clip((alt - mid) / half, -1.0, 1.0), 0.0)
+    return out.reshape(n, k * 6)
+
+
+@pytest.mark.parametrize("hold", [1, 4])
+def test_kernel_history_equals_the_numpy_composition_at_every_decision(hold: int) -> None:
+    """The kernels compose the history observation; at every decision point it equals, bit for bit,
+    the numpy composition from a memory the test keeps itself, step by step and with the action
+    held for a decision (`step(hold=)`), across episode ends and resets."""
+    k, interval, n = 4, 4, 6
+    sim_cfg = dataclasses.replace(SimConfig(), steps=30, observation="history", history_steps=k,
+                                  control_interval_steps=interval)
+    winds = cubes.random(n_times=12)
+    sim = BatchSimulator(*winds, sim_cfg, n, np.random.default_rng(3))
+    base = len(obs_names(sim.n_levels))
+    span = (k - 1) * interval + 1
+    past = np.zeros((4, n, span))
+    past[0] = -1.0
+    obs = sim.reset()
+    np.testing.assert_array_equal(obs[:, base:], _history_numpy(sim, past, interval))
+    rng = np.random.default_rng(4)
+    checked = 0
+    for _ in range(60 // hold):
+        a = rng.integers(0, 3, n)
+        steps_before = sim.steps.copy()
+        obs, _, done, _ = sim.step(a, hold=hold)
+        for _ in range(int((sim.steps - steps_before)[0])):  # every simulator step the hold took
+            past[:, :, 1:] = past[:, :, :-1]
+            past[0, :, 0] = a
+        # the ground velocity and altitude of the steps inside a hold are the simulator's own state
+        # only after the last one; compare the newest column and the decision ends we can know
+        past[1, :, 0], past[2, :, 0], past[3, :, 0] = sim.wind_u, sim.wind_v, sim.alt
+        if hold == 1:
+            np.testing.assert_array_equal(obs[:, base:], _history_numpy(sim, past, interval))
+            checked += 1
+        else:
+            np.testing.assert_array_equal(obs[:, base:], _history_numpy(sim, sim._past, interval))
+            np.testing.assert_array_equal(sim._past[0], past[0])
+            np.testing.assert_array_equal(sim._past[1:, :, 0], past[1:, :, 0])
+            checked += 1
+        if done.any():
+            obs = sim.reset(done)
+            past[:, done] = 0.0
+            past[0, done] = -1.0
+            np.testing.assert_array_equal(obs[:, base:], _history_numpy(sim, past if hold == 1 else sim._past, interval))
+    assert checked >= 15

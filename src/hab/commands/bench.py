@@ -30,7 +30,7 @@ def run_benchmarks(month: str | None = None, results_dir: str | Path = "results"
         print(f"Lookups per second on {label}:\n{format_table(frames[-1])}\n", flush=True)
     if "sim" in which:
         frames.append(bench_sim(winds, cfg, threads=threads))
-        print(f"Balloon-steps per second (observation included) on {label}:\n{format_table(frames[-1])}", flush=True)
+        print(f"Balloon-steps per second (per_s: simulator steps x balloons, observation included) and learner decisions per second on {label}:\n{format_table(frames[-1])}", flush=True)
     df = pd.concat(frames, ignore_index=True)
     df.insert(0, "winds", label)
     if out is not None:

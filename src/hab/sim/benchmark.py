@@ -8,6 +8,7 @@ far less). Used by `hab bench` and `benchmarks/`.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -111,24 +112,28 @@ def _reference_rate(winds: Winds, cfg: SimConfig, repeats: int, min_s: float) ->
 
 
 def _vec_env_rate(winds: Winds, cfg: Config, n: int, threads: int, repeats: int, min_s: float) -> dict[str, float]:
-    """Balloon-steps/s of the SB3 VecEnv (step_async + step_wait: infos and auto-reset included)."""
+    """Balloon-steps/s of the SB3 VecEnv (step_async + step_wait: infos and auto-reset included);
+    each decision is `sim.control_interval_steps` simulator steps."""
     from hab.sim.vec_env import make_vec_env
 
     env = make_vec_env(cfg.months[0] if cfg.months else "2023-07", n, config=cfg, seed=0, winds=winds,
                        threads=threads)
     env.reset()
-    actions = np.random.default_rng(1).integers(0, 3, (64, n))
+    actions = np.random.default_rng(1).integers(0, 3, (16, n))
+    interval = cfg.sim.control_interval_steps
 
     def run() -> int:
         for a in actions:
             env.step_async(a)
             env.step_wait()
-        return n * len(actions)
+        return n * len(actions) * interval
 
     return _best_rate(run, repeats, min_s)
 
 
 def _gym_rate(winds: Winds, cfg: Config, repeats: int, min_s: float) -> dict[str, float]:
+    """Simulator steps/s of the Gymnasium env (each `env.step` is one decision of
+    `sim.control_interval_steps` simulator steps)."""
     import gymnasium
 
     import hab.sim  # noqa: F401  (registers the env)
@@ -137,48 +142,64 @@ def _gym_rate(winds: Winds, cfg: Config, repeats: int, min_s: float) -> dict[str
                          config=cfg, winds=winds)
     env.reset(seed=0)
     actions = [int(a) for a in np.random.default_rng(1).integers(0, 3, 1000)]
+    interval = cfg.sim.control_interval_steps
 
     def run() -> int:
         for a in actions:
             _, _, _, truncated, _ = env.step(a)
             if truncated:
                 env.reset()
-        return len(actions)
+        return len(actions) * interval
 
     return _best_rate(run, repeats, min_s)
 
 
 def bench_sim(winds: Winds, cfg: Config, sizes: tuple[int, ...] = SIM_SIZES, repeats: int = 3,
-              min_s: float = 0.5, threads: int = 2) -> pd.DataFrame:
-    """Balloon-steps/s (observation included) of the core for each N, the scalar scipy reference,
-    the core on `threads` numba threads at the largest N (skipped for 1), the SB3 VecEnv that users
-    train on at the largest N on 1 and `threads` threads (`make_vec_env(..., threads=)`, config
-    sim.threads), and the Gymnasium env (N = 1); `speedup` is relative to the reference."""
-    rows = [{"benchmark": "sim", "what": "scalar reference (scipy RGI per step)", "impl": "python", "n": 1,
-             **_reference_rate(winds, cfg.sim, repeats, min_s)}]
-    for n in sizes:
-        rows.append({"benchmark": "sim", "what": "BatchSimulator.step + obs", "impl": "numba", "n": n,
-                     **_core_rate(winds, cfg.sim, n, repeats, min_s)})
-    if threads > 1:
-        numba.set_num_threads(threads)
-        rows.append({"benchmark": "sim", "what": "BatchSimulator.step + obs", "impl": f"numba {threads} threads",
-                     "n": sizes[-1], **_core_rate(winds, cfg.sim, sizes[-1], repeats, min_s, parallel=True)})
-    for t in sorted({1, threads}):
-        rows.append({"benchmark": "sim", "what": "HabVecEnv step_async + step_wait", "impl": f"numba {t} thread"
-                     + ("s" if t > 1 else ""), "n": sizes[-1], **_vec_env_rate(winds, cfg, sizes[-1], t, repeats, min_s)})
-    rows.append({"benchmark": "sim", "what": "gymnasium.make env.step", "impl": "numba", "n": 1,
-                 **_gym_rate(winds, cfg, repeats, min_s)})
+              min_s: float = 0.5, threads: int = 2,
+              observations: tuple[str, ...] = ("paper", "history")) -> pd.DataFrame:
+    """Simulator speed for each observation of `observations` (sim.observation): balloon-steps/s
+    (`per_s`, simulator steps x balloons, the observation included) of the core for each N, the
+    scalar scipy reference, the core on `threads` numba threads at the largest N (skipped for 1),
+    the SB3 VecEnv that users train on at the largest N on 1 and `threads` threads
+    (`make_vec_env(..., threads=)`, config sim.threads), and the Gymnasium env (N = 1).
+
+    `decisions_per_s` is the learner's rate (env steps of the VecEnv and the Gymnasium env, each
+    `sim.control_interval_steps` simulator steps; the core's rows decide every step); `speedup` is
+    relative to the reference. The steps are counted as decisions x interval, exact when
+    `sim.steps` is a multiple of the interval (the episodes then never end inside a decision).
+    """
+    interval = cfg.sim.control_interval_steps
+    rows = [{"benchmark": "sim", "observation": "paper", "what": "scalar reference (scipy RGI per step)",
+             "impl": "python", "n": 1, **_reference_rate(winds, cfg.sim, repeats, min_s), "interval": 1}]
+    for obs in observations:
+        c = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, observation=obs))
+        for n in sizes:
+            rows.append({"benchmark": "sim", "observation": obs, "what": "BatchSimulator.step + obs", "impl": "numba",
+                         "n": n, **_core_rate(winds, c.sim, n, repeats, min_s), "interval": 1})
+        if threads > 1:
+            numba.set_num_threads(threads)
+            rows.append({"benchmark": "sim", "observation": obs, "what": "BatchSimulator.step + obs",
+                         "impl": f"numba {threads} threads", "n": sizes[-1],
+                         **_core_rate(winds, c.sim, sizes[-1], repeats, min_s, parallel=True), "interval": 1})
+        for th in sorted({1, threads}):
+            rows.append({"benchmark": "sim", "observation": obs, "what": "HabVecEnv step_async + step_wait",
+                         "impl": f"numba {th} thread" + ("s" if th > 1 else ""), "n": sizes[-1],
+                         **_vec_env_rate(winds, c, sizes[-1], th, repeats, min_s), "interval": interval})
+        rows.append({"benchmark": "sim", "observation": obs, "what": "gymnasium.make env.step", "impl": "numba",
+                     "n": 1, **_gym_rate(winds, c, repeats, min_s), "interval": interval})
     df = pd.DataFrame(rows)
+    df["decisions_per_s"] = df["per_s"] / df["interval"]
     df["speedup"] = df["per_s"] / df["per_s"].iloc[0]
     df["speedup_cpu"] = df["per_cpu_s"] / df["per_cpu_s"].iloc[0]
-    return df
+    return df.drop(columns="interval")
 
 
 def format_table(df: pd.DataFrame) -> str:
     """A plain-text table of benchmark rows."""
     out = df.copy()
-    for c in ("per_s", "per_cpu_s"):
-        out[c] = out[c].map(lambda v: f"{v:,.0f}")
+    for c in ("per_s", "per_cpu_s", "decisions_per_s"):
+        if c in out:
+            out[c] = out[c].map(lambda v: "" if pd.isna(v) else f"{v:,.0f}")
     for c in ("speedup", "speedup_cpu"):
         if c in out:
             out[c] = out[c].map(lambda v: "" if pd.isna(v) else f"{v:,.0f}x")

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from hab.core.config import SimConfig
 from hab.sim import dynamics as dyn
 from hab.sim.episodes import Episodes, extent
-from hab.sim.observation import history_features, obs_names, observation_layout
+from hab.sim.observation import observation_layout
 from hab.sim.reward import cliff_tau_km, reward_code
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
@@ -87,7 +87,6 @@ class BatchSimulator:
         # sim.observation: the paper's Table 2 entries, or those plus the recent actions and drift
         self.history_steps = int(cfg.history_steps) if cfg.observation == "history" else 0
         names, low, high = observation_layout(self.n_levels, cfg.observation, self.history_steps)
-        self._base_dim = len(obs_names(self.n_levels))
         self.obs_names = names
         self.obs_dim = len(self.obs_names)
         self.obs_low, self.obs_high = low, high
@@ -115,9 +114,9 @@ class BatchSimulator:
         self.speeds = dyn.speed_table((cfg.ascend_ms.mean, cfg.ascend_ms.sd), (cfg.descend_ms.mean, cfg.descend_ms.sd),
                                       (cfg.stay_ms.mean, cfg.stay_ms.sd))
         self.X = np.zeros((dyn.N_STATE, self.n))
-        self._base = np.zeros((self.n, self._base_dim), dtype=np.float32)
         self._obs = np.zeros((self.n, self.obs_dim), dtype=np.float32)
         self._stale = False  # a with_obs=False step has not composed self._obs
+        self._out = np.zeros((5, self.n))
         self._started = np.zeros(self.n, dtype=bool)
         self._all_started = False
         self._col = np.zeros((3, self.n, self.n_levels))
@@ -176,42 +175,49 @@ class BatchSimulator:
         return self._obs.copy()
 
     def step(
-        self, actions: ArrayLike, with_obs: bool = True
+        self, actions: ArrayLike, with_obs: bool = True, hold: int = 1
     ) -> tuple[NDArray[np.float32] | None, NDArray[np.float64], NDArray[np.bool_], dict[str, NDArray]]:
-        """Advance every balloon one step with `actions` (N,) in {0 descend, 1 stay, 2 ascend}.
+        """Advance every balloon with `actions` (N,) in {0 descend, 1 stay, 2 ascend}, held for up to
+        `hold` steps: it stops after the step in which any balloon's episode ends.
 
-        Returns obs (N, obs_dim) float32, reward (N,), done (N,) (the episode reached `cfg.steps`:
-        a time limit, i.e. truncation) and info, a dict of (N,) arrays: `distance_km`,
-        `within_25/50/75` (bool), and the episode's accumulators `steps`, `twr25/50/75`,
-        `total_reward`. Done balloons are not reset here (call `reset(done)`). With `with_obs=False`
-        obs is None and the observation is composed only when asked for (`observe`, `get_state`): for
-        the steps inside a held action, whose observations nobody reads.
+        Returns obs (N, obs_dim) float32, reward (N,) (summed over the steps taken), done (N,) (the
+        episode reached `cfg.steps`: a time limit, i.e. truncation) and info, a dict of (N,) arrays
+        after the last step: `distance_km`, `within_25/50/75` (bool), and the episode's
+        accumulators `steps`, `twr25/50/75`, `total_reward`. Done balloons are not reset here (call
+        `reset(done)`). With `with_obs=False` obs is None and the observation is composed only when
+        asked for (`observe`, `get_state`). Holding for `hold` steps gives exactly what `hold` calls
+        of one step each give (the same noise draws, rewards summed in order).
         """
         a = np.asarray(actions)
         if a.dtype.kind not in "iu":
             raise TypeError(f"step: actions must be integers, got dtype {a.dtype}")
         if a.size != self.n:
             raise ValueError(f"step: {a.size} actions for {self.n} balloons")
+        if hold < 1:
+            raise ValueError(f"step: hold must be at least 1 step, got {hold}")
         a = np.ascontiguousarray(a.reshape(self.n), dtype=np.int64)
         if not self._all_started:
             self._all_started = bool(self._started.all())
             if not self._all_started:
                 raise RuntimeError("step: reset every balloon before stepping")
-        noise = np.zeros(self.n) if self.deterministic else self.rng.standard_normal(self.n)
-        base = np.empty((self.n, self._base_dim), dtype=np.float32)
-        out = np.empty((5, self.n))
-        bad = self._kernel(a, noise, self.speeds, self.par, self.X, *self._cubes, base, out, self._col)
-        if bad >= 0:
+        if self.deterministic:
+            noise = np.zeros((hold, self.n))
+        else:
+            before = self.rng.bit_generator.state if hold > 1 else None
+            noise = self.rng.standard_normal((hold, self.n))
+        out = self._out
+        taken = self._kernel(a, noise, self.speeds, self.par, self.X, *self._cubes, out, self._past)
+        if taken < 0:
+            bad = -1 - taken
             raise ValueError(f"step: action {a[bad]} of balloon {bad}: actions must be 0 (descend), 1 (stay) "
                              "or 2 (ascend)")
-        self._base = base
-        if self.history_steps:
-            past, X = self._past, self.X
-            past[:, :, 1:] = past[:, :, :-1]
-            past[0, :, 0], past[1, :, 0], past[2, :, 0], past[3, :, 0] = a, X[dyn.WU], X[dyn.WV], X[dyn.ALT]
-        self._stale = not with_obs
+        if taken < hold and not self.deterministic:
+            # an episode ended early: draw only the steps taken, as one step at a time would have
+            self.rng.bit_generator.state = before
+            self.rng.standard_normal((taken, self.n))
+        self._stale = True
         if with_obs:
-            self._obs = self._compose()
+            self._fresh()
         X = self.X
         flags = out[1:] > 0.5
         acc = X[dyn.STEPS:dyn.TOTAL + 1].copy()  # steps, n25, n50, n75, total
@@ -227,7 +233,7 @@ class BatchSimulator:
             "twr75": twr[2],
             "total_reward": acc[4],
         }
-        return (self._obs.copy() if with_obs else None), out[0], flags[0], info
+        return (self._obs.copy() if with_obs else None), out[0].copy(), flags[0], info
 
     def observe(self) -> NDArray[np.float32]:
         """The current observation (N, obs_dim) float32 (docs/simulator.md for the layout)."""
@@ -239,8 +245,7 @@ class BatchSimulator:
     def _fresh(self) -> None:
         """Compose the observation if a `with_obs=False` step left it out."""
         if self._stale:
-            self._obs = self._compose()
-            self._stale = False
+            self._observe(np.arange(self.n, dtype=np.int64))
 
     def column(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """The observed wind column (u, v m/s; altitude m), each (N, L), as of the last observation."""
@@ -300,20 +305,9 @@ class BatchSimulator:
                              f"t0 {ep.t0_s[i]:.0f} s) does not fit in the cubes {ext}")
 
     def _observe(self, ids: NDArray[np.int64]) -> None:
-        dyn.observe_kernel(ids, self.par, self.X, *self._cubes, self._base, self._col)
-        self._obs = self._compose()
+        """Compose the observation of balloons `ids` (of all of them while a held step left it stale)."""
+        if self._stale:
+            ids = np.arange(self.n, dtype=np.int64)
+        dyn.observe_kernel(ids, self.par, self.X, *self._cubes, self._obs, self._col, self._past,
+                           self.history_steps, self._interval)
         self._stale = False
-
-    def _compose(self) -> NDArray[np.float32]:
-        """The observation: the kernel's paper entries, then (sim.observation history) the history."""
-        if not self.history_steps:
-            return self._base
-        X = self.X
-        p1, p2 = np.radians(X[dyn.LAT]), np.radians(X[dyn.TLAT])
-        dl = np.radians(X[dyn.TLON] - X[dyn.LON])
-        east = np.sin(dl) * np.cos(p2)
-        north = np.cos(p1) * np.sin(p2) - np.sin(p1) * np.cos(p2) * np.cos(dl)
-        past = self._past[:, :, ::self._interval]  # the end of each of the last k decisions
-        hist = history_features(past[0].astype(np.int8), past[1], past[2], past[3], east, north,
-                                self.par[dyn.P_ALT_MID], self.par[dyn.P_ALT_HALF])
-        return np.concatenate([self._base, hist], axis=1)

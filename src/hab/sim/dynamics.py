@@ -11,7 +11,13 @@ One step of balloon i (explicit Euler over `dt`):
    the START of the step (the wind it moves with for the whole step);
 3. time += dt; the synthetic wind at the new position and time is looked up and kept (it is the
    balloon's velocity for the observation and the wind of the next step);
-4. distance to the target, reward, the within-25/50/75 km counters, the observation.
+4. distance to the target, reward, the within-25/50/75 km counters, the history memory
+   (`sim.observation: history`).
+
+The step kernel repeats this `hold` times with the same actions (the learned controller holds its
+action for `sim.control_interval_steps` steps), summing the rewards, and stops after the step in
+which any episode ends. The observation (the paper's entries and the history) is composed once, by
+`observe_kernel`, after the last step: the steps inside a held action need only the distance.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ import numpy as np
 
 from hab.sim.actions import N_ACTIONS
 from hab.sim.geometry import move, range_home
-from hab.sim.observation import write_obs
+from hab.sim.observation import N_HEAD, remember, write_history, write_obs
 from hab.sim.reward import reward_at
 from hab.winds.lookup import forecast_column_at, synthetic_uv_at
 
@@ -40,7 +46,7 @@ TWR_RADII_KM = (25.0, 50.0, 75.0)
 
 
 @numba.njit(cache=True, inline="always")
-def _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col):  # noqa: ANN001, ANN202
+def _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past, k, interval):  # noqa: ANN001, ANN202
     lat = X[LAT, i]
     lon = X[LON, i]
     t = X[T, i]
@@ -48,17 +54,22 @@ def _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col):  # noqa
     X[DIST, i] = d
     forecast_column_at(packed, fax, fprm, t, lat, lon, col, i)
     if par[P_OBSERVE] == OBSERVE_SYNTHETIC:
-        for k in range(col.shape[2]):
-            col[0, i, k], col[1, i, k] = synthetic_uv_at(uv, sax, sprm, t, col[2, i, k], lat, lon)
+        for k_ in range(col.shape[2]):
+            col[0, i, k_], col[1, i, k_] = synthetic_uv_at(uv, sax, sprm, t, col[2, i, k_], lat, lon)
     write_obs(obs, i, X[ALT, i], d, he, hn, X[WU, i], X[WV, i], col, par[P_ALT_MID], par[P_ALT_HALF],
               par[P_HALF_ARENA])
+    if k > 0:
+        write_history(obs, i, past, k, interval, lat, lon, X[TLAT, i], X[TLON, i], par[P_ALT_MID],
+                      par[P_ALT_HALF], N_HEAD + 3 * col.shape[2])
 
 
 @numba.njit(cache=True)
-def observe_kernel(ids, par, X, uv, sax, sprm, packed, fax, fprm, obs, col):  # noqa: ANN001, ANN201
-    """Observation (and distance row) of balloons `ids` from the current state."""
+def observe_kernel(ids, par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past, k, interval):  # noqa: ANN001, ANN201
+    """Observation (N, D) (and distance row) of balloons `ids` from the current state: the paper's
+    entries from the column `col`, then the last `k` decisions of the history memory `past`
+    (decisions `interval` simulator steps apart; k = 0: the paper's observation alone)."""
     for j in range(ids.shape[0]):
-        _observe_one(ids[j], par, X, uv, sax, sprm, packed, fax, fprm, obs, col)
+        _observe_one(ids[j], par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past, k, interval)
 
 
 @numba.njit(cache=True)
@@ -83,47 +94,64 @@ def reset_kernel(idx, tlat, tlon, t0, alt0, X, uv, sax, sprm):  # noqa: ANN001, 
 O_REWARD, O_DONE, O_W25, O_W50, O_W75 = range(5)
 
 
-def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, obs, out, col):  # noqa: ANN001, ANN202
-    """Advance every balloon by one step of `par[P_DT]` s with `actions` (N,) and unit normal `noise` (N,).
+def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, out, past):  # noqa: ANN001, ANN202
+    """Advance every balloon by up to `noise.shape[0]` steps of `par[P_DT]` s, holding `actions` (N,);
+    `noise` (hold, N) holds the unit normal draws of each step. Stops after the step in which any
+    balloon's episode reaches `par[P_MAX_STEPS]`.
 
-    Fills obs (N, D) and out (5, N): reward, done, within 25, 50, 75 km (as 0/1). Returns -1, or
-    the index of the first action outside {0, 1, 2} (then nothing has changed).
+    Fills out (5, N): the reward summed over the steps taken, then done, within 25, 50, 75 km (as
+    0/1) after the last step; records each step in the history memory `past` (4, N, span; span 0:
+    none). Returns the number of steps taken, or -1 - i for the first balloon i whose action is
+    outside {0, 1, 2} (then nothing has changed).
     """
     n = X.shape[1]
     for i in range(n):
         if actions[i] < 0 or actions[i] >= N_ACTIONS:
-            return i
+            return -1 - i
     dt = par[P_DT]
     lo = par[P_ALT_LO]
     hi = par[P_ALT_HI]
     kind = int(par[P_REWARD])
-    for i in numba.prange(n):
-        a = actions[i]
-        alt = min(max(X[ALT, i] + (speeds[0, a] + speeds[1, a] * noise[i]) * dt, lo), hi)
-        lat, lon = move(X[LAT, i], X[LON, i], X[WU, i], X[WV, i], dt)
-        t = X[T, i] + dt
-        X[LAT, i] = lat
-        X[LON, i] = lon
-        X[ALT, i] = alt
-        X[T, i] = t
-        X[WU, i], X[WV, i] = synthetic_uv_at(uv, sax, sprm, t, alt, lat, lon)
-        _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col)
-        d = X[DIST, i]
-        r = reward_at(d, kind, par[P_C_CLIFF], par[P_TAU], par[P_R_IN], par[P_R_OUT])
-        w25 = 1.0 if d <= TWR_RADII_KM[0] else 0.0
-        w50 = 1.0 if d <= TWR_RADII_KM[1] else 0.0
-        w75 = 1.0 if d <= TWR_RADII_KM[2] else 0.0
-        X[TOTAL, i] += r
-        X[STEPS, i] += 1.0
-        X[N25, i] += w25
-        X[N50, i] += w50
-        X[N75, i] += w75
-        out[O_REWARD, i] = r
-        out[O_DONE, i] = 1.0 if X[STEPS, i] >= par[P_MAX_STEPS] else 0.0
-        out[O_W25, i] = w25
-        out[O_W50, i] = w50
-        out[O_W75, i] = w75
-    return -1
+    hold = noise.shape[0]
+    taken = 0
+    for s in range(hold):
+        ended = 0
+        for i in numba.prange(n):
+            a = actions[i]
+            alt = min(max(X[ALT, i] + (speeds[0, a] + speeds[1, a] * noise[s, i]) * dt, lo), hi)
+            lat, lon = move(X[LAT, i], X[LON, i], X[WU, i], X[WV, i], dt)
+            t = X[T, i] + dt
+            X[LAT, i] = lat
+            X[LON, i] = lon
+            X[ALT, i] = alt
+            X[T, i] = t
+            wu, wv = synthetic_uv_at(uv, sax, sprm, t, alt, lat, lon)
+            X[WU, i] = wu
+            X[WV, i] = wv
+            remember(past, i, a, wu, wv, alt)
+            d = range_home(lat, lon, X[TLAT, i], X[TLON, i])[0]
+            X[DIST, i] = d
+            r = reward_at(d, kind, par[P_C_CLIFF], par[P_TAU], par[P_R_IN], par[P_R_OUT])
+            w25 = 1.0 if d <= TWR_RADII_KM[0] else 0.0
+            w50 = 1.0 if d <= TWR_RADII_KM[1] else 0.0
+            w75 = 1.0 if d <= TWR_RADII_KM[2] else 0.0
+            X[TOTAL, i] += r
+            X[STEPS, i] += 1.0
+            X[N25, i] += w25
+            X[N50, i] += w50
+            X[N75, i] += w75
+            done = 1.0 if X[STEPS, i] >= par[P_MAX_STEPS] else 0.0
+            out[O_REWARD, i] = r if s == 0 else out[O_REWARD, i] + r
+            out[O_DONE, i] = done
+            out[O_W25, i] = w25
+            out[O_W50, i] = w50
+            out[O_W75, i] = w75
+            if done > 0.0:
+                ended += 1
+        taken = s + 1
+        if ended > 0:
+            break
+    return taken
 
 
 # One source, two compilations: serial (prange is range; cached) and multi-threaded over the

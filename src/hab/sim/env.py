@@ -77,13 +77,8 @@ class StationKeepingEnv(gym.Env):
     def step(self, action: int) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """One step of `sim.dt_s` s; returns (obs, reward, terminated=False, truncated, info)."""
         self._action[0] = action
-        reward, done, info = self.sim.step(self._action, with_obs=False)[1:]
-        for _ in range(self.cfg.sim.control_interval_steps - 1):  # the action held for the control interval
-            if done[0]:
-                break
-            more, done, info = self.sim.step(self._action, with_obs=False)[1:]
-            reward = reward + more
-        obs = self.sim.observe()
+        # the action held for the control interval (or until the episode ends)
+        obs, reward, done, info = self.sim.step(self._action, hold=self.cfg.sim.control_interval_steps)
         if self.render_mode is not None:
             self._record()
             if self.render_mode == "human":

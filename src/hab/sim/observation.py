@@ -98,35 +98,51 @@ def history_bounds(k: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     return np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32)
 
 
-def history_features(
-    past_actions: NDArray[np.int8],
-    past_u_ms: NDArray[np.float64],
-    past_v_ms: NDArray[np.float64],
-    past_alt_m: NDArray[np.float64],
-    home_east: NDArray[np.float64],
-    home_north: NDArray[np.float64],
-    alt_mid_m: float,
-    alt_half_m: float,
-) -> NDArray[np.float32]:
-    """The history entries (N, 6 k) of the last k decisions: `past_actions` (N, k), newest first,
-    -1 for none yet; the ground velocity (u, v m/s) and altitude (m) at the end of each (N, k); the
-    present direction home (east, north components, any length; zero at the target) (N,);
-    `alt_mid_m`, `alt_half_m` the altitude scaling of the paper's `altitude` entry."""
-    n, k = past_actions.shape
-    out = np.zeros((n, k, N_HISTORY), dtype=np.float32)
-    made = past_actions >= 0
-    rows, cols = np.nonzero(made)
-    out[rows, cols, past_actions[rows, cols]] = 1.0
-    norm = np.hypot(home_east, home_north)
-    safe = np.where(norm > 0, norm, 1.0)
-    ex = np.where(norm > 0, home_east / safe, 0.0)[:, None]
-    ey = np.where(norm > 0, home_north / safe, 0.0)[:, None]
-    toward = past_u_ms * ex + past_v_ms * ey
-    across = -past_u_ms * ey + past_v_ms * ex
-    out[..., N_ACTIONS] = np.where(made, np.clip(toward / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP), 0.0)
-    out[..., N_ACTIONS + 1] = np.where(made, np.clip(across / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP), 0.0)
-    out[..., N_ACTIONS + 2] = np.where(made, np.clip((past_alt_m - alt_mid_m) / alt_half_m, -1.0, 1.0), 0.0)
-    return out.reshape(n, k * N_HISTORY)
+@numba.njit(cache=True, inline="always")
+def write_history(obs, i, past, k, interval, lat, lon, tlat, tlon, alt_mid, alt_half, first):  # noqa: ANN001, ANN201
+    """Fill the history entries of row `i` of `obs` from column `first` on, for the last `k` decisions.
+
+    `past` (4, N, span) is the history memory, newest first, one column per simulator step: action
+    (-1: none yet), ground velocity u, v (m/s) and altitude (m) after the step; the end of decision
+    j (1 = the present) is column (j - 1) * `interval`. The direction home is the balloon's present
+    initial great-circle bearing toward (tlat, tlon) (deg), as a unit vector; zero on the target.
+    """
+    p1 = math.radians(lat)
+    p2 = math.radians(tlat)
+    dl = math.radians(tlon - lon)
+    east = math.sin(dl) * math.cos(p2)
+    north = math.cos(p1) * math.sin(p2) - math.sin(p1) * math.cos(p2) * math.cos(dl)
+    norm = math.hypot(east, north)
+    ex = east / norm if norm > 0.0 else 0.0
+    ey = north / norm if norm > 0.0 else 0.0
+    for j in range(k):
+        c = j * interval
+        o = first + j * N_HISTORY
+        for m in range(N_HISTORY):
+            obs[i, o + m] = 0.0
+        a = int(past[0, i, c])
+        if a >= 0:
+            u = past[1, i, c]
+            v = past[2, i, c]
+            obs[i, o + a] = 1.0
+            obs[i, o + N_ACTIONS] = _clip((u * ex + v * ey) / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP)
+            obs[i, o + N_ACTIONS + 1] = _clip((-u * ey + v * ex) / SPEED_SCALE_MS, -SPEED_CLIP, SPEED_CLIP)
+            obs[i, o + N_ACTIONS + 2] = _clip((past[3, i, c] - alt_mid) / alt_half, -1.0, 1.0)
+
+
+@numba.njit(cache=True, inline="always")
+def remember(past, i, action, wu, wv, alt):  # noqa: ANN001, ANN201
+    """Shift balloon `i`'s history memory one simulator step back and put this step first."""
+    span = past.shape[2]
+    if span == 0:
+        return
+    for r in range(4):
+        for c in range(span - 1, 0, -1):
+            past[r, i, c] = past[r, i, c - 1]
+    past[0, i, 0] = action
+    past[1, i, 0] = wu
+    past[2, i, 0] = wv
+    past[3, i, 0] = alt
 
 
 def observation_layout(

@@ -74,14 +74,9 @@ class HabVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         """Step all balloons at once (the action held for `sim.control_interval_steps` simulator
         steps, rewards summed); auto-reset the finished ones."""
-        # the steps inside the held action skip composing observations nobody reads
-        reward, done, info = self.sim.step(self._actions, with_obs=False)[1:]
-        for _ in range(self.sim.cfg.control_interval_steps - 1):
-            if done.any():  # an episode ended inside the interval: the others decide again now
-                break
-            more, done, info = self.sim.step(self._actions, with_obs=False)[1:]
-            reward = reward + more
-        obs = self.sim.observe()
+        # one kernel call holds the action; an episode ending inside it stops every balloon there
+        # (the others decide again now)
+        obs, reward, done, info = self.sim.step(self._actions, hold=self.sim.cfg.control_interval_steps)
         self.last_info = info
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         ended = np.flatnonzero(done)
