@@ -48,6 +48,7 @@ rule all:
         rules.learning_curves.input,
         rules.evaluation.input,
         rules.report_tables.input,
+        rules.soundings_qc.output,
 
 
 # Run on the submitting host, not as cluster jobs: the downloads (compute nodes often have no
@@ -71,4 +72,5 @@ localrules:
     twr50_heatmaps,
     evaluation,
     raw_plan,
+    soundings_qc,
     simulate_figure,

@@ -37,6 +37,27 @@ rule soundings:
         "../scripts/raw_soundings.py"
 
 
+rule soundings_qc:
+    """Per month and station: ascents ok / with levels dropped / rejected / missing, drops by rule,
+    median top height (table), and the usable shares and top heights (figure). See docs/soundings-qc.md."""
+    input:
+        expand("data/raw/soundings/{month}/manifest.csv", month=MONTHS),
+    output:
+        table=report(str(LAYOUT.soundings_qc()[0]), caption="../report/soundings_qc.rst", category=SECTION_WINDS,
+                     subcategory="Soundings"),
+        figure=report(str(LAYOUT.soundings_qc()[1]), caption="../report/soundings_qc.rst", category=SECTION_WINDS,
+                      subcategory="Soundings"),
+    params:
+        months=MONTHS,
+        config=config_keys("winds.altitude_min_m", "winds.altitude_max_m"),
+    log:
+        "logs/soundings_qc.log",
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/raw_soundings_qc.py"
+
+
 rule raw:
     input:
         expand("data/raw/era5/{month}.nc", month=MONTHS),

@@ -62,3 +62,7 @@ class Layout:
     def figure(self, name: str) -> Path:
         """A results figure (PNG)."""
         return self.root / "figures" / f"{name}.png"
+
+    def soundings_qc(self) -> tuple[Path, Path]:
+        """The soundings' quality-control table (one row per month and station) and its figure."""
+        return self.table("soundings_qc"), self.figure("soundings_qc")

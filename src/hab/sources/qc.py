@@ -92,13 +92,18 @@ class LevelQc:
         return row
 
 
-class RejectedAscent(Exception):
-    """An ascent that cannot be used; `reason` is a key of `REJECT_REASONS`, the message says why."""
+class RejectedAscent(ValueError):
+    """An ascent that cannot be used; `reason` is a key of `REJECT_REASONS`, the message says why.
 
-    def __init__(self, reason: str, message: str, qc: LevelQc | None = None) -> None:
+    `station` and `time` (nominal, UTC) name the ascent when known."""
+
+    def __init__(self, reason: str, message: str, qc: LevelQc | None = None, station: str | None = None,
+                 time: pd.Timestamp | None = None) -> None:
         super().__init__(message)
         self.reason = reason
         self.qc = qc
+        self.station = station
+        self.time = time
 
 
 # --- the rules: each takes the levels and returns the mask of levels it keeps -----------------

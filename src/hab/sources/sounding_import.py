@@ -17,7 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from hab.core.config import Station
-from hab.sources.soundings import SoundingError
+from hab.sources.soundings import RejectedAscent, SoundingError
 from hab.sources.uwyo import parse_file
 
 
@@ -26,12 +26,15 @@ class ImportPlan:
     """What `plan_import` found: ascents to write, identical ones already there, and notes.
 
     `writes` holds (source file, target path, canonical frame); `unchanged` the targets that
-    already hold exactly that ascent; `skipped` and `notes` one line each, naming file and ascent,
-    for ascents not imported (outside the month or sounding hours) and for ascents written that
-    the pipeline will not read (a station not in the config).
+    already hold exactly that ascent; `rejected` (source file, ``.rejected`` marker path, the
+    `RejectedAscent`) the ascents the level QC left unusable (no level or no wind), recorded as
+    the month builder records them; `skipped` and `notes` one line each, naming file and ascent,
+    for ascents not imported (outside the month or sounding hours) and for ascents written or
+    rejected that the pipeline will not read, or that were rejected.
     """
 
     writes: list[tuple[Path, Path, pd.DataFrame]] = field(default_factory=list)
+    rejected: list[tuple[Path, Path, RejectedAscent]] = field(default_factory=list)
     unchanged: list[Path] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
@@ -93,7 +96,16 @@ def plan_import(
     plan = ImportPlan()
     chosen: dict[Path, tuple[Path, pd.DataFrame]] = {}
     for path in expand_paths(paths):
-        for df in parse_file(path, stations, station, time):
+        rejected: list[RejectedAscent] = []
+        frames = parse_file(path, stations, station, time, rejected)
+        for exc in rejected:
+            if exc.station is None or exc.time is None:
+                raise exc
+            marker = soundings.rejected_path(out, exc.station, exc.time)
+            plan.rejected.append((path, marker, exc))
+            plan.notes.append(f"{path}: ascent {exc.station} {exc.time:%Y-%m-%d %HZ} rejected ({exc}): "
+                              f"recorded as {marker.name}")
+        for df in frames:
             st, t = str(df["station"].iloc[0]), pd.Timestamp(df["time"].iloc[0])
             what = f"{path}: ascent {st} {t:%Y-%m-%d %HZ}"
             if bounds is not None and not (bounds[0] <= t < bounds[1]):
@@ -127,12 +139,20 @@ def plan_import(
 
 
 def run_import(plan: ImportPlan) -> list[Path]:
-    """Write the planned ascents (each atomically); a `.missing` record of the same ascent is removed."""
+    """Write the planned ascents (each atomically, with its level counts beside it) and the markers
+    of the rejected ones (where no ascent is on disk); a `.missing` record of the same ascent is removed."""
     from hab.sources import soundings
 
     written = []
     for _path, target, df in plan.writes:
         soundings.write_canonical(df, target)
+        if "qc" in df.attrs:
+            soundings.write_qc(soundings.qc_path(target), df.attrs["qc"])
         target.with_suffix(".missing").unlink(missing_ok=True)
+        target.with_suffix(".rejected").unlink(missing_ok=True)
         written.append(target)
+    for _path, marker, exc in plan.rejected:
+        if not marker.with_suffix(".csv").exists():
+            soundings.write_rejected(marker, exc.reason, str(exc), exc.qc)
+            marker.with_suffix(".missing").unlink(missing_ok=True)
     return written

@@ -168,7 +168,8 @@ def canonical_frame(
     lv, report = qc.clean_levels(_numeric(levels, source), sentinels, KNOT_MS if speed_unit == "knot" else 1.0)
     n = lv["height_m"].size
     if n == 0:
-        raise RejectedAscent("no_levels", f"{source}: no usable level (of {report.levels_in})", report)
+        raise RejectedAscent("no_levels", f"{source}: no usable level (of {report.levels_in})", report,
+                             station, pd.Timestamp(time))
     winds = int((~np.isnan(lv["speed"]) & ~np.isnan(lv["direction_deg"])).sum())
     if report.winds_blanked >= 2 and report.winds_blanked > qc.WRONG_UNIT_SHARE * (winds + report.winds_blanked):
         raise SoundingError(
@@ -177,7 +178,8 @@ def canonical_frame(
             "read as m/s)?"
         )
     if winds == 0:
-        raise RejectedAscent("no_wind", f"{source}: no level with a wind (direction and speed) of {n} levels", report)
+        raise RejectedAscent("no_wind", f"{source}: no level with a wind (direction and speed) of {n} levels", report,
+                             station, pd.Timestamp(time))
     speed = lv["speed"]
     if speed_unit == "knot":
         given = speed[~np.isnan(speed)]

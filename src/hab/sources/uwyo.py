@@ -39,7 +39,8 @@ import requests
 
 from hab.core.config import SoundingsConfig, Station
 from hab.sources.retry import with_retries
-from hab.sources.soundings import NoSounding, ServiceFormatError, SoundingError, canonical_frame, station_frame
+from hab.sources.soundings import (NoSounding, RejectedAscent, ServiceFormatError, SoundingError, canonical_frame,
+                                   station_frame)
 from hab.sources.stations import UNKNOWN_WMO, resolve_station
 
 # Header of the current service's CSV (wind speed column: "wind speed_m/s").
@@ -243,12 +244,14 @@ def parse_text_list(
     source: str,
     stations: Sequence[Station] = (),
     station: Station | None = None,
+    rejected: list[RejectedAscent] | None = None,
 ) -> list[pd.DataFrame]:
     """Parse a legacy TEXT:LIST page -- HTML or tag-stripped, one or many ascents -- into canonical ascents.
 
     Wind speeds are knots (``SKNT``) and converted to m/s. The station is `station` when given,
     else the page's identifier/number (and coordinates), matched against `stations` (the
     config's sites). A page without any ascent (the service's "Can't get ...") is an error.
+    With `rejected`, an unusable ascent (`RejectedAscent`) is appended there and the others parsed.
     """
     plain = _TAG.sub("\n", text) if "<" in text else text
     titles = list(_TITLE.finditer(plain))
@@ -277,17 +280,24 @@ def parse_text_list(
             lon=lon,
             elevation_m=_number(info, "Station elevation"),
         )
-        out.append(canonical_frame(
-            levels,
-            station=st.id,
-            wmo=None if st.wmo == UNKNOWN_WMO else st.wmo,
-            latitude=st.lat if lat is None else lat,
-            longitude=st.lon if lon is None else lon,
-            time=when,
-            launch_time=None,
-            speed_unit=unit,
-            source=where,
-        ))
+        try:
+            frame = canonical_frame(
+                levels,
+                station=st.id,
+                wmo=None if st.wmo == UNKNOWN_WMO else st.wmo,
+                latitude=st.lat if lat is None else lat,
+                longitude=st.lon if lon is None else lon,
+                time=when,
+                launch_time=None,
+                speed_unit=unit,
+                source=where,
+            )
+        except RejectedAscent as exc:
+            if rejected is None:
+                raise
+            rejected.append(exc)
+            continue
+        out.append(frame)
     return out
 
 
@@ -346,11 +356,13 @@ def parse_file(
     stations: Sequence[Station] = (),
     station: Station | None = None,
     time: pd.Timestamp | None = None,
+    rejected: list[RejectedAscent] | None = None,
 ) -> list[pd.DataFrame]:
     """Every ascent in a sounding file of any supported format, as canonical frames.
 
     `station` (e.g. from --station) overrides the page's; the current CSV and RadioWinds tables
-    have no station and need it. `time` (nominal UTC) overrides the file's own.
+    have no station and need it. `time` (nominal UTC) overrides the file's own. With
+    `rejected`, unusable ascents (`RejectedAscent`) are appended there instead of raised.
     """
     path = Path(path)
     text = path.read_text(errors="replace")
@@ -359,7 +371,7 @@ def parse_file(
     except SoundingError as exc:
         raise SoundingError(f"{path}: {exc}") from None
     if fmt == "text-list":
-        frames = parse_text_list(text, str(path), stations, station)
+        frames = parse_text_list(text, str(path), stations, station, rejected)
         if time is not None:
             if len(frames) != 1:
                 raise SoundingError(f"{path}: --time given but the file holds {len(frames)} ascents")
@@ -367,12 +379,18 @@ def parse_file(
         return frames
     if station is None:
         raise SoundingError(f"{path}: a {fmt} file names no station: give --station")
-    if fmt == "uwyo-csv":
-        return [parse_csv_text(text, station, time, source=str(path))]
-    when = time or radiowinds_time(path)
-    if when is None:
+    when = time if fmt == "uwyo-csv" else time or radiowinds_time(path)
+    if fmt == "radiowinds" and when is None:
         raise SoundingError(f"{path}: no time in the file name (like Nov-1-2023-00z): give --time")
-    return [parse_radiowinds_csv(text, station, when, str(path))]
+    try:
+        if fmt == "uwyo-csv":
+            return [parse_csv_text(text, station, when, source=str(path))]
+        return [parse_radiowinds_csv(text, station, when, str(path))]
+    except RejectedAscent as exc:
+        if rejected is None:
+            raise
+        rejected.append(exc)
+        return []
 
 
 # --------------------------------------------------------------------------- download

@@ -272,6 +272,10 @@ def load_ascents(manifest_path: str | Path, progress: bool = True) -> list[Ascen
     manifest = Path(manifest_path)
     df = read_manifest(manifest)
     ok = df[df["status"].astype(str) == "ok"]
+    for station, g in df.groupby("station", sort=False):
+        status = g["status"].astype(str).value_counts()
+        log.info("%s: %s ascents of station %s used, %s rejected, %s missing (of %s)", manifest.parent.name,
+                 status.get("ok", 0), station, status.get("rejected", 0), status.get("missing", 0), len(g))
     out = []
     rows = zip(ok["station"].astype(str), ok["time"], ok["file"].astype(str), strict=True)
     listed = list(rows)
