@@ -50,7 +50,9 @@ def test_short_study_writes_best_yaml_and_resumes(cfg, toy_results, tmp_path):
     assert len(finished) == 3
     complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     assert complete and all(0.0 <= t.value <= 1.0 for t in complete)
-    assert len({t.value for t in complete}) > 1 or len(complete) == 1  # the objective tells trials apart
+    # the objective tells trials apart: each trial's last reported validation TWR50 (pruned ones included)
+    last = [t.intermediate_values[max(t.intermediate_values)] for t in finished]
+    assert len(set(last)) > 1, last
     assert all(len(t.intermediate_values) >= 1 for t in finished)  # reports for the pruner
     # best.yaml is a `train:` overlay that the config loader accepts
     overlay = yaml.safe_load(best.read_text())
@@ -100,3 +102,68 @@ def test_every_choice_of_the_search_space_is_a_valid_config(cfg):
         for value in values:
             dqn = params_to_dqn({name: value})
             from_dict(deep_merge(cfg.to_dict(), {"train": {"dqn": dqn}}))  # raises on a bad value
+
+
+# A closed port on this host: connecting is refused at once.
+BAD_URL = "postgresql+psycopg2://hab:s3cret-pw@127.0.0.1:1/optuna"
+
+
+def test_an_unreachable_database_names_the_url_without_its_password():
+    from hab.agents.tune import StorageError, open_storage, redact_url
+
+    assert redact_url(BAD_URL) == "postgresql+psycopg2://hab:***@127.0.0.1:1/optuna"
+    with pytest.raises(StorageError) as err:
+        open_storage(BAD_URL)
+    msg = str(err.value)
+    assert "postgresql+psycopg2://hab:***@127.0.0.1:1/optuna" in msg and "s3cret-pw" not in msg
+    assert "cannot open" in msg
+
+
+def test_hab_tune_on_an_unreachable_database_fails_cleanly(tmp_path):
+    """The command exits with the storage's message (no traceback, no password) and writes nothing."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "tuning" / MONTH / "best.yaml"
+    run = subprocess.run([sys.executable, "-m", "hab.cli", "tune", MONTH, "--storage", BAD_URL, "--results",
+                          str(tmp_path / "results"), "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert run.returncode != 0
+    assert "hab:***@127.0.0.1:1/optuna" in run.stderr and "s3cret-pw" not in run.stderr + run.stdout
+    assert "Traceback" not in run.stderr
+    assert not out.parent.exists() and not (tmp_path / "results").exists()
+
+
+def test_a_full_study_runs_no_trial(cfg, tmp_path):
+    """A study that holds its n_trials finished trials is left alone: no environment is even built."""
+    from hab.agents.tune import create_study, optimize
+
+    study = create_study(cfg, f"sqlite:///{tmp_path / 'o.db'}", "full")
+    for value in (0.2, 0.4):
+        study.add_trial(optuna.trial.create_trial(value=value))
+
+    def no_env(seed):
+        raise AssertionError("a full study built an environment")
+
+    assert len(optimize(study, cfg, MONTH, no_env, lambda m: 0.0, n_trials=2).trials) == 2
+
+
+def test_which_trials_hold_a_place_in_the_study():
+    from datetime import datetime, timedelta
+
+    from hab.agents.tune import holds_place
+
+    now = datetime(2026, 1, 1, 12)
+    old = now - timedelta(hours=1)
+    S = optuna.trial.TrialState
+
+    def trial(state, start, attrs=None):
+        t = optuna.trial.create_trial(state=state, value=0.1 if state == S.COMPLETE else None, user_attrs=attrs or {})
+        t.datetime_start = start
+        return t
+
+    assert holds_place(trial(S.COMPLETE, old), now, 120)
+    assert holds_place(trial(S.WAITING, None), now, 120)
+    assert holds_place(trial(S.RUNNING, old, {"worker": "vm:1"}), now, 120)  # a live worker's (heartbeats)
+    assert holds_place(trial(S.RUNNING, now - timedelta(seconds=5)), now, 120)  # just asked for
+    assert not holds_place(trial(S.RUNNING, old), now, 120)  # left by a worker without heartbeats
+    assert not holds_place(trial(S.FAIL, old, {"worker": "vm:1"}), now, 120)

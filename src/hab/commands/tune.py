@@ -20,7 +20,7 @@ def _tune(args: argparse.Namespace) -> int:
     results = Path(args.results)
     out = Path(args.out or results / "tuning" / args.month / "best.yaml")
     study = tune_month(cfg, args.month, cfg.tune.storage, args.study or study_name(cfg, args.month),
-                       cfg.tune.trials, results_dir=results, out_yaml=out)
+                       cfg.tune.trials, results_dir=results, out_yaml=out, heartbeat_s=args.heartbeat)
     print(f"best TWR50 {study.best_value:.4f} (trial {study.best_trial.number}); parameters in {out}")
     return 0
 
@@ -41,5 +41,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", type=int, metavar="N", help="finished trials the study should hold (default tune.trials)")
     p.add_argument("--steps", type=int, metavar="N", help="override tune.timesteps_per_trial (env steps)")
     p.add_argument("--out", metavar="FILE", help="default RESULTS/tuning/MONTH/best.yaml")
+    p.add_argument("--heartbeat", type=int, default=60, metavar="S",
+                   help="seconds between a running trial's heartbeats; a killed worker's trial is failed and "
+                   "retried after two missed ones (default 60)")
     add_config_arg(p)
     p.set_defaults(func=_tune)
