@@ -240,7 +240,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [dqn, stay, random, greedy, oracle]}
+        items: {enum: [dqn, stay, random, greedy, oracle, dqn_tuned]}
       batch_size: {type: integer, minimum: 1}
       greedy_tolerance_m: {type: number, exclusiveMinimum: 0}
       oracle:

@@ -114,3 +114,17 @@ def test_summary_markdown_has_every_policy_and_the_paired_columns():
     assert lines[2].startswith("| month | episodes (counted / all) | dqn | greedy | oracle | DQN - greedy | gap closed |")
     assert lines[4].startswith("| 2023-01 | 3 / 4 | 0.550 [")
     assert lines[4].endswith("| 38 % |")
+
+
+def test_the_tuned_dqn_is_paired_with_the_default_seed_against_seed():
+    fs = [0.5, 0.5, 0.0, 0.5]
+    dqn = [eval_frame(4, [0.4, 0.6, 0.0, 0.8], fs), eval_frame(4, [0.3, 0.5, 0.9, 0.7], fs)]
+    tuned = [eval_frame(4, [0.5, 0.7, 0.0, 0.9], fs), eval_frame(4, [0.5, 0.5, 0.0, 0.7], fs)]
+    t = policies_table({("2023-01", "dqn"): dqn, ("2023-01", "dqn_tuned"): tuned}).set_index(["month", "policy"])
+    row = t.loc[("2023-01", "dqn_tuned")]
+    # counted episodes 0, 1, 3: seed 0 gains 0.1 on each, seed 1 gains 0.2 on episode 0 only
+    assert row["counted_twr50_minus_dqn"] == pytest.approx((0.1 + 0.2 / 3) / 2)
+    assert row["counted_twr50_minus_dqn_ci_lo"] < row["counted_twr50_minus_dqn"] < row["counted_twr50_minus_dqn_ci_hi"]
+    assert pd.isna(t.loc[("2023-01", "dqn"), "counted_twr50_minus_dqn"])
+    with pytest.raises(ValueError, match="seeds"):
+        policies_table({("2023-01", "dqn"): dqn, ("2023-01", "dqn_tuned"): tuned[:1]})

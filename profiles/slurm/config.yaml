@@ -23,6 +23,7 @@ default-resources:
 # (workflow/scripts/train_month.py, train_tune.py). Every other rule is single-threaded.
 set-threads:
   train: 16
+  train_tuned: 16
   tune: 16
 
 set-resources:
@@ -36,6 +37,11 @@ set-resources:
   # asks for `gpu=1` when train.device is not cpu (the plugin submits it as --gpus=1; `gpu` and a
   # gpu `gres` are mutually exclusive, so no gres here); tune gets the same resource from here.
   train:
+    slurm_partition: "gpu"
+    runtime: 2880
+    mem_mb: 64000
+    cpus_per_task: 16
+  train_tuned:
     slurm_partition: "gpu"
     runtime: 2880
     mem_mb: 64000

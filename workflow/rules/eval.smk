@@ -46,21 +46,23 @@ rule evaluate_baseline:
 
 
 rule evaluate_learned:
-    """Fly one month's trained model of one training seed on the month's evaluation set."""
+    """Fly one month's trained model of one training seed on the month's evaluation set (dqn; dqn_tuned:
+    the model trained with the month's study's best parameters)."""
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
-        model=str(LAYOUT.model("{month}", "{seed}")),
+        model=lambda wc: str(LAYOUT.model(wc.month, wc.seed, tuned=wc.policy == "dqn_tuned")),
     output:
-        str(LAYOUT.evaluation("{month}", "dqn", "{seed}")),
+        str(LAYOUT.evaluation("{month}", "{policy}", "{seed}", learned=True)),
     wildcard_constraints:
+        policy="|".join(LEARNED),
         seed=r"\d+",
     params:
         config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
     log:
-        "logs/eval/{month}/dqn_seed{seed}.log",
+        "logs/eval/{month}/{policy}_seed{seed}.log",
     benchmark:
-        "results/benchmarks/rules/eval/{month}/dqn_seed{seed}.tsv"
+        "results/benchmarks/rules/eval/{month}/{policy}_seed{seed}.tsv"
     threads: 1
     resources:
         mem_mb=3000,
@@ -219,3 +221,37 @@ rule evaluation:
         rules.simulator_snapshot.output,
         rules.summary.output,
 
+
+
+# The DQN trained with each month's Optuna study's best parameters, beside the default DQN and the
+# baselines: its own target (`tuned`, in `paper_experiments`), not part of `all`, since the study
+# costs tune.trials trainings per month. The study -> best.yaml -> train_tuned -> evaluate chain.
+TUNED_POLICIES = list(dict.fromkeys([*EVAL_POLICIES, "dqn_tuned"]))
+
+
+rule policies_tuned_table:
+    """The per-policy table with dqn_tuned (and its paired TWR50 difference to the default DQN)."""
+    input:
+        [f for m in MONTHS for p in TUNED_POLICIES for f in eval_files(p, m)],
+    output:
+        report(str(LAYOUT.table("policies_tuned")), caption="../report/policies_tuned.rst",
+               category="4.2 Forecast score and TWR evaluation", subcategory="Tables"),
+    params:
+        files=[[m, p, eval_files(p, m)] for m in MONTHS for p in TUNED_POLICIES],
+    log:
+        "logs/eval/policies_tuned_table.log",
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/eval_policies_table.py"
+
+
+rule tuned:
+    """Every month's tuned DQN (study, best parameters, training, evaluation) in the per-policy table."""
+    input:
+        rules.policies_tuned_table.output,
+
+
+localrules:
+    policies_tuned_table,
+    tuned,

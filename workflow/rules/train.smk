@@ -70,7 +70,7 @@ rule tune:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
     output:
-        "results/tuning/{month}/best.yaml",
+        str(LAYOUT.best_params("{month}")),
     params:
         storage=CFG.tune.storage,
         study=lambda wc: study_name(CFG, wc.month),
@@ -86,3 +86,33 @@ rule tune:
         "../envs/hab.yaml"
     script:
         "../scripts/train_tune.py"
+
+
+rule train_tuned:
+    """Train one month's model of one training seed with the month's study's best parameters (policy dqn_tuned)."""
+    input:
+        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
+        forecast=str(LAYOUT.cube("forecast", "{month}")),
+        best=str(LAYOUT.best_params("{month}")),
+    output:
+        model=str(LAYOUT.model("{month}", "{seed}", tuned=True)),
+        curve=str(LAYOUT.curve("{month}", "{seed}", tuned=True)),
+    wildcard_constraints:
+        seed=r"\d+",
+    params:
+        checkpoints=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed, tuned=True) / "checkpoints"),
+        tensorboard=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed, tuned=True) / "tb"),
+        config=config_keys(*TRAIN_KEYS),
+    log:
+        "logs/train/{month}/tuned/seed{seed}.log",
+    benchmark:
+        "results/benchmarks/rules/train/{month}/tuned/seed{seed}.tsv"
+    threads: CFG.train.torch_threads
+    resources:
+        mem_mb=4000,
+        runtime=60,
+        gpu=1 if CFG.train.device != "cpu" else 0,
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/train_month.py"

@@ -1,4 +1,5 @@
-"""Snakemake: train (or resume) one month's model of one training seed (rule train)."""
+"""Snakemake: train (or resume) one month's model of one training seed (rules train, and train_tuned
+with the study's best parameters over the config)."""
 
 import contextlib
 import dataclasses
@@ -10,6 +11,10 @@ from hab.core.config import from_dict
 with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     logging.basicConfig(stream=log, level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", force=True)
     cfg = from_dict(snakemake.config)
+    if "best" in snakemake.input.keys():
+        from hab.agents.tune import tuned_config
+
+        cfg = tuned_config(cfg, snakemake.input.best)
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, torch_threads=snakemake.threads))
     train_month(
         cfg,

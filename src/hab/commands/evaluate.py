@@ -16,7 +16,7 @@ def _run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     lay = Layout(args.results)
     learned = args.policy in LEARNED
-    model = args.model or (lay.model(args.month, args.seed) if learned else None)
+    model = args.model or (lay.model(args.month, args.seed, tuned=args.policy == "dqn_tuned") if learned else None)
     out = Path(args.out or lay.evaluation(args.month, args.policy, args.seed if learned else None))
     df = run_evaluate(args.month, args.policy, cfg, *lay.cubes(args.month), out, model_path=model)
     cols = ["twr25", "twr50", "twr75", "total_reward", "final_distance_km"]

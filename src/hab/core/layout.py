@@ -10,9 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-# Every evaluation policy; the learned ones are trained per month and seed.
-POLICIES: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle")
-LEARNED: tuple[str, ...] = ("dqn",)
+# Every evaluation policy; the learned ones are trained per month and seed. dqn_tuned is the DQN
+# trained with the month's Optuna study's best parameters (results/tuning/{month}/best.yaml).
+POLICIES: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle", "dqn_tuned")
+LEARNED: tuple[str, ...] = ("dqn", "dqn_tuned")
 BASELINES: tuple[str, ...] = tuple(p for p in POLICIES if p not in LEARNED)
 
 
@@ -35,21 +36,26 @@ class Layout:
         """The month's (synthetic, forecast) cubes."""
         return self.cube("synthetic", month), self.cube("forecast", month)
 
-    def training_dir(self, month: str, seed: int | str) -> Path:
+    def training_dir(self, month: str, seed: int | str, tuned: bool = False) -> Path:
         """A training run's folder: learning curve, episode pool, checkpoints, run metadata."""
-        return self.root / "training" / str(month) / f"seed{seed}"
+        return self.root / "training" / str(month) / ("tuned" if tuned else "") / f"seed{seed}"
 
-    def model(self, month: str, seed: int | str) -> Path:
-        """The trained model (SB3 zip) of a month and training seed."""
-        return self.root / "models" / str(month) / f"seed{seed}" / "dqn.zip"
+    def model(self, month: str, seed: int | str, tuned: bool = False) -> Path:
+        """The trained model (SB3 zip) of a month and training seed (`tuned`: with the study's best parameters)."""
+        return self.root / "models" / str(month) / ("tuned" if tuned else "") / f"seed{seed}" / "dqn.zip"
 
-    def curve(self, month: str, seed: int | str) -> Path:
+    def curve(self, month: str, seed: int | str, tuned: bool = False) -> Path:
         """The learning curve CSV of a month and training seed."""
-        return self.training_dir(month, seed) / "learning_curve.csv"
+        return self.training_dir(month, seed, tuned) / "learning_curve.csv"
 
-    def evaluation(self, month: str, policy: str, seed: int | str | None = None) -> Path:
-        """A policy's per-episode evaluation CSV (learned policies: one per training seed)."""
-        if policy in LEARNED:
+    def best_params(self, month: str) -> Path:
+        """The best trial's parameters of the month's Optuna study, a `train:` config overlay (YAML)."""
+        return self.root / "tuning" / str(month) / "best.yaml"
+
+    def evaluation(self, month: str, policy: str, seed: int | str | None = None, learned: bool | None = None) -> Path:
+        """A policy's per-episode evaluation CSV (learned policies: one per training seed; `learned`
+        says which kind a wildcard such as "{policy}" is)."""
+        if policy in LEARNED if learned is None else learned:
             if seed is None:
                 raise ValueError(f"policy {policy} is learned: its evaluation file needs a training seed")
             return self.root / "eval" / str(month) / policy / f"seed{seed}.csv"

@@ -30,7 +30,7 @@ from hab.agents.policies import DQNPolicy, GreedyPolicy, RandomPolicy, StayPolic
 from hab.agents.pool import score_episodes
 from hab.core.config import Config
 from hab.core.io import read_table_checked, write_table_atomic
-from hab.core.layout import POLICIES
+from hab.core.layout import LEARNED, POLICIES
 from hab.core.rng import generator
 from hab.agents.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
 from hab.sim import Episodes
@@ -185,10 +185,13 @@ def read_eval(path: str | Path) -> pd.DataFrame:
 def make_policy_factory(
     name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | None = None
 ) -> PolicyFactory:
-    """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle)."""
-    if name == "dqn":
+    """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle;
+    dqn_tuned is a DQN too, trained with the month's study's best parameters)."""
+    if name in LEARNED:
         if model_path is None:
-            raise ValueError(f"policy dqn for {month} needs a model path (results/models/{month}/seed<k>/dqn.zip)")
+            tuned = "tuned/" if name == "dqn_tuned" else ""
+            raise ValueError(f"policy {name} for {month} needs a model path "
+                             f"(results/models/{month}/{tuned}seed<k>/dqn.zip)")
         dqn = DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
         dqn = dqn.every(cfg.sim.control_interval_steps)
         eps = cfg.eval.dqn_epsilon

@@ -100,6 +100,18 @@ def paired(frames: Sequence[pd.DataFrame], base: pd.DataFrame, metric: str, whic
     return {"mean": mean, "ci_lo": lo, "ci_hi": hi}
 
 
+def paired_seeds(frames: Sequence[pd.DataFrame], base: Sequence[pd.DataFrame], metric: str,
+                 which: str) -> dict[str, float]:
+    """Mean and 95 % CI of one learned policy's `frames` minus another's `base`, seed k against seed
+    k on the same episodes (t over the per-seed paired means; one seed: t over episodes)."""
+    if len(frames) != len(base):
+        raise ValueError(f"paired difference: {len(frames)} seeds against {len(base)}; train as many of each")
+    if len(frames) == 1:
+        return paired(frames, base[0], metric, which)
+    mean, lo, hi = t_interval([paired([f], b, metric, which)["mean"] for f, b in zip(frames, base)])
+    return {"mean": mean, "ci_lo": lo, "ci_hi": hi}
+
+
 def twr50_table(frames: Mapping[str, Sequence[pd.DataFrame]]) -> pd.DataFrame:
     """The paper's Table 5 from the DQN's frames by month (one per seed): per episode set, the
     number of episodes, mean and SD of TWR50 (with the CI) and of the forecast score (forecast cube)."""
@@ -128,7 +140,8 @@ def twr50_table(frames: Mapping[str, Sequence[pd.DataFrame]]) -> pd.DataFrame:
 def policies_table(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame:
     """Per (month, policy): per episode set, mean, SD and CI of TWR25/50/75, mean total reward
     and final distance (km), and (where greedy and the oracle were run) the paired TWR50
-    difference to greedy and the share of the greedy-to-oracle gap closed."""
+    difference to greedy and the share of the greedy-to-oracle gap closed; for dqn_tuned, the
+    paired TWR50 difference to the default DQN (seed against seed)."""
     rows = []
     for (month, policy), fr in frames.items():
         _check_same_episodes(fr, f"{month} {policy}")
@@ -157,6 +170,12 @@ def policies_table(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame
                     o = float(seed_means(oracle, "twr50", which).mean())
                     gap = o - g
                     row[f"{which}_gap_closed"] = (row[f"{which}_twr50_mean"] - g) / gap if gap > 0 else float("nan")
+            default = frames.get((month, "dqn"))
+            if policy == "dqn_tuned" and default is not None:
+                d = paired_seeds(fr, default, "twr50", which)
+                row[f"{which}_twr50_minus_dqn"] = d["mean"]
+                row[f"{which}_twr50_minus_dqn_ci_lo"] = d["ci_lo"]
+                row[f"{which}_twr50_minus_dqn_ci_hi"] = d["ci_hi"]
         row["ci_method"] = summary(fr, "twr50", "counted")["ci_method"]
         rows.append(row)
     return pd.DataFrame(rows)
@@ -205,7 +224,7 @@ def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
     counted episodes with its 95 % interval, the DQN's paired difference to greedy and the share
     of the greedy-to-oracle gap it closes, and the counted/all episode numbers."""
     months = list(dict.fromkeys(policies["month"]))
-    order = [p for p in ("dqn", "stay", "random", "greedy", "oracle") if p in set(policies["policy"])]
+    order = [p for p in ("dqn", "dqn_tuned", "stay", "random", "greedy", "oracle") if p in set(policies["policy"])]
     t = policies.set_index(["month", "policy"])
     head = ["month", "episodes (counted / all)", *order]
     has_diff = "counted_twr50_minus_greedy" in t.columns and "dqn" in order
