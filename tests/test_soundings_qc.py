@@ -286,6 +286,14 @@ def _bulk_cassette(fixtures_dir: Path, tmp_path: Path, body: str) -> Path:
     return path
 
 
+def _refused_cassette(fixtures_dir: Path, tmp_path: Path) -> Path:
+    path = _bulk_cassette(fixtures_dir, tmp_path, '{"error": "authentication required"}')
+    data = yaml.safe_load(path.read_text())
+    data["interactions"][0]["response"]["status"] = {"code": 401, "message": "Unauthorized"}
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
 def _bulk_cfg(cfg):
     return dataclasses.replace(cfg, source="real", stations=tuple(BULK.values()),
                                soundings=dataclasses.replace(cfg.soundings, service="iastate", request_delay_s=0.0,
@@ -449,3 +457,12 @@ def test_a_manifest_from_before_the_qc_columns_still_reads(tmp_path):
         soundings.canonical_frame(_levels(pressure_hpa=[9999.9], height_m=[100], speed=[1], direction_deg=[1]),
                                   station="TUS", wmo=None, latitude=0, longitude=0, time=pd.Timestamp("2023-07-01"),
                                   launch_time=None, speed_unit="m/s", source="x", sentinels=(9999.9,))
+
+
+def test_a_refused_authentication_stops_the_month_naming_the_request(cfg, fixtures_dir, tmp_path):
+    bulk_cfg = _bulk_cfg(cfg)
+    with vcr.use_cassette(str(_refused_cassette(fixtures_dir, tmp_path)), record_mode="none"):
+        with pytest.raises(raw.SoundingFetchError, match=r"sounding BOI \(70000\) 2010-12-09 12Z: .*401"):
+            raw.build_soundings_month(bulk_cfg, "2010-12", tmp_path / "m", raw.fetcher_for(bulk_cfg), progress=False,
+                                      times=[T_BULK])
+    assert not (tmp_path / "m/manifest.csv").exists()
