@@ -43,3 +43,12 @@ report-check: install
 
 clean-results:
 	rm -rf results .snakemake/incomplete
+
+# The workflow beyond one machine, on services of this machine (docs/cluster.md): a single-node SLURM
+# cluster and a PostgreSQL server from cluster/*-up.sh (Debian packages via apt-get; run as root),
+# then tests/test_cluster.py in full (CHECK_ARGS="-k ..." picks tests); prints the sacct listing, the
+# study's trial table and timings.
+.PHONY: cluster-check
+cluster-check: install
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[test,slurm,postgres]'
+	PY=$(abspath $(PY)) cluster/check.sh $(CHECK_ARGS)
