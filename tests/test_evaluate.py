@@ -14,12 +14,28 @@ def time_within(distance_km, radius_km):
     return np.mean(np.asarray(distance_km, float) <= radius_km, axis=0)
 
 
-def test_time_within_hand_case():
-    # 10 steps: 4 within 25 km, 7 within 50 km (50 counts), 9 within 75 km
-    d = np.array([10, 20, 24.9, 25.0, 30, 49, 50.0, 60, 75.0, 80.0])
-    assert time_within(d, 25.0) == pytest.approx(0.4)
-    assert time_within(d, 50.0) == pytest.approx(0.7)
-    assert time_within(d, 75.0) == pytest.approx(0.9)
+def test_time_within_and_total_reward_of_a_hand_flight():
+    """A balloon drifting due north at 10 m/s: after step k (60 s) it is 0.6 k km from its target
+    (a meridian is a great circle), whatever its altitude. By hand, over 120 steps: within 25 km
+    for k <= 41, within 50 km for k <= 83, within 75 km always; the piecewise reward is 2 for
+    k <= 41, 1 for 42..83, then 0.4 * 2 ** (-(0.6 k - 50) / 100)."""
+    from hab.agents.policies import RandomPolicy
+    from hab.agents.rollout import run_batch
+    from hab.core.config import SimConfig
+    from hab.sim import BatchSimulator, Episodes, cubes
+
+    cfg = SimConfig(steps=120, observation="paper")
+    sim = BatchSimulator(*cubes.uniform(0.0, 10.0), cfg, 2, np.random.default_rng(0))
+    ep = Episodes(np.array([33.0, 34.0]), np.array([-111.0, -108.0]), np.zeros(2), np.array([18e3, 22e3]))
+    out, _ = run_batch(RandomPolicy(np.random.default_rng(1)), sim, ep)
+    np.testing.assert_allclose(out["twr25"], 41 / 120)
+    np.testing.assert_allclose(out["twr50"], 83 / 120)
+    np.testing.assert_allclose(out["twr75"], 1.0)
+    k = np.arange(84, 121)
+    total = 41 * 2.0 + 42 * 1.0 + np.sum(0.4 * 2.0 ** (-(0.6 * k - 50.0) / 100.0))
+    np.testing.assert_allclose(out["total_reward"], total, rtol=1e-9)
+    np.testing.assert_allclose(out["final_distance_km"], 72.0, rtol=1e-9)
+    np.testing.assert_allclose(out["max_distance_km"], 72.0, rtol=1e-9)
 
 
 def test_real_start_times_interpolate_between_snapshots():
@@ -151,7 +167,11 @@ def test_metrics_agree_with_the_simulators_counters(two_layer, small):
     for r in (25, 50, 75):
         np.testing.assert_allclose(out[f"twr{r}"], time_within(d, r), atol=1e-12)
     np.testing.assert_allclose(out["max_distance_km"], d.max(axis=0), rtol=1e-6)
-    np.testing.assert_allclose(out["total_reward"], sim.total_reward)
-    np.testing.assert_allclose(out["final_distance_km"], sim.distance_km)
+    # the total reward from the track's distances through the paper's piecewise reward, by hand
+    cfg = small.sim
+    assert (cfg.reward, cfg.inner_radius_km, cfg.radius_km, cfg.cliff_base) == ("piecewise", 25.0, 50.0, 2.0)
+    by_hand = np.where(d <= 25.0, 2.0, np.where(d <= 50.0, 1.0, cfg.c_cliff * 2.0 ** (-(d - 50.0) / cfg.tau_km)))
+    np.testing.assert_allclose(out["total_reward"], by_hand.sum(axis=0), rtol=1e-6)
+    np.testing.assert_allclose(out["final_distance_km"], d[-1], rtol=1e-6)
     assert tracks.lat.shape == (small.sim.steps + 1, 8)
     np.testing.assert_allclose(tracks.lat[0], ep.target_lat)

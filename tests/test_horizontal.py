@@ -82,6 +82,10 @@ def test_smoothing_works_per_level_and_preserves_the_mean_of_a_step():
     np.testing.assert_array_equal(out[1], 0.0)  # no leaking across levels
     assert 0.0 < out[0, 20, 19] < 5.0 < out[0, 20, 20] < 10.0
     assert out[0, 20, 0] == pytest.approx(0.0, abs=1e-6) and out[0, 20, 40] == pytest.approx(10.0, abs=1e-6)
+    # the step lies 20 cells from either edge (> 4 sigma), so nothing is lost at the borders: every
+    # row keeps its mean (210 / 41 m/s), and the field's total
+    np.testing.assert_allclose(out[0].mean(axis=1), 10.0 * 21 / 41, rtol=1e-9)
+    assert out[0].sum() == pytest.approx(f[0].sum(), rel=1e-9)
 
 
 def test_smoothing_rejects_nan():

@@ -54,16 +54,26 @@ def test_uniform_wind_moves_u_t_and_v_t(u: float, v: float) -> None:
     assert east_m == pytest.approx(dlon * r_m * np.cos(p0), abs=1e-3)
 
 
-def test_action_speeds_have_table1_means_and_sds() -> None:
-    n = 40000
+# The paper's Table 1 (action space): mean +- SD of the vertical speed, m/s, as printed there.
+TABLE1_MS = {0: (-2.80, 0.30), 1: (0.00, 1.25), 2: (1.80, 0.14)}  # descend, stay, ascend
+
+
+def test_action_speeds_are_table1s_normals() -> None:
+    """Each step's vertical speed is mean + sd * z with the paper's Table 1 numbers and z the
+    simulator's standard normal draw (replayed from its generator), so the check is exact; the
+    sample's mean and SD agree with Table 1 too."""
+    n = 500
     sim = BatchSimulator(*cubes.uniform(0.0, 0.0), CFG, n, np.random.default_rng(2))
-    for action, normal in ((0, CFG.descend_ms), (1, CFG.stay_ms), (2, CFG.ascend_ms)):
+    for action, (mean, sd) in TABLE1_MS.items():
         sim.reset(episodes=_episodes(n))
+        replay = np.random.default_rng(0)
+        replay.bit_generator.state = sim.rng.bit_generator.state
+        z = replay.standard_normal((1, n))[0]
         sim.step(np.full(n, action))
         w = (sim.alt - 20000.0) / CFG.dt_s
-        sign = -1.0 if action == 0 else 1.0
-        assert np.mean(w) == pytest.approx(sign * normal.mean, abs=4 * normal.sd / np.sqrt(n) + 1e-12)
-        assert np.std(w) == pytest.approx(normal.sd, rel=0.03)
+        np.testing.assert_allclose(w, mean + sd * z, rtol=0, atol=1e-9)
+        assert np.mean(w) == pytest.approx(mean, abs=4 * sd / np.sqrt(n))
+        assert np.std(w) == pytest.approx(sd, rel=0.1)
 
 
 def test_deterministic_speeds_are_the_means() -> None:
@@ -71,7 +81,7 @@ def test_deterministic_speeds_are_the_means() -> None:
     sim.reset(episodes=_episodes(3))
     state = sim.rng.bit_generator.state
     sim.step(np.array([0, 1, 2]))
-    np.testing.assert_allclose(sim.alt, 20000.0 + 60.0 * np.array([-2.8, 0.0, 1.8]))
+    np.testing.assert_allclose(sim.alt, 20000.0 + 60.0 * np.array([TABLE1_MS[a][0] for a in range(3)]))
     assert sim.rng.bit_generator.state == state  # no draws
 
 

@@ -129,6 +129,27 @@ def test_station_cell_takes_station_value_before_smoothing(small_cfg, tmp_path, 
         np.testing.assert_allclose(cell["v"].values, vb, atol=1e-4)
 
 
+def test_the_built_cube_is_the_unsmoothed_cube_gaussian_filtered(small_cfg, tmp_path, restricted):
+    """Smoothing is applied, with the configured width: the default build equals scipy's Gaussian
+    filter of the sigma-0 build, snapshot by snapshot and level by level, sigma in cells worked out
+    by hand (60 km over 0.25 deg cells, longitude cells shortened by cos of the mean latitude)."""
+    from scipy.ndimage import gaussian_filter
+
+    month = write_month(tmp_path, month_times(small_cfg), STATIONS)
+    raw_cfg = dataclasses.replace(small_cfg, winds=dataclasses.replace(small_cfg.winds, smoothing_sigma_km=0.0))
+    raw = build_synthetic_cube(month, MONTH, raw_cfg, progress=False)
+    smooth = build_synthetic_cube(month, MONTH, small_cfg, progress=False)
+    assert small_cfg.winds.smoothing_sigma_km == 60.0 and small_cfg.winds.grid_deg == 0.25
+    km_per_cell = 0.25 * 2 * np.pi * 6371.0 / 360.0  # 27.8 km
+    sigma = (60.0 / km_per_cell, 60.0 / (km_per_cell * np.cos(np.radians(34.0))))  # region 31-37 N
+    for name in ("u", "v"):
+        before = raw[name].values.astype(np.float64)
+        expected = gaussian_filter(before, sigma=(0, 0, *sigma), mode="nearest")
+        got = smooth[name].values
+        assert np.abs(got - before).max() > 1.0  # the nearest-station field has steps of m/s
+        np.testing.assert_allclose(got, expected, atol=2e-3)
+
+
 def test_smoothing_changes_fields_but_not_a_constant_wind(small_cfg, tmp_path, restricted):
     def constant(si, ti):
         h = np.arange(800.0, 30000.0, 183.0)

@@ -1,8 +1,12 @@
 """A plain scalar simulator: one balloon, scipy interpolation every step, as such envs are usually written.
 
-It implements the same model as `BatchSimulator` (docs/simulator.md) independently (numpy and
-`hab.core.geo` on scalars, angles by atan2 differences instead of the kernels' arccos), so it serves
-both as the speed baseline of the benchmark and as a test oracle for the fused kernels.
+It implements the model of `BatchSimulator` (docs/simulator.md, the paper's Eqs. 2-4 and Table 2)
+written apart from it: no kernel, helper or constant of `hab.sim` or `hab.core.geo` is used, only
+numpy, scipy's interpolator and the numbers of the model's specification, spelled out here (the
+Earth radius, the observation's scales and clips, the rewards). Angles come from atan2
+differences instead of the kernels' arccos, distances from the haversine formula on scalars. So it
+serves both as the speed baseline of the benchmark and as a test oracle for the fused kernels: a
+wrong constant or formula in either shows as a difference.
 """
 
 from __future__ import annotations
@@ -13,17 +17,51 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import RegularGridInterpolator
 
-from hab.core import geo
 from hab.core.config import SimConfig
-from hab.sim.observation import DISTANCE_CLIP, LEVEL_ALT_CLIP, SPEED_CLIP, SPEED_SCALE_MS
-from hab.sim.reward import cliff_tau_km, reward
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
+
+# The model's numbers (docs/simulator.md), written here on purpose rather than imported.
+EARTH_RADIUS_M = 6371008.8  # mean Earth radius (IUGG), m
+WIND_SCALE_MS = 30.0  # a level's wind speed is observed as speed / 30 m/s ...
+SPEED_CAP = 4.0  # ... capped at 4
+DISTANCE_CAP = 4.0  # distance / half the arena, capped at 4
+LEVEL_ALTITUDE_CAP = 4.0  # a level's scaled altitude lies in [-4, 4]; the balloon's in [-1, 1]
 
 
 def _angle(a_deg: NDArray | float, b_deg: NDArray | float) -> NDArray:
     """|a - b| folded into [0, 180] (deg)."""
     d = np.abs((np.asarray(a_deg) - np.asarray(b_deg) + 180.0) % 360.0 - 180.0)
     return d
+
+
+def _great_circle_m(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """Haversine distance (m) between two points (deg)."""
+    p1, p2 = math.radians(lat1), math.radians(lat2)
+    h = math.sin((p2 - p1) / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(math.radians(lon2 - lon1) / 2) ** 2
+    return 2.0 * EARTH_RADIUS_M * math.asin(min(1.0, math.sqrt(h)))
+
+
+def _initial_bearing_deg(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """Initial great-circle bearing (deg clockwise from north) from point 1 toward point 2."""
+    p1, p2 = math.radians(lat1), math.radians(lat2)
+    dl = math.radians(lon2 - lon1)
+    y = math.sin(dl) * math.cos(p2)
+    x = math.cos(p1) * math.sin(p2) - math.sin(p1) * math.cos(p2) * math.cos(dl)
+    return math.degrees(math.atan2(y, x)) % 360.0
+
+
+def _step_reward(d_km: float, cfg: SimConfig) -> float:
+    """The paper's rewards (Eqs. 2-4) at distance `d_km` (km), with the cliff in `cfg.cliff_base`."""
+    rho = cfg.radius_km
+    if cfg.reward == "piecewise" and d_km <= cfg.inner_radius_km:
+        return 2.0
+    if cfg.reward == "piecewise" and d_km <= rho:
+        return 1.0
+    if cfg.reward == "google" and d_km < rho:
+        return 1.0
+    if cfg.reward == "euclidean" and d_km < rho:
+        return 2.0 - d_km / rho
+    return cfg.c_cliff * cfg.cliff_base ** (-(d_km - rho) / cfg.tau_km)
 
 
 class ScalarReference:
@@ -66,8 +104,8 @@ class ScalarReference:
         cfg = self.cfg
         mid = 0.5 * (cfg.altitude_min_m + cfg.altitude_max_m)
         half = 0.5 * (cfg.altitude_max_m - cfg.altitude_min_m)
-        d = float(geo.haversine_km(self.lat, self.lon, *self.target))
-        home = float(geo.bearing_deg(self.lat, self.lon, *self.target))
+        d = _great_circle_m(self.lat, self.lon, *self.target) / 1000.0
+        home = _initial_bearing_deg(self.lat, self.lon, *self.target)
         p = np.clip([self.t, self.lat, self.lon], self._flo, self._fhi)
         col = self._col(p)[0]  # (L, 3)
         cu, cv, ca = col[:, 0], col[:, 1], col[:, 2]
@@ -81,10 +119,10 @@ class ScalarReference:
             r = _angle(np.degrees(np.arctan2(u, v)), home)
             return np.where((np.hypot(u, v) == 0) | (d <= 0), 90.0, r)
 
-        head = [np.clip((self.alt - mid) / half, -1, 1), min(d / (cfg.arena_km / 2), DISTANCE_CLIP),
+        head = [np.clip((self.alt - mid) / half, -1, 1), min(d / (cfg.arena_km / 2), DISTANCE_CAP),
                 float(rel(self.u, self.v)) / 180.0]
-        lev = np.stack([np.clip((ca - mid) / half, -LEVEL_ALT_CLIP, LEVEL_ALT_CLIP),
-                        np.minimum(np.hypot(cu, cv) / SPEED_SCALE_MS, SPEED_CLIP), rel(cu, cv) / 180.0], axis=1)
+        lev = np.stack([np.clip((ca - mid) / half, -LEVEL_ALTITUDE_CAP, LEVEL_ALTITUDE_CAP),
+                        np.minimum(np.hypot(cu, cv) / WIND_SCALE_MS, SPEED_CAP), rel(cu, cv) / 180.0], axis=1)
         self.distance_km = d
         return np.concatenate([head, lev.reshape(-1)]).astype(np.float32)
 
@@ -94,15 +132,14 @@ class ScalarReference:
         w = self._means[action] + (0.0 if self.deterministic else self._sds[action] * self.rng.standard_normal())
         dt = cfg.dt_s
         self.alt = min(max(self.alt + w * dt, cfg.altitude_min_m), cfg.altitude_max_m)
-        r_m = geo.EARTH_RADIUS_KM * 1000.0
+        r_m = EARTH_RADIUS_M
         dlat = math.degrees(self.v * dt / r_m)
         dlon = math.degrees(self.u * dt / (r_m * math.cos(math.radians(self.lat + 0.5 * dlat))))
         self.lat, self.lon = self.lat + dlat, self.lon + dlon
         self.t += dt
         self.u, self.v = self._wind(self.t, self.alt, self.lat, self.lon)
         obs = self.observe()
-        r = float(reward(self.distance_km, cfg.reward, cfg.c_cliff, cliff_tau_km(cfg.tau_km, cfg.cliff_base),
-                          cfg.inner_radius_km, cfg.radius_km))
+        r = _step_reward(self.distance_km, cfg)
         self.steps += 1
         self.total += r
         return obs, r, self.steps >= cfg.steps, {"distance_km": self.distance_km}
