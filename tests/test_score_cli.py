@@ -36,7 +36,6 @@ def hand_score(path, lat, lon, start, hours, levels_hpa):
 
 @pytest.fixture
 def era5_dir(fixtures_dir):
-    pytest.importorskip("hab.sources.era5", reason="hab.sources.era5.open_canonical not written yet")
     return fixtures_dir / "era5"
 
 

@@ -304,7 +304,7 @@ def test_a_second_trainer_of_the_folder_stops_naming_the_holder_and_touches_noth
 @pytest.mark.slow
 def test_toy_training_learns(cfg, tmp_path):
     """The training loop improves the policy: the last curve rows beat the first ones."""
-    cfg = tiny(cfg, total_timesteps=12_000, checkpoint_every_steps=100_000, curve_every_steps=1000,
+    cfg = tiny(cfg, total_timesteps=6_000, checkpoint_every_steps=100_000, curve_every_steps=1000,
                curve_window_episodes=32)
     train(cfg, lambda seed: LayerVecEnv(n_envs=8, length=40, seed=seed), tmp_path / "dqn.zip",
           tmp_path / "curve.csv", tmp_path / "ck", run_key="toy", progress=False)
@@ -381,3 +381,40 @@ def test_two_seeds_give_two_different_models(cfg, toy_results, tmp_path):
     w0 = [p.detach().numpy() for p in outs[0].q_net.parameters()]
     w1 = [p.detach().numpy() for p in outs[1].q_net.parameters()]
     assert any(not np.array_equal(a, b) for a, b in zip(w0, w1, strict=True))
+
+
+@pytest.mark.slow
+def test_dqn_on_the_real_env_beats_random_on_fixed_episodes(cfg, toy_results, tmp_path):
+    """A short train_month (HabVecEnv, BatchSimulator, toy cubes: 20 m/s east below 20 km, west above)
+    learns to keep the balloon near its target: on 32 fixed episodes of a pool of their own (apart
+    from training's and validation's), flown with one simulator seed, its greedy policy's TWR50
+    beats the random policy's by at least 0.3 (measured: 0.995 against 0.332 after 6000 decisions,
+    about 40 s on 2 busy cores). The station is held only by switching layers on purpose."""
+    from hab.agents.policies import DQNPolicy, RandomPolicy
+    from hab.agents.rollout import run_batch
+    from hab.core.rng import generator
+    from hab.sim import BatchSimulator
+
+    results = tmp_path / "results"
+    write_toy_cubes(results, speed_ms=20.0)  # a wrong layer leaves the station within 45 min
+    cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=300, total_timesteps=6_000, checkpoint_every_steps=100_000,
+                         curve_every_steps=2000), steps=180)
+    dqn = {**cfg.train.dqn, "gradient_steps": 8}  # 16 envs: half a gradient step per transition
+    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, control_interval_steps=10),  # the default
+                              train=dataclasses.replace(cfg.train, dqn=dqn))
+    model = train_month(cfg, MONTH, tmp_path / "dqn.zip", tmp_path / "curve.csv", tmp_path / "ck",
+                        results_dir=results, progress=False)
+    data = load_month(MONTH, results)
+    pool = build_pool(cfg, MONTH, (data.synthetic, data.forecast), data.forecast_ds, n=200, key="learning-test")
+    episodes = pool.episodes.take(np.flatnonzero(pool.mask(cfg.train.score_threshold))[:32])
+    assert len(episodes) == 32
+
+    def twr50(policy) -> float:  # noqa: ANN001
+        sim = BatchSimulator(data.synthetic, data.forecast, cfg.sim, 32, generator(cfg.seed, "learning-test", "sim"))
+        metrics, _ = run_batch(policy, sim, episodes)
+        return float(np.mean(metrics["twr50"]))
+
+    learned = twr50(DQNPolicy.load(model))
+    random = twr50(RandomPolicy(generator(cfg.seed, "learning-test", "random")))
+    print(f"TWR50 on the fixed episodes: DQN {learned:.3f}, random {random:.3f}")
+    assert learned > random + 0.3, (learned, random)
