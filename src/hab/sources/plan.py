@@ -114,7 +114,9 @@ def _ascents_on_disk(cfg: Config, month: str, root: Path) -> int:
     n = 0
     for t in month_times(month, cfg.soundings.hours_utc):
         for s in cfg.stations:
-            if soundings.ascent_path(folder, s.id, t).exists() or soundings.missing_path(folder, s.id, t).exists():
+            done = (soundings.ascent_path(folder, s.id, t), soundings.missing_path(folder, s.id, t),
+                    soundings.rejected_path(folder, s.id, t))
+            if any(p.exists() for p in done):
                 n += 1
     return n
 
@@ -183,7 +185,7 @@ def format_plan(plan: RawPlan) -> str:
         lines.append(f"{s.service:8} {s.requests:9d} {per} {s.hours:7.2f}  {s.note}{mark}")
     lines.append("(* the configured service)")
     wanted = {m: n * plan.stations for m, n in plan.ascents_per_month.items()}
-    lines += ["", "Ascents on disk (.csv or .missing, made by the configured source) of those the months need"]
+    lines += ["", "Ascents on disk (.csv, .missing or .rejected, made by the configured source) of those the months need"]
     lines += [f"  {m}: {plan.soundings_on_disk.get(m, 0)} of {wanted[m]}" for m in plan.months]
     lines.append(f"  IGRA2 period-of-record files in the store: {plan.igra2_in_store} of {plan.stations}")
     return "\n".join(lines) + "\n"

@@ -265,7 +265,7 @@ def summary(manifest: pd.DataFrame, month: str) -> str:
     lines = [f"soundings {month}: {int(ok.sum())} ok ({int(dropped.sum())} with levels dropped), "
              f"{int(rejected.sum())} rejected{f' ({why})' if why else ''}, "
              f"{int((m['status'] == 'missing').sum())} missing of {len(m)}; "
-             f"median top {m.loc[ok, 'top_height_m'].median():.0f} m"]
+             + (f"median top {m.loc[ok, 'top_height_m'].median():.0f} m" if ok.any() else "no usable ascent")]
     per = m.assign(ok=ok).groupby("station", sort=False)["ok"].agg(["sum", "size"])
     lines.append("  " + "  ".join(f"{st} {int(r['sum'])}/{int(r['size'])}" for st, r in per.iterrows()))
     return "\n".join(lines)
