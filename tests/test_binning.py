@@ -107,7 +107,7 @@ def test_default_levels_are_46_from_15_to_26_25_km():
 
 
 def test_levels_reject_a_range_that_is_not_a_multiple_of_the_bin():
-    with pytest.raises(ValueError, match="multiple of bin_m"):
+    with pytest.raises(ValueError, match=r"altitude_min_m = 100 m is not a multiple of bin_m = 250 m"):
         altitude_levels(WindsConfig(altitude_min_m=15000, altitude_max_m=15100, bin_m=250))
 
 
@@ -191,3 +191,36 @@ def test_non_increasing_heights_are_an_error_naming_the_ascent():
     with pytest.raises(ValueError, match="TUS 2023010100.*strictly increasing"):
         bin_ascent(np.array([15000.0, 14900.0]), np.ones(2), np.ones(2), np.array([15000.0, 15250.0]),
                    where="TUS 2023010100")
+
+
+def test_nearest_in_window_without_measurements_is_all_minus_one():
+    out = nearest_in_window(np.array([]), np.array([100.0, 200.0, 300.0]), 50.0)
+    assert out.tolist() == [-1, -1, -1] and out.dtype == np.intp
+
+
+def test_levels_must_be_two_or_more_ascending_and_even():
+    h, u = np.array([100.0, 400.0]), np.ones(2)
+    for levels, what in ((np.array([100.0]), "at least two"), (np.array([100.0, 100.0]), "ascending"),
+                         (np.array([300.0, 100.0]), "ascending"), (np.array([100.0, 200.0, 350.0]), "evenly")):
+        with pytest.raises(ValueError, match=f"TUS: .*{what}"):
+            bin_ascent(h, u, u, levels, where="TUS")
+
+
+def test_a_fine_lattice_of_half_a_metre_is_allowed():
+    ub, vb = bin_ascent(np.array([0.1, 0.9]), np.array([1.0, 3.0]), np.array([2.0, 4.0]), np.array([0.0, 0.5, 1.0]))
+    np.testing.assert_allclose(ub, [1.0, 2.0, 3.0])  # 0.5 has no reading within 0.25: interpolated
+    np.testing.assert_allclose(vb, [2.0, 3.0, 4.0])
+
+
+def test_arrays_must_be_1d_of_one_length():
+    levels = np.array([0.0, 250.0])
+    with pytest.raises(ValueError, match="1-D arrays of one length"):
+        bin_ascent(np.ones((2, 2)), np.ones((2, 2)), np.ones((2, 2)), levels)
+    with pytest.raises(ValueError, match="1-D arrays of one length"):
+        bin_ascent(np.ones(3), np.ones(2), np.ones(2), levels)
+
+
+@pytest.mark.parametrize("heights", [[15000.0, 15000.0, 15500.0], [15000.0, 14999.5, 15500.0]])
+def test_repeated_or_slightly_falling_heights_are_an_error(heights):
+    with pytest.raises(ValueError, match="strictly increasing"):
+        bin_ascent(np.array(heights), np.ones(3), np.ones(3), np.array([15000.0, 15250.0]))

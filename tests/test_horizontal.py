@@ -20,6 +20,27 @@ def test_grid_axes_of_the_default_region(cfg):
 def test_grid_axes_reject_a_span_that_is_not_a_multiple():
     with pytest.raises(ValueError, match="latitude"):
         grid_axes(Region(30.0, 30.3, 0.0, 1.0), 0.25)
+    with pytest.raises(ValueError, match=r"region longitude span 1.0 deg is not a multiple of grid_deg = 0.3"):
+        grid_axes(Region(30.0, 30.6, 10.0, 11.0), 0.3)
+
+
+def test_one_station_fills_the_grid_and_none_is_an_error():
+    lat, lon = np.array([30.0, 31.0]), np.array([-110.0, -109.0])
+    out = nearest_fields(np.array([[[4.0, -2.0]]]), [30.5], [-109.5], lat, lon)  # 1 station, 1 level, (u, v)
+    assert out.shape == (1, 2, 2, 2)
+    np.testing.assert_array_equal(out[0, 0], 4.0)
+    np.testing.assert_array_equal(out[0, 1], -2.0)
+    with pytest.raises(ValueError, match="no stations"):
+        nearest_fields(np.zeros((0, 1, 2)), [], [], lat, lon)
+
+
+def test_an_order_for_other_stations_is_an_error_naming_both_counts():
+    from hab.winds.horizontal import nearest_from_order, station_order
+
+    lat, lon = np.array([30.0, 31.0]), np.array([-110.0])
+    order = station_order([30.0, 31.0, 32.0], [-110.0, -110.0, -110.0], lat, lon)
+    with pytest.raises(ValueError, match="station order is for 3 stations, values for 2"):
+        nearest_from_order(np.zeros((2, 1)), order, (2, 1))
 
 
 def test_station_cell_takes_station_value_and_others_the_great_circle_nearest(cfg):
