@@ -426,11 +426,13 @@ def test_an_offline_month_with_quirks_reports_them_in_the_manifest_table_and_sum
     assert "with levels dropped" in capsys.readouterr().out
     from hab.report.plots.soundings import plot_soundings_qc
 
-    plot_soundings_qc(table, LAYER, tmp_path / "qc.png")
-    assert (tmp_path / "qc.png").read_bytes()[:4] == b"\x89PNG"
-    written = raw.write_qc_table([tmp_path / "manifest.csv"], [month], tmp_path / "qc.csv")
+    written, tops = raw.write_qc_table([tmp_path / "manifest.csv"], [month], tmp_path / "qc.csv")
     back = pd.read_csv(tmp_path / "qc.csv")
     assert list(back.columns) == qc.TABLE_COLUMNS and back["ascents"].tolist() == written["ascents"].tolist()
+    assert len(tops) == int(ok.sum()) and tops.groupby("station")["top_height_m"].median().to_dict() == \
+        dict(zip(written["station"], written["median_top_m"], strict=True))
+    plot_soundings_qc(written, tops, LAYER, tmp_path / "qc.png")
+    assert (tmp_path / "qc.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_the_summary_says_how_many_ascents_were_rejected_and_why():

@@ -8,6 +8,6 @@ from hab.sources.raw import flight_layer, write_qc_table
 
 cfg = from_dict(snakemake.config)
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-    table = write_qc_table(list(snakemake.input), snakemake.params.months, snakemake.output.table)
-    plot_soundings_qc(table, flight_layer(cfg), snakemake.output.figure)
+    table, tops = write_qc_table(list(snakemake.input), snakemake.params.months, snakemake.output.table)
+    plot_soundings_qc(table, tops, flight_layer(cfg), snakemake.output.figure)
     print(table.to_string(index=False))

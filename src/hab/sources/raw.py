@@ -271,15 +271,19 @@ def summary(manifest: pd.DataFrame, month: str) -> str:
     return "\n".join(lines)
 
 
-def write_qc_table(manifests: Sequence[str | Path], months: Sequence[str], path: str | Path) -> pd.DataFrame:
+def write_qc_table(manifests: Sequence[str | Path], months: Sequence[str],
+                   path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The soundings' QC table (`qc.station_table`, one row per month and station) of the months'
-    manifests (in the order of `months`), written to `path` atomically; returned."""
+    manifests (in the order of `months`), written to `path` atomically; returned with the top
+    heights (m) of the ok ascents (month, station, top_height_m) for the figure."""
     if len(manifests) != len(months):
         raise ValueError(f"{len(manifests)} manifests for {len(months)} months")
-    table = pd.concat([qc.station_table(soundings.read_manifest(m), month) for m, month in zip(manifests, months, strict=True)],
-                      ignore_index=True)
+    read = [(month, soundings.read_manifest(m)) for m, month in zip(manifests, months, strict=True)]
+    table = pd.concat([qc.station_table(df, month) for month, df in read], ignore_index=True)
+    tops = pd.concat([df.loc[df["status"] == "ok", ["station", "top_height_m"]].assign(month=month)
+                      for month, df in read], ignore_index=True)
     write_table_atomic(table, path, qc.TABLE_COLUMNS, "soundings QC table", time_columns=())
-    return table
+    return table, tops
 
 
 def era5_params(cfg: Config, month: str) -> str:
