@@ -31,6 +31,12 @@ test-fast: install
 	$(PY) -m hab.sim.compile
 	$(PY) -m pytest -n 2 -m 'not slow'
 
+# Mutation testing of the algorithm modules with cosmic-ray (mutation/modules.toml, docs/testing.md):
+# scores and surviving mutants in results/mutation/report.md; MUTATE='binning reward' runs some.
+.PHONY: mutate
+mutate: install
+	$(PY) -m mutation.run --jobs $(CORES) $(MUTATE)
+
 lint: install
 	$(VENV)/bin/snakemake --lint
 
