@@ -24,3 +24,19 @@ def test_sim_table_has_the_vec_env_beside_the_kernel(cfg) -> None:  # noqa: ANN0
     assert np.allclose(df.loc[envs, "decisions_per_s"] * 5, df.loc[envs, "per_s"], rtol=1e-12)
     assert (df.loc[~envs, "decisions_per_s"] == df.loc[~envs, "per_s"]).all()
     assert "HabVecEnv" in format_table(df) and "decisions_per_s" in format_table(df)
+
+
+def test_rates_are_items_over_the_measured_time() -> None:
+    """The benchmark's measurement against a job of known speed: 200 items per 20 ms sleep is
+    10,000 items per wall-clock second (sleep is not CPU time, so the CPU rate is far higher)."""
+    import time
+
+    from hab.sim.benchmark import _best_rate
+
+    def job() -> int:
+        time.sleep(0.02)
+        return 200
+
+    rate = _best_rate(job, repeats=2, min_s=0.1)
+    assert 6_000 < rate["per_s"] <= 10_000  # sleep never returns early; a busy machine only slows it
+    assert rate["per_cpu_s"] > 5 * rate["per_s"]

@@ -96,7 +96,7 @@ def test_dqn_flights_rerun_and_snapshot(tmp_path, cfg):
     assert out.stat().st_size > 20_000
 
 
-def test_policies_figure_from_the_policy_table(tmp_path):
+def test_policies_figure_from_the_policy_table(tmp_path, monkeypatch):
     from test_tables import eval_frame
 
     from hab.report.plots.results import plot_policies
@@ -107,5 +107,24 @@ def test_policies_figure_from_the_policy_table(tmp_path):
               (("greedy", [0.2, 0.4, 0.0, 0.6]), ("oracle", [0.6, 0.8, 0.1, 1.0]))}
     frames[("2023-07", "dqn")] = [eval_frame(4, [0.4, 0.6, 0.0, 0.8], fs), eval_frame(4, [0.3, 0.5, 0.9, 0.7], fs)]
     out = tmp_path / "policies.png"
-    plot_policies(policies_table(frames), out, "offline")
+    table = policies_table(frames)
+    drawn = []
+    import hab.report.plots.results as results
+
+    save = results._save
+    monkeypatch.setattr(results, "_save", lambda fig, path: (drawn.append(fig.axes[0]), save(fig, path)))
+    plot_policies(table, out, "offline")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # what is drawn: one bar per policy, its height the table's counted mean, its error bar the interval
+    (ax,) = drawn
+    heights = {c.get_label(): [b.get_height() for b in c] for c in ax.containers if hasattr(c, "patches")}
+    rows = table.set_index("policy")
+    assert set(heights) == {"greedy", "oracle", "dqn"}
+    for pol, h in heights.items():
+        assert h == pytest.approx([rows.loc[pol, "counted_twr50_mean"]])
+    # by hand: greedy's counted episodes (score > 0) are 0.2, 0.4, 0.6; the DQN's seeds 0.6 and 0.5
+    assert heights["greedy"] == pytest.approx([0.4]) and heights["dqn"] == pytest.approx([0.55])
+    (bars,) = [c for c in ax.containers if c.get_label() == "dqn"]
+    (segment,) = bars.errorbar.lines[2][0].get_segments()
+    assert segment[0][1] == pytest.approx(rows.loc["dqn", "counted_twr50_ci_lo"])
+    assert segment[1][1] == pytest.approx(rows.loc["dqn", "counted_twr50_ci_hi"])
