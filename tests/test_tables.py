@@ -7,7 +7,6 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from hab.evaluation.episodes import write_eval
 from hab.evaluation.tables import policies_table, run_twr50_table, t_interval, twr50_table
 
 
@@ -35,6 +34,8 @@ def eval_frame(n: int, twr50, fs, counted=None) -> pd.DataFrame:
 
 
 def test_table5_filter_on_a_hand_made_evaluation_csv(tmp_path):
+    from hab.evaluation.episodes import write_eval  # here: it imports the agents (torch), the others need not
+
     # 6 episodes, 2 with forecast score 0: the counted set is the 4 others
     df = eval_frame(6, [0.0, 0.1, 0.5, 0.5, 1.0, 0.2], [0.0, 0.0, 0.4, 0.8, 0.6, 0.2])
     path = tmp_path / "dqn" / "seed0.csv"
