@@ -14,6 +14,6 @@ trap cleanup EXIT
 "$CLUSTER_DIR/postgres-up.sh" >/dev/null
 rm -rf "$STATE/check"
 rc=0
-(cd "$REPO" && HAB_CLUSTER_REPORT="$STATE/check" "$PY" -m pytest tests/test_cluster.py -v -rs -p no:cacheprovider "$@") || rc=$?
+(cd "$REPO" && HAB_CLUSTER_CHECK=1 HAB_CLUSTER_REPORT="$STATE/check" "$PY" -m pytest tests/test_cluster.py -v -rs -p no:cacheprovider "$@") || rc=$?
 for f in "$STATE"/check/*.txt; do [ -f "$f" ] && { echo; echo "== $(basename "$f")"; cat "$f"; }; done
 exit $rc

@@ -10,8 +10,9 @@ that needs one skips, naming the script, where it is not up. Where it is up, it 
   run's; sacct lists every job with the profile's resources; then the tuned-model chain (`tuned`);
 - a profile with an account SLURM does not know is refused, naming the job, with nothing written.
 
-`make cluster-check` starts both services and runs this file; with HAB_CLUSTER_REPORT=DIR each
-test also writes what it measured (sacct listing, trial table, timings) to DIR.
+`make cluster-check` starts both services and runs this file, the end-to-end SLURM runs (minutes)
+included, which only it runs (HAB_CLUSTER_CHECK=1); with HAB_CLUSTER_REPORT=DIR each test also
+writes what it measured (sacct listing, trial table, timings) to DIR.
 """
 
 from __future__ import annotations
@@ -73,6 +74,13 @@ needs_slurm = pytest.mark.skipif(
     reason="no SLURM cluster (with accounting): start one with cluster/slurm-up.sh (CI never does)")
 
 
+# The end-to-end runs on SLURM take minutes of both cores: only `make cluster-check` (cluster/check.sh)
+# runs them, not every suite that finds the cluster up on a shared machine.
+needs_cluster_check = pytest.mark.skipif(
+    os.environ.get("HAB_CLUSTER_CHECK") != "1",
+    reason="the integration config on SLURM (minutes): make cluster-check runs it (cluster/check.sh starts the cluster)")
+
+
 def record(name: str, text: str) -> None:
     """Write a measurement to $HAB_CLUSTER_REPORT/NAME (when set) and print it."""
     print(f"\n== {name}\n{text}")
@@ -100,6 +108,7 @@ def test_local_profile_mirrors_the_shipped_profile():
     local = yaml.safe_load(PROFILE.read_text())
     assert shipped["executor"] == local["executor"] == "slurm"
     assert local["retries"] == shipped["retries"] >= 1
+    assert local["slurm-status-command"] == shipped["slurm-status-command"] == "squeue"  # see the profile
     assert set(local["set-threads"]) == set(shipped["set-threads"])
     assert set(local["set-resources"]) == set(shipped["set-resources"])
     for section in (shipped, local):
@@ -295,14 +304,15 @@ def local_run(tmp_path_factory):
     return work, time.monotonic() - t0
 
 
-def _cancel_first_training(stop: list, cancelled: list) -> None:
-    """Poll squeue; scancel the first training job 8 s after it starts running (once)."""
+def _cancel_first_training(work: Path, stop: list, cancelled: list) -> None:
+    """Poll squeue; scancel the run's (in `work`) first training job 8 s after it starts running (once)."""
     while not stop and not cancelled:
-        q = subprocess.run(["squeue", "-h", "-o", "%i|%T|%k|%M"], capture_output=True, text=True).stdout
+        q = subprocess.run(["squeue", "-h", "-o", "%i|%T|%k|%M|%Z"], capture_output=True, text=True).stdout
         for line in q.splitlines():
-            job, state, comment, elapsed = line.split("|")
+            job, state, comment, elapsed, workdir = line.split("|")
             seconds = sum(int(x) * 60**i for i, x in enumerate(reversed(elapsed.split("-")[-1].split(":"))))
-            if comment.startswith("rule_train_wildcards") and state == "RUNNING" and seconds >= 8:
+            if (comment.startswith("rule_train_wildcards") and state == "RUNNING" and seconds >= 8
+                    and Path(workdir) == work):
                 subprocess.run(["scancel", job], check=True)
                 cancelled.append((job, comment))
                 return
@@ -317,7 +327,7 @@ def slurm_run(tmp_path_factory):
     work = tmp_path_factory.mktemp("slurm")
     stop: list = []
     cancelled: list = []
-    watcher = threading.Thread(target=_cancel_first_training, args=(stop, cancelled), daemon=True)
+    watcher = threading.Thread(target=_cancel_first_training, args=(work, stop, cancelled), daemon=True)
     start = time.strftime("%Y-%m-%dT%H:%M:%S")
     t0 = time.monotonic()
     watcher.start()
@@ -334,6 +344,7 @@ SACCT_FORMAT = "JobID,Comment%45,Account,Partition,ReqCPUS,ReqMem,Timelimit,Stat
 
 
 @needs_slurm
+@needs_cluster_check
 @pytest.mark.slow
 def test_integration_config_on_slurm_equals_the_local_run(local_run, slurm_run):
     work = slurm_run["work"]
@@ -341,11 +352,14 @@ def test_integration_config_on_slurm_equals_the_local_run(local_run, slurm_run):
         got = pd.read_csv(work / f"results/tables/{name}.csv")
         want = pd.read_csv(local_run[0] / f"results/tables/{name}.csv")
         pd.testing.assert_frame_equal(got, want, check_exact=True, obj=name)
+    # nothing was written beside the declared outputs' folders by a job (SLURM's default slurm-%j.out)
+    assert not list(work.glob("slurm-*.out")) and not list(REPO.glob("slurm-*.out"))
     # every job that is not a localrule went through sbatch, with the profile's resources
     listing = _sacct("-X", "-P", "-n", "-S", slurm_run["start"], "-o", "JobID,Comment,Account,Partition,ReqCPUS,"
-                     "ReqMem,Timelimit,State")
-    jobs = [dict(zip(("id", "comment", "account", "partition", "cpus", "mem", "limit", "state"), line.split("|")))
-            for line in listing.splitlines() if "rule_" in line]
+                     "ReqMem,Timelimit,State,WorkDir")
+    jobs = [dict(zip(("id", "comment", "account", "partition", "cpus", "mem", "limit", "state", "workdir"),
+                     line.split("|"))) for line in listing.splitlines() if "rule_" in line]
+    jobs = [j for j in jobs if Path(j["workdir"]) == work]  # this run's, not another's on the same cluster
     rules = {j["comment"].split("_wildcards")[0].removeprefix("rule_") for j in jobs}
     remote = {line.split()[1].rstrip(":") for line in slurm_run["log"].splitlines() if line.startswith("rule ")}
     assert rules == remote and {"train", "evaluate_learned", "score"} <= rules, (rules, remote)
@@ -364,13 +378,15 @@ def test_integration_config_on_slurm_equals_the_local_run(local_run, slurm_run):
     states = [(j["id"], j["state"]) for j in jobs if j["comment"] == comment]
     assert states[0] == (job, "CANCELLED by 0") or states[0][1].startswith("CANCELLED"), states
     assert len(states) == 2 and states[1][1] == "COMPLETED", states
-    record("sacct_test_run.txt", _sacct("-X", "-S", slurm_run["start"], "-o", SACCT_FORMAT))
+    ids = ",".join(j["id"] for j in jobs)
+    record("sacct_test_run.txt", _sacct("-X", "-j", ids, "-o", SACCT_FORMAT))
     record("test_run_timings.txt",
            f"local -c2 run {local_run[1]:.0f} s; SLURM run {slurm_run['wall']:.0f} s (cancelled and retried: "
            f"job {job}, {comment}); tables {', '.join(TABLES)} identical")
 
 
 @needs_slurm
+@needs_cluster_check
 @pytest.mark.slow
 def test_tuned_target_on_slurm(slurm_run):
     """The study -> best.yaml -> train_tuned -> evaluate chain as one target, beside the default DQN."""

@@ -9,6 +9,10 @@ jobs: 4
 # needs profiles/slurm's 120 s.
 latency-wait: 15
 retries: 1
+# Job states from squeue, not sacct: the executor (2.8) reads sacct's "CANCELLED by <uid>" of a
+# scancel'd job as still running and waits forever; squeue says CANCELLED (it keeps
+# finished jobs for MinJobAge, 300 s by default, longer than the executor's 180 s between looks).
+slurm-status-command: squeue
 # The executor's first look at a submitted job (sacct) after 5 s instead of 40: the tiny test's
 # jobs take seconds (docs/cluster.md has the measured overheads).
 slurm-init-seconds-before-status-checks: 5

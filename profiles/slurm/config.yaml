@@ -9,6 +9,10 @@ executor: slurm
 jobs: 64
 latency-wait: 120
 retries: 1
+# Job states from squeue, not sacct: the executor (2.8) reads sacct's "CANCELLED by <uid>" of a
+# scancel'd job as still running and waits forever; squeue says CANCELLED (it keeps
+# finished jobs for MinJobAge, 300 s by default, longer than the executor's 180 s between looks).
+slurm-status-command: squeue
 rerun-incomplete: true
 printshellcmds: true
 
