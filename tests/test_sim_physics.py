@@ -216,3 +216,19 @@ def test_parallel_kernel_gives_the_same_steps() -> None:
                     np.testing.assert_array_equal(x[k], y[k])
             else:
                 np.testing.assert_array_equal(x, y)
+
+
+def test_twr_counters_of_a_flight_due_north() -> None:
+    """A meridian is a great circle: at 9.5 m/s north the balloon is 0.57 k km from its target after
+    step k, so by hand it is within 25 km for k <= 43, 50 km for k <= 87, 75 km for k <= 131 of 150."""
+    cfg = dataclasses.replace(CFG, steps=150)
+    sim = BatchSimulator(*cubes.uniform(0.0, 9.5), cfg, 2, np.random.default_rng(0))
+    sim.reset(episodes=_episodes(2))
+    for k in range(1, 151):
+        _, _, done, info = sim.step(np.array([0, 2]))
+        assert done.all() == (k == 150)
+        np.testing.assert_allclose(info["distance_km"], 0.57 * k, rtol=1e-9)
+        for r in (25, 50, 75):  # the share so far
+            np.testing.assert_allclose(info[f"twr{r}"], np.sum(0.57 * np.arange(1, k + 1) <= r) / k, rtol=1e-12)
+    for r, n in ((25, 43), (50, 87), (75, 131)):
+        np.testing.assert_allclose(sim.twr(r), n / 150, rtol=1e-12)

@@ -34,7 +34,7 @@ def test_each_2d_field_is_filtered_on_its_own_with_the_axes_sigmas():
 def test_one_axis_alone_is_smoothed():
     rng = np.random.default_rng(1)
     f = rng.normal(size=(9, 11))
-    for sigma in ((0.0, 2.0), (2.0, 0.0)):
+    for sigma in ((0.0, 1.0), (1.0, 0.0), (0.0, 2.0), (2.0, 0.0)):
         out = smooth_fields(f, sigma)
         np.testing.assert_allclose(out, gaussian_filter(f, sigma=sigma, mode="nearest"), atol=1e-12)
         assert not np.allclose(out, f)
