@@ -122,7 +122,10 @@ def copy_tree(dest: Path, source: Path | None = None) -> None:
         src = ROOT / rel
         if src.is_file() or src.is_symlink():
             (dest / rel).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / rel, follow_symlinks=False)
+            try:
+                shutil.copy2(src, dest / rel, follow_symlinks=False)
+            except FileNotFoundError:  # removed since git listed it (others work in the same tree)
+                continue
 
 
 def changed_lines(before: str, after: str) -> tuple[str, str]:
@@ -151,58 +154,67 @@ def _env(tree: Path) -> dict[str, str]:
     return env
 
 
-def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | None = None) -> Outcome:
-    """Mutate one module in its own copy of the tree; the outcome (also written to `<out>/<name>.txt`)."""
+def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | None = None,
+               resume: bool = False) -> Outcome:
+    """Mutate one module in its own copy of the tree; the outcome (also written to `<out>/<name>.txt`).
+
+    With `resume`, a session left by an interrupted run (its tree, config and database) goes on
+    where it stopped instead of starting again."""
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
 
     start = time.monotonic()
     tree = out / "trees" / mod.name
-    copy_tree(tree, source)
-    env = _env(tree)
-    test_cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *mod.tests]
-    t0 = time.monotonic()
-    base = subprocess.run(test_cmd, cwd=tree, env=env, capture_output=True, text=True)
-    baseline_s = time.monotonic() - t0
-    if base.returncode != 0:
-        raise RuntimeError(f"{mod.name}: the unmutated tests fail ({' '.join(mod.tests)}):\n{base.stdout[-3000:]}")
     cfg = out / f"{mod.name}.toml"
-    cmd = " ".join(f"'{a}'" if " " in a else a for a in test_cmd)
-    cfg.write_text(
-        "[cosmic-ray]\n"
-        f'module-path = "{mod.path}"\n'
-        f"timeout = {max(30.0, 5.0 * baseline_s):.0f}\n"
-        "excluded-modules = []\n"
-        f'test-command = "{cmd.replace(chr(34), chr(92) + chr(34))}"\n'
-        '[cosmic-ray.distributor]\nname = "local"\n'
-    )
     session = out / f"{mod.name}.sqlite"
-    session.unlink(missing_ok=True)
+    env = _env(tree)
     cosmic = [sys.executable, "-m", "cosmic_ray.cli"]
-    subprocess.run([*cosmic, "init", str(cfg), str(session)], cwd=tree, env=env, check=True)
     mine = [e for e in equivalents if e["module"] == mod.path]
     used: set[int] = set()
-    result = Outcome(mod.name, mod.path, baseline_s=baseline_s)
-    with use_db(str(session), WorkDB.Mode.open) as db:
-        for item in list(db.pending_work_items):
-            spec = item.mutations[0]
-            if not selected(spec.operator_name):
-                db.set_result(item.job_id, WorkResult(output="outside the selective set",
-                                                      worker_outcome=WorkerOutcome.SKIPPED))
-                continue
-            before, after = mutant_lines(tree, spec)
-            for k, e in enumerate(mine):
-                if (e["operator"], e["before"], e["after"]) == (spec.operator_name, before, after):
-                    used.add(k)
-                    db.set_result(item.job_id, WorkResult(output=f"equivalent: {e['reason']}",
+    baseline_s = 0.0
+    if not (resume and session.exists() and tree.exists() and cfg.exists()):
+        copy_tree(tree, source)
+        test_cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                    *mod.tests]
+        t0 = time.monotonic()
+        base = subprocess.run(test_cmd, cwd=tree, env=env, capture_output=True, text=True)
+        baseline_s = time.monotonic() - t0
+        if base.returncode != 0:
+            raise RuntimeError(f"{mod.name}: the unmutated tests fail ({' '.join(mod.tests)}):\n{base.stdout[-3000:]}")
+        cmd = " ".join(f"'{a}'" if " " in a else a for a in test_cmd)
+        cfg.write_text(
+            "[cosmic-ray]\n"
+            f'module-path = "{mod.path}"\n'
+            f"timeout = {max(30.0, 5.0 * baseline_s):.0f}\n"
+            "excluded-modules = []\n"
+            f'test-command = "{cmd.replace(chr(34), chr(92) + chr(34))}"\n'
+            '[cosmic-ray.distributor]\nname = "local"\n'
+        )
+        session.unlink(missing_ok=True)
+        subprocess.run([*cosmic, "init", str(cfg), str(session)], cwd=tree, env=env, check=True)
+        with use_db(str(session), WorkDB.Mode.open) as db:
+            for item in list(db.pending_work_items):
+                spec = item.mutations[0]
+                if not selected(spec.operator_name):
+                    db.set_result(item.job_id, WorkResult(output="outside the selective set",
                                                           worker_outcome=WorkerOutcome.SKIPPED))
-                    result.equivalent += 1
-                    break
+                    continue
+                before, after = mutant_lines(tree, spec)
+                for k, e in enumerate(mine):
+                    if (e["operator"], e["before"], e["after"]) == (spec.operator_name, before, after):
+                        used.add(k)
+                        db.set_result(item.job_id, WorkResult(output=f"equivalent: {e['reason']}",
+                                                              worker_outcome=WorkerOutcome.SKIPPED))
+                        break
+    else:
+        used = set(range(len(mine)))  # checked when the session was made
+    result = Outcome(mod.name, mod.path, baseline_s=baseline_s)
     subprocess.run([*cosmic, "exec", str(cfg), str(session)], cwd=tree, env=env, check=True,
                    stdout=subprocess.DEVNULL)
     with use_db(str(session), WorkDB.Mode.open) as db:
         for item, res in db.completed_work_items:
             if res.worker_outcome == WorkerOutcome.SKIPPED:
+                result.equivalent += (res.output or "").startswith("equivalent:")
                 continue
             spec = item.mutations[0]
             result.total += 1
@@ -256,6 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "mutation")
     ap.add_argument("--modules", type=Path, default=MODULES, help="the module list (default mutation/modules.toml)")
     ap.add_argument("--source", type=Path, help="mutate a copy of this tree instead of the working tree")
+    ap.add_argument("--resume", action="store_true", help="go on with the sessions an interrupted run left")
     ap.add_argument("--min-score", type=float, default=0.0, help="fail below this score (%%) in any module")
     args = ap.parse_args(argv)
     modules = load_modules(args.modules)
@@ -266,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     equivalents = load_equivalents()
     args.out.mkdir(parents=True, exist_ok=True)
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(lambda m: run_module(m, args.out, equivalents, args.source), todo))
+        results = list(pool.map(lambda m: run_module(m, args.out, equivalents, args.source, args.resume), todo))
     write_report(results, args.out)
     for r in results:
         print(f"{r.name:12s} {r.score:5.1f} %  {r.killed}/{r.total - r.equivalent} killed, "
