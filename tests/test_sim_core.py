@@ -26,10 +26,11 @@ def test_a_held_step_equals_the_single_steps_it_holds(observation: str) -> None:
     for _ in range(9):
         a = rng.integers(0, 3, 5)
         obs_h, r_h, done_h, info_h = held.step(a, hold=4)
-        total = np.zeros(5)
+        total, far = np.zeros(5), np.zeros(5)
         for _ in range(4):
             obs_s, r_s, done_s, info_s = single.step(a)
             total = total + r_s
+            far = np.maximum(far, info_s["distance_km"])
             if done_s.any():
                 break
         holds += 1
@@ -39,7 +40,9 @@ def test_a_held_step_equals_the_single_steps_it_holds(observation: str) -> None:
         np.testing.assert_array_equal(held.X, single.X)
         np.testing.assert_array_equal(held.column()[0], single.column()[0])
         for key in info_h:
-            np.testing.assert_array_equal(info_h[key], info_s[key])
+            if key != "max_distance_km":
+                np.testing.assert_array_equal(info_h[key], info_s[key])
+        np.testing.assert_array_equal(info_h["max_distance_km"], far)  # over every step of the hold
         assert held.rng.bit_generator.state == single.rng.bit_generator.state
         if done_h.any():
             np.testing.assert_array_equal(held.reset(done_h), single.reset(done_s))

@@ -136,7 +136,7 @@ def test_control_interval_holds_the_action_and_sums_rewards(small_cfg) -> None: 
 
     pol = DQNPolicy(Model(), interval_steps=k)
     decisions = []
-    pol._decide = lambda obs: (decisions.append(obs[0, 0]), np.full(obs.shape[0], len(decisions) % 3))[1]
+    pol.decide = lambda obs: (decisions.append(obs[0, 0]), np.full(obs.shape[0], len(decisions) % 3))[1]
     sim = BatchSimulator(*WINDS, cfg.sim, 2, generator(0, "t"))
     obs = sim.reset()
     pol.reset(sim)

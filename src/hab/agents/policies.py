@@ -224,12 +224,15 @@ class DQNPolicy:
         if self._held is not None and self._steps % self.interval_steps != 0:
             self._steps += 1
             return self._held.copy()
-        self._held = self._decide(obs)
+        self._held = self.decide(obs)
         self._steps += 1
         return self._held.copy()
 
-    def _decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
-        """Greedy actions (N,) of the Q-network."""
+    def decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
+        """The actions (N,) of one decision: the Q-network's greedy ones (epsilon-greedy when exploring).
+
+        `hab.agents.rollout.run_batch` calls it once per decision and holds the actions in the
+        simulator for `interval_steps` steps; `act` is the same, one simulator step at a time."""
         import torch
 
         obs = np.asarray(obs, dtype=np.float32)

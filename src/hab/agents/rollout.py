@@ -49,10 +49,19 @@ def run_batch(policy: Policy, sim: BatchSimulator, episodes: Episodes, record: b
     rows: list[tuple[NDArray, ...]] = []
     if record:
         rows.append(_position(sim))
+    # a policy that decides every k steps (the DQN at sim.control_interval_steps) and exposes its
+    # decision (`decide`) is held in the simulator for k steps per call: the same flights, with the
+    # observation composed only where it decides; recording tracks needs every step
+    hold = int(getattr(policy, "interval_steps", 1))
+    held = hold > 1 and not record and hasattr(policy, "decide")
     while True:
-        actions = policy.act(obs, sim)
-        obs, _reward, done, info = sim.step(actions)
-        max_d = np.maximum(max_d, info["distance_km"])
+        if held:
+            actions = policy.decide(obs)  # type: ignore[attr-defined]
+            obs, _reward, done, info = sim.step(actions, hold=hold)
+        else:
+            actions = policy.act(obs, sim)
+            obs, _reward, done, info = sim.step(actions)
+        max_d = np.maximum(max_d, info["max_distance_km"])
         if record:
             rows.append(_position(sim))
         if done.all():

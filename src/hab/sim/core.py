@@ -116,7 +116,7 @@ class BatchSimulator:
         self.X = np.zeros((dyn.N_STATE, self.n))
         self._obs = np.zeros((self.n, self.obs_dim), dtype=np.float32)
         self._stale = False  # a with_obs=False step has not composed self._obs
-        self._out = np.zeros((5, self.n))
+        self._out = np.zeros((dyn.N_OUT, self.n))
         self._started = np.zeros(self.n, dtype=bool)
         self._all_started = False
         self._col = np.zeros((3, self.n, self.n_levels))
@@ -183,7 +183,8 @@ class BatchSimulator:
         Returns obs (N, obs_dim) float32, reward (N,) (summed over the steps taken), done (N,) (the
         episode reached `cfg.steps`: a time limit, i.e. truncation) and info, a dict of (N,) arrays
         after the last step: `distance_km`, `within_25/50/75` (bool), and the episode's
-        accumulators `steps`, `twr25/50/75`, `total_reward`. Done balloons are not reset here (call
+        accumulators `steps`, `twr25/50/75`, `total_reward`; `max_distance_km` is the largest
+        distance after any of the steps taken. Done balloons are not reset here (call
         `reset(done)`). With `with_obs=False` obs is None and the observation is composed only when
         asked for (`observe`, `get_state`). Holding for `hold` steps gives exactly what `hold` calls
         of one step each give (the same noise draws, rewards summed in order).
@@ -219,7 +220,7 @@ class BatchSimulator:
         if with_obs:
             self._fresh()
         X = self.X
-        flags = out[1:] > 0.5
+        flags = out[dyn.O_DONE:dyn.O_W75 + 1] > 0.5
         acc = X[dyn.STEPS:dyn.TOTAL + 1].copy()  # steps, n25, n50, n75, total
         twr = acc[1:4] / acc[0]
         info = {
@@ -232,8 +233,9 @@ class BatchSimulator:
             "twr50": twr[1],
             "twr75": twr[2],
             "total_reward": acc[4],
+            "max_distance_km": out[dyn.O_MAXD].copy(),
         }
-        return (self._obs.copy() if with_obs else None), out[0].copy(), flags[0], info
+        return (self._obs.copy() if with_obs else None), out[dyn.O_REWARD].copy(), flags[0], info
 
     def observe(self) -> NDArray[np.float32]:
         """The current observation (N, obs_dim) float32 (docs/simulator.md for the layout)."""

@@ -90,8 +90,9 @@ def reset_kernel(idx, tlat, tlon, t0, alt0, X, uv, sax, sprm):  # noqa: ANN001, 
         X[WU, i], X[WV, i] = synthetic_uv_at(uv, sax, sprm, t0[j], alt0[j], tlat[j], tlon[j])
 
 
-# Rows of the step kernel's (5, N) output.
-O_REWARD, O_DONE, O_W25, O_W50, O_W75 = range(5)
+# Rows of the step kernel's (6, N) output.
+O_REWARD, O_DONE, O_W25, O_W50, O_W75, O_MAXD = range(6)
+N_OUT = 6
 
 
 def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, out, past):  # noqa: ANN001, ANN202
@@ -99,8 +100,8 @@ def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, out,
     `noise` (hold, N) holds the unit normal draws of each step. Stops after the step in which any
     balloon's episode reaches `par[P_MAX_STEPS]`.
 
-    Fills out (5, N): the reward summed over the steps taken, then done, within 25, 50, 75 km (as
-    0/1) after the last step; records each step in the history memory `past` (4, N, span; span 0:
+    Fills out (N_OUT, N): the reward summed over the steps taken, then done, within 25, 50, 75 km
+    (as 0/1) after the last step, and the largest distance to the target (km) after any of them; records each step in the history memory `past` (4, N, span; span 0:
     none). Returns the number of steps taken, or -1 - i for the first balloon i whose action is
     outside {0, 1, 2} (then nothing has changed).
     """
@@ -142,6 +143,7 @@ def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, out,
             X[N75, i] += w75
             done = 1.0 if X[STEPS, i] >= par[P_MAX_STEPS] else 0.0
             out[O_REWARD, i] = r if s == 0 else out[O_REWARD, i] + r
+            out[O_MAXD, i] = d if s == 0 else max(out[O_MAXD, i], d)
             out[O_DONE, i] = done
             out[O_W25, i] = w25
             out[O_W50, i] = w50
