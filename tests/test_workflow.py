@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from golden import assert_golden
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -44,6 +45,8 @@ def test_integration_config_runs_end_to_end(tmp_path):
     assert (twr["counted_twr50_ci_lo"] <= twr["counted_twr50_mean"]).all()
     pol = pd.read_csv(tmp_path / "results/tables/policies.csv")
     assert {"dqn", "stay", "random", "greedy", "oracle"} <= set(pol["policy"])
+    # the tables equal the committed golden ones (tests/golden.py: exact on the platform that wrote them)
+    assert_golden(tmp_path)
     again = _snakemake(tmp_path, "results/tables/twr50.csv", "-n")
     assert again.returncode == 0
     assert "Nothing to be done" in again.stdout + again.stderr, again.stdout + again.stderr
