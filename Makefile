@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 CORES ?= 2
 TARGET ?= all
 
-.PHONY: install demo test test-fast lint bench report-check clean-results
+.PHONY: install demo readme-results golden test test-fast lint bench report-check clean-results
 
 install: $(VENV)/.installed
 
@@ -19,9 +19,24 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PY) -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $@
 
+# Prints its own wall time (install excluded) and the job time per stage at the end, and records
+# the wall time in results/benchmarks/demo.json for `make readme-results`.
 demo: install
-	$(VENV)/bin/snakemake -c$(CORES) $(TARGET)
-	$(VENV)/bin/snakemake -c$(CORES) $(TARGET) --report results/report.html
+	@start=$$(date +%s); \
+	$(VENV)/bin/snakemake -c$(CORES) $(TARGET) && \
+	$(VENV)/bin/snakemake -c$(CORES) $(TARGET) --report results/report.html; rc=$$?; \
+	if [ $$rc -eq 0 ]; then \
+	  $(PY) -m hab.report.timings --wall-s $$(( $$(date +%s) - start )) --commit "$$(git rev-parse --short HEAD 2>/dev/null)"; \
+	else $(PY) -m hab.report.timings; fi; exit $$rc
+
+# Rewrite the README's results block from the last `make demo` (results/, results/benchmarks/demo.json).
+readme-results: install
+	$(PY) -m hab.report.readme
+
+# Rerun the tiny .test config and rewrite the golden tables in tests/golden/ (a change that moves
+# results on purpose does this in the same commit and says why).
+golden: install
+	$(PY) tests/golden.py --update
 
 test: install
 	$(PY) -m hab.sim.compile   # numba kernels compiled once, so both test workers load them from cache

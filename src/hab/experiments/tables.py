@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -165,14 +164,3 @@ def transfer_table(frames: Mapping[str, Mapping[str, Frames]]) -> pd.DataFrame:
         ref = table["eval_month"].map(own[f"{which}_twr50_mean"])
         table[f"{which}_minus_own"] = table[f"{which}_twr50_mean"] - ref
     return table
-
-
-def benchmark_summary(files: Mapping[str, Sequence[str | Path]]) -> pd.DataFrame:
-    """Wall seconds per experiment part from Snakemake benchmark TSVs (`files[part]`): jobs, the
-    sum of their seconds and the longest job."""
-    rows = []
-    for part, paths in files.items():
-        secs = [float(pd.read_csv(p, sep="\t")["s"].iloc[-1]) for p in paths]
-        rows.append({"part": part, "jobs": len(secs), "job_s_sum": float(np.sum(secs)) if secs else 0.0,
-                     "job_s_max": float(np.max(secs)) if secs else 0.0})
-    return pd.DataFrame(rows)
