@@ -19,6 +19,7 @@ import json
 import os
 import re
 import shutil
+import sqlite3
 import subprocess
 import sys
 import time
@@ -155,11 +156,12 @@ def _env(tree: Path) -> dict[str, str]:
 
 
 def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | None = None,
-               resume: bool = False) -> Outcome:
+               resume: bool = False, retest: bool = False) -> Outcome:
     """Mutate one module in its own copy of the tree; the outcome (also written to `<out>/<name>.txt`).
 
     With `resume`, a session left by an interrupted run (its tree, config and database) goes on
-    where it stopped instead of starting again."""
+    where it stopped instead of starting again; with `retest` too, its survivors run again against
+    the tests as they are now (the mutated module's copy is kept)."""
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
 
@@ -208,6 +210,12 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
                         break
     else:
         used = set(range(len(mine)))  # checked when the session was made
+        if retest:  # tests only added since: the killed stay killed, the survivors run against the new tests
+            shutil.rmtree(tree / "tests")
+            shutil.copytree((source or ROOT) / "tests", tree / "tests", symlinks=True,
+                            ignore=shutil.ignore_patterns("__pycache__"))
+            with sqlite3.connect(session) as db:
+                db.execute("DELETE FROM work_results WHERE test_outcome = 'SURVIVED'")
     result = Outcome(mod.name, mod.path, baseline_s=baseline_s)
     subprocess.run([*cosmic, "exec", str(cfg), str(session)], cwd=tree, env=env, check=True,
                    stdout=subprocess.DEVNULL)
@@ -269,6 +277,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--modules", type=Path, default=MODULES, help="the module list (default mutation/modules.toml)")
     ap.add_argument("--source", type=Path, help="mutate a copy of this tree instead of the working tree")
     ap.add_argument("--resume", action="store_true", help="go on with the sessions an interrupted run left")
+    ap.add_argument("--retest", action="store_true",
+                    help="with --resume: run the survivors again against the current tests")
     ap.add_argument("--min-score", type=float, default=0.0, help="fail below this score (%%) in any module")
     args = ap.parse_args(argv)
     modules = load_modules(args.modules)
@@ -279,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
     equivalents = load_equivalents()
     args.out.mkdir(parents=True, exist_ok=True)
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(lambda m: run_module(m, args.out, equivalents, args.source, args.resume), todo))
+        results = list(pool.map(lambda m: run_module(m, args.out, equivalents, args.source, args.resume, args.retest), todo))
     write_report(results, args.out)
     for r in results:
         print(f"{r.name:12s} {r.score:5.1f} %  {r.killed}/{r.total - r.equivalent} killed, "

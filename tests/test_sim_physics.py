@@ -181,7 +181,7 @@ def test_state_branching_replays_exactly() -> None:
 
 @pytest.mark.parametrize("observe", ["forecast", "synthetic"])
 def test_batched_core_equals_the_scalar_reference(observe: str) -> None:
-    winds = cubes.random(n_times=12)
+    winds = (cubes.random(n_times=12)[0], cubes.random(seed=1, n_times=12)[1])  # a forecast unlike the truth
     cfg = dataclasses.replace(CFG, observe=observe)
     sim = BatchSimulator(*winds, cfg, 1, np.random.default_rng(9))
     obs = sim.reset()
