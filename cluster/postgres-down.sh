@@ -6,6 +6,7 @@ f="$STATE/postgres.pid"
 if [ -f "$f" ] && kill -0 "$(cat "$f")" 2>/dev/null; then
     kill -INT "$(cat "$f")"
     for _ in $(seq 30); do kill -0 "$(cat "$f")" 2>/dev/null || break; sleep 1; done
+    kill -0 "$(cat "$f")" 2>/dev/null || say "stopped postgres (pid $(cat "$f"))"
 fi
 stop postgres
 if [ "${1:-}" = "--purge" ]; then

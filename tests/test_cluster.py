@@ -159,21 +159,21 @@ def test_two_workers_fill_one_postgres_study_exactly(cfg, tmp_path):
     t0 = time.monotonic()
     a, b = worker(0), worker(1)
     try:
-        # kill worker a while it runs a trial of its own
+        # kill worker a while it runs its second trial (both workers have finished trials by then)
         killed = None
         deadline = time.monotonic() + 300
         while killed is None and time.monotonic() < deadline:
             time.sleep(0.2)
             try:
-                running = [t for t in _trials(PG_URL, study) if t.state == optuna.trial.TrialState.RUNNING
-                           and t.user_attrs.get("worker", "").endswith(f":{a.pid}")]
+                mine = [t for t in _trials(PG_URL, study) if t.user_attrs.get("worker", "").endswith(f":{a.pid}")]
             except KeyError:  # the study is not created yet
                 continue
-            if running:
+            running = [t for t in mine if t.state == optuna.trial.TrialState.RUNNING]
+            if running and len(mine) >= 2:
                 a.send_signal(signal.SIGKILL)
                 killed = running[0].number
             assert a.poll() is None or killed is not None, (tmp_path / "worker0.log").read_text()[-3000:]
-        assert killed is not None, "worker 0 never ran a trial"
+        assert killed is not None, "worker 0 never ran a second trial"
         a.wait(timeout=30)
         assert b.wait(timeout=600) == 0, (tmp_path / "worker1.log").read_text()[-3000:]
     finally:
@@ -192,10 +192,16 @@ def test_two_workers_fill_one_postgres_study_exactly(cfg, tmp_path):
     dead = next(t for t in trials if t.number == killed)
     assert dead.state == S.FAIL
     retry = [t for t in trials if t.system_attrs.get("failed_trial") == killed]
-    assert len(retry) == 1 and retry[0].state in (S.COMPLETE, S.PRUNED) and retry[0].params == dead.params
+    # the retry takes every parameter the killed trial had drawn (it may have been killed before drawing all)
+    assert len(retry) == 1 and retry[0].state in (S.COMPLETE, S.PRUNED), retry
+    assert dead.params.items() <= retry[0].params.items(), (dead.params, retry[0].params)
+    # the workers sample with seeds of their own: no two trials but a retry share their parameters
+    drawn = [tuple(sorted(t.params.items())) for t in finished if t is not retry[0]]
+    assert len(drawn) == len(set(drawn)), drawn
     # every FAIL trial is the killed one or one asked for once the study was full (never run)
     assert all(t.number == killed or "not_run" in t.user_attrs for t in trials if t.state == S.FAIL)
     assert (tmp_path / "best1.yaml").is_file() and not (tmp_path / "best0.yaml").exists()
+    assert len({t.user_attrs["worker"] for t in finished}) == 2  # both workers finished trials
 
     # the importance table from this study (no new trial: it holds experiments.tuning_trials)
     from hab.core.config import from_dict

@@ -202,14 +202,23 @@ def ensure_storage_dir(storage: str) -> None:
 
 
 def create_study(cfg: Config, storage: str, study_name: str, heartbeat_s: int = HEARTBEAT_S) -> optuna.Study:
-    """Create or load the study (maximising TWR50) in `storage` (`open_storage`) with the seeded TPE
-    sampler and median pruner."""
+    """Create or load the study (maximising TWR50) in `storage` (`open_storage`) with a seeded TPE
+    sampler and the median pruner. The worker that creates the study samples with the study's seed
+    (one worker: reproducible); one that joins an existing study (another worker, a rerun) with a
+    seed of its own (host and pid), else two workers would draw the same start-up trials."""
     rdb = open_storage(storage, heartbeat_s)
-    seed = int(generator(cfg.seed, "tune", study_name).integers(0, 2**31 - 1))
-    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=cfg.tune.startup_trials)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=cfg.tune.startup_trials, n_warmup_steps=0)
-    return optuna.create_study(storage=rdb, study_name=study_name, direction="maximize",
-                               sampler=sampler, pruner=pruner, load_if_exists=True)
+
+    def sampler(*keys: object) -> optuna.samplers.TPESampler:
+        seed = int(generator(cfg.seed, "tune", study_name, *keys).integers(0, 2**31 - 1))
+        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=cfg.tune.startup_trials)
+
+    try:  # the database's unique study name decides which worker creates it
+        return optuna.create_study(storage=rdb, study_name=study_name, direction="maximize", sampler=sampler(),
+                                   pruner=pruner)
+    except optuna.exceptions.DuplicatedStudyError:
+        return optuna.load_study(study_name=study_name, storage=rdb, pruner=pruner,
+                                 sampler=sampler("worker", socket.gethostname(), os.getpid()))
 
 
 def holds_place(trial: optuna.trial.FrozenTrial, now: datetime, grace_s: float) -> bool:
