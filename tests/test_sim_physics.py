@@ -152,6 +152,8 @@ def test_step_rejects_bad_actions_and_unstarted() -> None:
     sim.reset()
     with pytest.raises(ValueError, match="0 \\(descend\\)"):
         sim.step(np.array([1, 3]))
+    with pytest.raises(ValueError, match="0 \\(descend\\)"):
+        sim.step(np.array([-1, 1]))
     with pytest.raises(TypeError):
         sim.step(np.array([1.0, 1.0]))
     with pytest.raises(ValueError, match="2 balloons"):
@@ -232,3 +234,13 @@ def test_twr_counters_of_a_flight_due_north() -> None:
             np.testing.assert_allclose(info[f"twr{r}"], np.sum(0.57 * np.arange(1, k + 1) <= r) / k, rtol=1e-12)
     for r, n in ((25, 43), (50, 87), (75, 131)):
         np.testing.assert_allclose(sim.twr(r), n / 150, rtol=1e-12)
+
+
+def test_a_hold_stops_at_the_end_of_one_balloons_episode() -> None:
+    sim = BatchSimulator(*cubes.uniform(0.0, 9.5), dataclasses.replace(CFG, steps=5), 1, np.random.default_rng(0))
+    sim.reset(episodes=_episodes(1))
+    _, _, done, _ = sim.step(np.array([1]), hold=3)
+    assert not done.any() and sim.steps.tolist() == [3]
+    _, _, done, info = sim.step(np.array([1]), hold=3)  # two steps left: it stops there
+    assert done.all() and sim.steps.tolist() == [5]
+    np.testing.assert_allclose(info["distance_km"], 0.57 * 5, rtol=1e-9)
