@@ -230,6 +230,13 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
                 result.total -= 1
             elif res.test_outcome == TestOutcome.SURVIVED:
                 before, after = mutant_lines(tree, spec)
+                known = [k for k, e in enumerate(mine)
+                         if (e["operator"], e["before"], e["after"]) == (spec.operator_name, before, after)]
+                if known:  # accepted after the session was made (a resumed session)
+                    used.update(known)
+                    result.equivalent += 1
+                    result.total -= 1  # counted once, with the equivalents below
+                    continue
                 result.survivors.append({"line": spec.start_pos[0], "operator": spec.operator_name,
                                          "before": before, "after": after})
             else:
