@@ -12,8 +12,10 @@ Needs the month's cubes (results/winds/{synthetic,forecast}/MONTH.zarr). For eac
   batch), replay buffer (`replay_buffer.add`), gradient steps (`model.train`, scaled by the
   profile's gradient_steps / train_freq); "SB3 loop" is the rest of the end-to-end time.
 
-Profiles: `demo` is the config's train section as it is; `paper` is the paper's update ratio
-and network: 100 envs, net_arch [512, 512, 256], batch 512, one gradient step per vec step.
+Profiles: `demo` is the config as it is; `paper` is config/paper.yaml's simulator and learner: a
+decision every 60 s step with the paper's observation, 100 envs, net_arch [512, 512, 256], batch 512,
+one gradient step per vec step, and the hours its env steps/s project for the paper's 150 M steps
+per month and seed.
 Timings on a shared machine are noisy: compare ratios from one run.
 """
 
@@ -23,6 +25,7 @@ import argparse
 import dataclasses
 import json
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,10 +33,10 @@ import torch
 
 from hab.agents.learners import dqn_kwargs, new_model
 from hab.agents.train import load_month, month_env_factory
-from hab.core.config import Config, load_config
+from hab.core.config import DEFAULT_CONFIG, Config, load_config
 
-PAPER = {"n_envs": 100, "dqn": {"net_arch": [512, 512, 256], "batch_size": 512, "train_freq": 1,
-                                "gradient_steps": 1, "buffer_size": 1_000_000}}
+PAPER_YAML = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
+PAPER_STEPS = 150_000_000  # the paper's training steps per month (decisions of one 60 s step)
 
 
 def profile_config(cfg: Config, name: str) -> Config:
@@ -41,8 +44,13 @@ def profile_config(cfg: Config, name: str) -> Config:
     if name == "demo":
         return cfg
     if name == "paper":
-        dqn = {**cfg.train.dqn, **PAPER["dqn"]}
-        return dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, n_envs=PAPER["n_envs"], dqn=dqn))
+        # config/paper.yaml's simulator and learner (decision interval, observation, envs, network,
+        # batch, update ratio, torch threads) over `cfg`; the pool stays `cfg`'s, since the offline
+        # cubes hold few windows above the paper profile's training threshold
+        paper = load_config(DEFAULT_CONFIG, PAPER_YAML)
+        train = dataclasses.replace(paper.train, score_threshold=cfg.train.score_threshold,
+                                    pool_candidates=cfg.train.pool_candidates, device=cfg.train.device)
+        return dataclasses.replace(cfg, sim=paper.sim, train=train)
     raise ValueError(f"unknown profile {name!r} (demo, paper)")
 
 
@@ -117,7 +125,7 @@ def main() -> None:
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    cfg = load_config(*(args.config or []))
+    cfg = load_config(DEFAULT_CONFIG, *(args.config or []))
     data = load_month(args.month, args.results)
     out = {}
     for name in args.profiles.split(","):
@@ -127,7 +135,8 @@ def main() -> None:
         print(f"\n{name}: {r['n_envs']} envs, net {r['net_arch']}, batch {r['batch_size']}, "
               f"{r['gradient_steps']} gradient step(s) per {r['train_freq']} vec step(s), torch threads {args.threads}, "
               f"device {args.device}")
-        print(f"  end to end: {r['env_steps_per_s']:,.0f} env steps/s ({r['env_steps']:,} steps in {r['wall_s']:.1f} s)")
+        print(f"  end to end: {r['env_steps_per_s']:,.0f} env steps/s ({r['env_steps']:,} steps in {r['wall_s']:.1f} s); "
+              f"{PAPER_STEPS / r['env_steps_per_s'] / 3600:,.1f} h for the paper's 150 M steps")
         print(f"  one gradient step: {r['ms_per_gradient_step']:.2f} ms")
         for k, v in r["ms_per_vec_step"].items():
             print(f"  {k:24s} {v:8.3f} ms per vec step  {100 * v / total:5.1f} %")
