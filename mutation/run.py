@@ -214,8 +214,14 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
             shutil.rmtree(tree / "tests")
             shutil.copytree((source or ROOT) / "tests", tree / "tests", symlinks=True,
                             ignore=shutil.ignore_patterns("__pycache__"))
-            with sqlite3.connect(session) as db:
-                db.execute("DELETE FROM work_results WHERE test_outcome = 'SURVIVED'")
+            with use_db(str(session), WorkDB.Mode.open) as db:
+                again = [item.job_id for item, res in db.completed_work_items
+                         if res.test_outcome == TestOutcome.SURVIVED
+                         and not any((e["operator"], e["before"], e["after"]) ==
+                                     (item.mutations[0].operator_name, *mutant_lines(tree, item.mutations[0]))
+                                     for e in mine)]
+            with sqlite3.connect(session) as con:
+                con.executemany("DELETE FROM work_results WHERE job_id = ?", [(j,) for j in again])
     result = Outcome(mod.name, mod.path, baseline_s=baseline_s)
     subprocess.run([*cosmic, "exec", str(cfg), str(session)], cwd=tree, env=env, check=True,
                    stdout=subprocess.DEVNULL)
