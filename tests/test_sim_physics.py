@@ -244,3 +244,24 @@ def test_a_hold_stops_at_the_end_of_one_balloons_episode() -> None:
     _, _, done, info = sim.step(np.array([1]), hold=3)  # two steps left: it stops there
     assert done.all() and sim.steps.tolist() == [5]
     np.testing.assert_allclose(info["distance_km"], 0.57 * 5, rtol=1e-9)
+
+
+def test_the_parallel_kernel_is_built_once_and_steps_like_the_serial_one() -> None:
+    from hab.sim.dynamics import step_kernel_parallel
+
+    assert step_kernel_parallel() is step_kernel_parallel()
+    winds = cubes.random(n_times=12)
+    a = BatchSimulator(*winds, CFG, 4, np.random.default_rng(4))
+    b = BatchSimulator(*winds, CFG, 4, np.random.default_rng(4), parallel=True)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+    for acts in np.random.default_rng(0).integers(0, 3, (3, 4)):
+        np.testing.assert_array_equal(a.step(acts)[0], b.step(acts)[0])
+
+
+def test_a_history_of_one_decision_holds_its_action() -> None:
+    cfg = SimConfig(steps=120, observation="history", history_steps=1, control_interval_steps=1)
+    sim = BatchSimulator(*cubes.random(n_times=12), cfg, 3, np.random.default_rng(0))
+    sim.reset()
+    obs = sim.step(np.array([0, 1, 2]))[0]
+    base = obs.shape[1] - 6  # descend, stay, ascend, toward home, across, altitude
+    np.testing.assert_array_equal(obs[:, base:base + 3], np.eye(3))
