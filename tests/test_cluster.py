@@ -6,8 +6,9 @@ that needs one skips, naming the script, where it is not up. Where it is up, it 
 - two `hab tune` workers fill one PostgreSQL study to exactly N trials while one is killed
   mid-trial (heartbeat, stale trial failed and retried), and the importance table is built from it;
 - `snakemake --profile cluster/profile` runs the tiny integration config (.test/config.yaml) as
-  SLURM jobs, one training job cancelled with scancel and retried, and its tables equal a local
-  run's; sacct lists every job with the profile's resources; then the tuned-model chain (`tuned`);
+  SLURM jobs, one training job cancelled with scancel and retried, and its tables equal the golden
+  ones (tests/golden/; a local run's where there are none); sacct lists every job with the
+  profile's resources; then the tuned-model chain (`tuned`);
 - a profile with an account SLURM does not know is refused, naming the job, with nothing written.
 
 `make cluster-check` starts both services and runs this file, the end-to-end SLURM runs (minutes)
@@ -296,13 +297,23 @@ def test_a_profile_slurm_refuses_fails_naming_the_job(tmp_path, key, value, refu
     record(f"bad_{key}.txt", f"snakemake exit {run.returncode}\n" + "\n".join(lines[:4]))
 
 
+# The integration config's tables: the committed golden ones where they exist (tests/golden.py),
+# else a local run's.
+try:
+    from golden import GOLDEN
+    from golden import TARGETS as GOLDEN_TARGETS
+    from golden import assert_golden
+except ImportError:
+    GOLDEN = None
+HAS_GOLDEN = GOLDEN is not None and (GOLDEN / "meta.json").is_file()
 TABLES = ("twr50", "policies", "forecast_score_mean")
-TARGETS = [f"results/tables/{t}.csv" for t in TABLES]
+TARGETS = list(GOLDEN_TARGETS) if HAS_GOLDEN else [f"results/tables/{t}.csv" for t in TABLES]
 
 
 @pytest.fixture(scope="module")
 def local_run(tmp_path_factory):
-    """The integration config's tables built locally (-c2): what the cluster run must equal."""
+    """The integration config's tables built locally (-c2): what the cluster run must equal where
+    there are no golden tables."""
     work = tmp_path_factory.mktemp("local")
     t0 = time.monotonic()
     run = _snakemake(work, *TARGETS, profile=None)
@@ -352,12 +363,18 @@ SACCT_FORMAT = "JobID,Comment%45,Account,Partition,ReqCPUS,ReqMem,Timelimit,Stat
 @needs_slurm
 @needs_cluster_check
 @pytest.mark.slow
-def test_integration_config_on_slurm_equals_the_local_run(local_run, slurm_run):
+def test_integration_config_on_slurm_equals_the_local_run(request, slurm_run):
     work = slurm_run["work"]
-    for name in TABLES:
-        got = pd.read_csv(work / f"results/tables/{name}.csv")
-        want = pd.read_csv(local_run[0] / f"results/tables/{name}.csv")
-        pd.testing.assert_frame_equal(got, want, check_exact=True, obj=name)
+    if HAS_GOLDEN:
+        assert_golden(work)
+        compared = f"equal to the golden tables ({', '.join(Path(t).name for t in TARGETS)})"
+    else:
+        local, local_s = request.getfixturevalue("local_run")
+        for name in TABLES:
+            got = pd.read_csv(work / f"results/tables/{name}.csv")
+            want = pd.read_csv(local / f"results/tables/{name}.csv")
+            pd.testing.assert_frame_equal(got, want, check_exact=True, obj=name)
+        compared = f"identical to a local -c2 run's ({local_s:.0f} s): {', '.join(TABLES)}"
     # nothing was written beside the declared outputs' folders by a job (SLURM's default slurm-%j.out)
     assert not list(work.glob("slurm-*.out")) and not list(REPO.glob("slurm-*.out"))
     # every job that is not a localrule went through sbatch, with the profile's resources
@@ -387,8 +404,7 @@ def test_integration_config_on_slurm_equals_the_local_run(local_run, slurm_run):
     ids = ",".join(j["id"] for j in jobs)
     record("sacct_test_run.txt", _sacct("-X", "-j", ids, "-o", SACCT_FORMAT))
     record("test_run_timings.txt",
-           f"local -c2 run {local_run[1]:.0f} s; SLURM run {slurm_run['wall']:.0f} s (cancelled and retried: "
-           f"job {job}, {comment}); tables {', '.join(TABLES)} identical")
+           f"SLURM run {slurm_run['wall']:.0f} s (cancelled and retried: job {job}, {comment}); tables {compared}")
 
 
 @needs_slurm
