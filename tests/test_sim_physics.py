@@ -246,7 +246,7 @@ def test_a_hold_stops_at_the_end_of_one_balloons_episode() -> None:
     np.testing.assert_allclose(info["distance_km"], 0.57 * 5, rtol=1e-9)
 
 
-def test_the_parallel_kernel_is_built_once_and_steps_like_the_serial_one() -> None:
+def test_the_threaded_kernel_is_built_once_and_steps_like_the_serial_one() -> None:
     from hab.sim.dynamics import step_kernel_parallel
 
     assert step_kernel_parallel() is step_kernel_parallel()
