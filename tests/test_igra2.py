@@ -88,7 +88,9 @@ def test_a_month_is_one_download_kept_in_the_store(cfg, replay, fast, tmp_path):
         manifest = raw.build_soundings_month(one, "2010-06", out, fetch, progress=False, times=times)
     assert fetch.getter.requests_sent == 1
     assert list(manifest["status"]) == ["ok", "ok", "missing"]
-    assert list(manifest["rows"][:2]) == [len(soundings.read_canonical(out / "BRW/2010060100.csv")), manifest["rows"][1]]
+    # each kept ascent's manifest row count is its canonical file's, read back apart from the builder
+    assert list(manifest["rows"][:2]) == [len(soundings.read_canonical(out / f"BRW/{t:%Y%m%d%H}.csv")) for t in times[:2]]
+    assert len(manifest) == len(times)
     assert "has no ascent at 2010-06-03 00Z" in (out / "BRW/2010060300.missing").read_text()
     assert (out / "provenance.txt").read_text() == "real: NOAA IGRA2 period-of-record archive\n"
     entry = store_root / "igra2/USM00070026-data.txt.zip"
