@@ -14,8 +14,8 @@ import dataclasses
 import time
 
 from hab.core.config import load_config
-from hab.evaluation.episodes import MonthData, evaluate_policy
 from hab.core.layout import Layout
+from hab.evaluation.episodes import MonthData, evaluate_policy
 from hab.sim.loading import cube_paths
 
 

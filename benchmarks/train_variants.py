@@ -25,9 +25,9 @@ import yaml
 
 from hab.agents.train import train_month
 from hab.core.config import deep_merge, from_dict, load_config
-from hab.evaluation.episodes import read_eval, run_evaluate
 from hab.core.io import atomic_path
 from hab.core.layout import Layout
+from hab.evaluation.episodes import read_eval, run_evaluate
 from hab.evaluation.tables import policies_table
 
 

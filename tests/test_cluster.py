@@ -300,9 +300,8 @@ def test_a_profile_slurm_refuses_fails_naming_the_job(tmp_path, key, value, refu
 # The integration config's tables: the committed golden ones where they exist (tests/golden.py),
 # else a local run's.
 try:
-    from golden import GOLDEN
+    from golden import GOLDEN, assert_golden
     from golden import TARGETS as GOLDEN_TARGETS
-    from golden import assert_golden
 except ImportError:
     GOLDEN = None
 HAS_GOLDEN = GOLDEN is not None and (GOLDEN / "meta.json").is_file()

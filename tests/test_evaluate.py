@@ -151,8 +151,8 @@ def test_dqn_policy_matches_sb3_predict(tmp_path):
 
 def test_metrics_agree_with_the_simulators_counters(two_layer, small):
     from hab.agents.policies import RandomPolicy
-    from hab.evaluation.episodes import evaluation_set, run_batch
     from hab.core.rng import generator
+    from hab.evaluation.episodes import evaluation_set, run_batch
     from hab.sim import BatchSimulator
 
     ep = evaluation_set("2023-07", small, two_layer).episodes.take(np.arange(8))

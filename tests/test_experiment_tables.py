@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hab.experiments import tables as T
 from hab.evaluation.tables import t_interval
+from hab.experiments import tables as T
 
 
 def frame(twr50, fs=None, counted=None, seeds=None) -> pd.DataFrame:

@@ -12,9 +12,9 @@ import pandas as pd
 import pytest
 from test_experiment_tables import frame
 
-from hab.experiments import tables as T
-from hab.experiments import stages as X
 from hab.core.config import ConfigError, deep_merge, from_dict, load_config
+from hab.experiments import stages as X
+from hab.experiments import tables as T
 from hab.experiments.importance import importance_frame
 
 REPO = Path(__file__).resolve().parents[1]

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 
 import pandas as pd
-
 from golden import GOLDEN, TABLES, compare_table, platform_fingerprint
 
 

@@ -9,8 +9,8 @@ import pytest
 from PIL import Image
 
 from hab.cli import main
-from hab.sim import cubes
 from hab.report.plots.episode import simulate_to_file
+from hab.sim import cubes
 
 WINDS = cubes.shear(n_times=12)
 

@@ -99,8 +99,8 @@ def test_dqn_flights_rerun_and_snapshot(tmp_path, cfg):
 def test_policies_figure_from_the_policy_table(tmp_path, monkeypatch):
     from test_tables import eval_frame
 
-    from hab.report.plots.results import plot_policies
     from hab.evaluation.tables import policies_table
+    from hab.report.plots.results import plot_policies
 
     fs = [0.5, 0.5, 0.0, 0.5]
     frames = {("2023-07", p): [eval_frame(4, v, fs)] for p, v in

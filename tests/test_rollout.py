@@ -8,8 +8,8 @@ import numpy as np
 
 from hab.agents.policies import DQNPolicy
 from hab.agents.rollout import run_batch
-from hab.core.geo import haversine_km
 from hab.core.config import SimConfig
+from hab.core.geo import haversine_km
 from hab.sim import BatchSimulator, Episodes, cubes
 
 

@@ -12,9 +12,9 @@ from stable_baselines3 import DQN
 
 from hab.agents.policies import DQNPolicy
 from hab.agents.pool import EpisodePool, build_pool
+from hab.agents.rollout import run_batch
 from hab.core.config import Config
 from hab.core.rng import generator
-from hab.agents.rollout import run_batch
 from hab.sim import BatchSimulator
 from hab.sim.episodes import Episodes
 from hab.winds.month import MonthData

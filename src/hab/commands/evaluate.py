@@ -10,8 +10,8 @@ from hab.core.layout import POLICIES
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hab.evaluation.episodes import run_evaluate
     from hab.core.layout import LEARNED, Layout
+    from hab.evaluation.episodes import run_evaluate
 
     cfg = config_from_args(args)
     lay = Layout(args.results)

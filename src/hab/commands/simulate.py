@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from hab.commands.common import (add_config_arg, add_results_arg, config_from_args, month_arg, nonnegative_int_arg,
-                                 positive_int_arg)
+from hab.commands.common import (
+    add_config_arg,
+    add_results_arg,
+    config_from_args,
+    month_arg,
+    nonnegative_int_arg,
+    positive_int_arg,
+)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hab.sim.loading import load_winds, resolve_month
     from hab.report.plots.episode import simulate_to_file
+    from hab.sim.loading import load_winds, resolve_month
 
     cfg = config_from_args(args)
     month = resolve_month(args.month, cfg)

@@ -28,11 +28,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from hab.agents.policies import DQNPolicy, GreedyPolicy, RandomPolicy, StayPolicy
 from hab.agents.pool import score_episodes
+from hab.agents.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
 from hab.core.config import Config
 from hab.core.io import read_table_checked, write_table_atomic
 from hab.core.layout import LEARNED, POLICIES
 from hab.core.rng import generator
-from hab.agents.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
 from hab.sim import Episodes
 from hab.winds.month import MonthData
 

@@ -175,8 +175,8 @@ def quick_eval(base_results: Path, policies: list[str]) -> pd.DataFrame:
     """Table 5 (counted and all episodes) of `policies` under each evaluation-only toggle, with the
     default run's cubes and first-seed models (no pipeline run, nothing retrained)."""
     from hab.core.config import deep_merge, from_dict, load_config
-    from hab.evaluation.episodes import evaluate_policy
     from hab.core.layout import Layout
+    from hab.evaluation.episodes import evaluate_policy
     from hab.winds.month import MonthData
 
     base = load_config()

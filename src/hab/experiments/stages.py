@@ -33,11 +33,11 @@ import numpy as np
 import pandas as pd
 
 from hab.core.config import Config, ConfigError, deep_merge, from_dict
+from hab.core.layout import Layout
+from hab.evaluation.tables import write_table
+from hab.experiments.pooled import POOLED
 from hab.experiments.tables import MAIN_REWARD, rewards_table, score_bin_table, transfer_table
 from hab.report.timings import benchmark_summary
-from hab.core.layout import Layout
-from hab.experiments.pooled import POOLED
-from hab.evaluation.tables import write_table
 
 log = logging.getLogger(__name__)
 

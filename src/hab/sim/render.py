@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from hab.core.config import Config, SimConfig
+from hab.core.config import SimConfig
 from hab.core.geo import KM_PER_DEG_LAT
 from hab.core.io import atomic_path
 from hab.winds.lookup import ForecastWinds, SyntheticWinds

@@ -39,8 +39,14 @@ import requests
 
 from hab.core.config import SoundingsConfig, Station
 from hab.sources.retry import with_retries
-from hab.sources.soundings import (NoSounding, RejectedAscent, ServiceFormatError, SoundingError, canonical_frame,
-                                   station_frame)
+from hab.sources.soundings import (
+    NoSounding,
+    RejectedAscent,
+    ServiceFormatError,
+    SoundingError,
+    canonical_frame,
+    station_frame,
+)
 from hab.sources.stations import UNKNOWN_WMO, resolve_station
 
 # Header of the current service's CSV (wind speed column: "wind speed_m/s").

@@ -22,6 +22,7 @@ one file keeps that layout in one place (and numba's cache invalidation to one f
 from __future__ import annotations
 
 from pathlib import Path
+
 import numba
 import numpy as np
 import xarray as xr
