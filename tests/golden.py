@@ -51,9 +51,9 @@ def _tolerance(table: str, frame: pd.DataFrame, exact: bool) -> np.ndarray:
         return np.zeros(len(frame))
     if table in TOLERANCES:
         return np.full(len(frame), TOLERANCES[table])
-    learned = frame["policy"].astype(str).str.startswith("dqn") if "policy" in frame else pd.Series(True, frame.index)
-    if table == "twr50.csv":  # one row per month holding the DQN beside the baselines
-        learned = pd.Series(True, frame.index)
+    if "policy" not in frame:  # twr50.csv: one row per month, the DQN's values
+        return np.full(len(frame), TOLERANCES["learned"])
+    learned = frame["policy"].astype(str).str.startswith("dqn").to_numpy()
     return np.where(learned, TOLERANCES["learned"], TOLERANCES["baselines"])
 
 
