@@ -1,13 +1,17 @@
-"""Train and evaluate learner variants against the baselines: `python -m benchmarks.train_variants`.
+"""Train and compare learner variants against the baselines, on validation episodes:
+`python -m benchmarks.train_variants`.
 
-Each variant is a config overlay (YAML) over config/config.yaml. For every variant, month and
-training seed it trains a model on the month's cubes in `--results` (reused when its file
-exists), evaluates it on the month's evaluation set (the same episodes as the pipeline's), and
-sets it beside the pipeline's greedy and oracle evaluations (`results/eval/{month}/greedy.csv`,
-`oracle.csv`, which must exist: run `snakemake -c2 evaluation` first) with
-`hab.evaluation.tables.policies_table`: mean TWR50 on the counted episodes with its 95 % interval over
-seeds, the paired difference to greedy and the share of the greedy-to-oracle gap closed, plus
-the training wall time. Results go to `--out` (CSV) and are printed.
+Each variant is a config overlay (YAML) over the base config (`--config`, default config/config.yaml).
+For every variant, month and training seed it trains a model on the month's cubes in `--results`
+(reused when its file exists) and flies it, with greedy and the oracle beside it, on the month's
+**validation** episodes: drawn by Table 5's protocol (`eval.episodes` counted episodes above
+`eval.score_threshold`) from the stream `hab.core.rng.VALIDATION_STREAM`, never from the test
+stream of the Table 5 episodes, which only the pipeline's final evaluation flies (a choice made on
+the reported episodes would inflate the reported margin). The comparison is
+`hab.evaluation.tables.policies_table`'s: mean TWR50 on the counted episodes with its 95 % interval
+over seeds, the paired difference to greedy and the share of the greedy-to-oracle gap closed, plus
+the training wall time. Results go to `--out` (CSV, one row per variant and month, marked
+`episodes: validation`) and are printed.
 
     python -m benchmarks.train_variants --months 2023-01 2023-04 --seeds 3 \\
         --variant base='{}' \\
@@ -17,40 +21,58 @@ the training wall time. Results go to `--out` (CSV) and are printed.
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import yaml
 
 from hab.agents.train import train_month
-from hab.core.config import deep_merge, from_dict, load_config
+from hab.core.config import Config, deep_merge, from_dict, load_config
 from hab.core.io import atomic_path
 from hab.core.layout import Layout
+from hab.core.rng import VALIDATION_STREAM
 from hab.evaluation.episodes import read_eval, run_evaluate
 from hab.evaluation.tables import policies_table
 
+BASELINES = ("greedy", "oracle")
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--months", nargs="+", required=True)
-    p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--variant", action="append", required=True, metavar="NAME=YAML",
-                   help="a named config overlay, e.g. long='{train: {total_timesteps: 3000000}}'")
-    p.add_argument("--results", default="results")
-    p.add_argument("--out", default="results/tables/train_variants.csv")
-    args = p.parse_args(argv)
-    base = load_config()
-    lay = Layout(args.results)
+
+def baseline_key(cfg: Config) -> str:
+    """A short hash of what a baseline's validation flights depend on (seed, sim, eval, winds), so
+    variants that change none of it share the baselines' flights."""
+    d = cfg.to_dict()
+    text = json.dumps({k: d[k] for k in ("seed", "sim", "eval", "winds")}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def validation_eval(cfg: Config, month: str, policy: str, lay: Layout, out: Path,
+                    model: Path | None = None) -> pd.DataFrame:
+    """`policy`'s per-episode frame on `month`'s validation episodes, flown once into `out`."""
+    if not out.exists():
+        run_evaluate(month, policy, cfg, *lay.cubes(month), out, model_path=model, progress=False,
+                     stream=VALIDATION_STREAM)
+    return read_eval(out)
+
+
+def run_variants(base: Config, variants: Mapping[str, dict[str, Any]], months: Sequence[str], seeds: int,
+                 results: str | Path) -> pd.DataFrame:
+    """Train every variant (a config overlay over `base`) for `months` x `seeds` and compare it with
+    greedy and the oracle on the validation episodes; one row per variant and month."""
+    lay = Layout(results)
+    runs = lay.root / "experiments" / "train_variants"
     rows = []
-    for spec in args.variant:
-        name, _, text = spec.partition("=")
-        overlay = yaml.safe_load(text) or {}
+    for name, overlay in variants.items():
         cfg = from_dict(deep_merge(base.to_dict(), overlay))
-        root = lay.root / "experiments" / "train_variants" / name
-        for month in args.months:
+        root = runs / name
+        baselines = runs / "baselines" / baseline_key(cfg)
+        for month in months:
             frames, wall = [], []
-            for k in range(args.seeds):
+            for k in range(seeds):
                 model = root / "models" / month / f"seed{k}" / "dqn.zip"
                 run_dir = root / "training" / month / f"seed{k}"
                 t0 = time.time()
@@ -58,18 +80,15 @@ def main(argv: list[str] | None = None) -> int:
                     train_month(cfg, month, model, run_dir / "learning_curve.csv", run_dir / "checkpoints",
                                 seed_index=k, cubes=lay.cubes(month), progress=False)
                     wall.append(time.time() - t0)
-                ev = root / "eval" / month / f"seed{k}.csv"
-                if not ev.exists():
-                    run_evaluate(month, "dqn", cfg, *lay.cubes(month), ev, model_path=model, progress=False)
-                frames.append(read_eval(ev))
-            table = policies_table({
-                (month, "dqn"): frames,
-                (month, "greedy"): [read_eval(lay.evaluation(month, "greedy"))],
-                (month, "oracle"): [read_eval(lay.evaluation(month, "oracle"))],
-            }).set_index("policy")
+                frames.append(validation_eval(cfg, month, "dqn", lay, root / "validation" / month / f"seed{k}.csv",
+                                              model))
+            flights = {(month, "dqn"): frames}
+            for b in BASELINES:
+                flights[(month, b)] = [validation_eval(cfg, month, b, lay, baselines / month / f"{b}.csv")]
+            table = policies_table(flights).set_index("policy")
             r = table.loc["dqn"]
             rows.append({
-                "variant": name, "month": month, "seeds": args.seeds,
+                "variant": name, "month": month, "episodes": "validation", "seeds": seeds,
                 "dqn": r["counted_twr50_mean"], "dqn_ci_lo": r["counted_twr50_ci_lo"],
                 "dqn_ci_hi": r["counted_twr50_ci_hi"],
                 "greedy": table.loc["greedy", "counted_twr50_mean"], "oracle": table.loc["oracle", "counted_twr50_mean"],
@@ -78,7 +97,25 @@ def main(argv: list[str] | None = None) -> int:
                 "train_s_per_seed": sum(wall) / len(wall) if wall else float("nan"),
             })
             print(pd.DataFrame(rows[-1:]).to_string(index=False, float_format=lambda x: f"{x:.3f}"), flush=True)
-    out = pd.DataFrame(rows)
+    return pd.DataFrame(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--months", nargs="+", required=True)
+    p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--variant", action="append", required=True, metavar="NAME=YAML",
+                   help="a named config overlay, e.g. long='{train: {total_timesteps: 3000000}}'")
+    p.add_argument("--config", nargs="*", default=[], help="config files under the variants (default config/config.yaml)")
+    p.add_argument("--results", default="results")
+    p.add_argument("--out", default="results/tables/train_variants.csv")
+    args = p.parse_args(argv)
+    base = load_config(*args.config)
+    variants = {}
+    for spec in args.variant:
+        name, _, text = spec.partition("=")
+        variants[name] = yaml.safe_load(text) or {}
+    out = run_variants(base, variants, args.months, args.seeds, args.results)
     old = Path(args.out)
     if old.exists():  # keep the rows of other variants and months
         prev = pd.read_csv(old)

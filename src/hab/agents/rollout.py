@@ -2,8 +2,9 @@
 batches with seeded noise (`simulate_policy`), and recorded tracks.
 
 The simulator's vertical-speed noise of batch `b` comes from
-`hab.core.rng.generator(cfg.seed, "eval", month, "sim", b)`, so every policy meets the same noise and
-rerunning one batch reproduces its flights exactly.
+`hab.core.rng.generator(cfg.seed, stream, month, "sim", b)` (`stream` the test stream of Table 5's
+episodes, `hab.core.rng.TEST_STREAM`, or the validation stream), so every policy meets the same noise
+and rerunning one batch reproduces its flights exactly.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from numpy.typing import NDArray
 
 from hab.agents.policies import Policy
 from hab.core.config import Config
-from hab.core.rng import generator
+from hab.core.rng import TEST_STREAM, generator
 from hab.sim import BatchSimulator, Episodes
 from hab.sim.dynamics import TWR_RADII_KM
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
@@ -103,10 +104,11 @@ def simulate_policy(
     batches: Sequence[int] | None = None,
     record: bool = False,
     progress: bool = False,
+    stream: str = TEST_STREAM,
 ) -> tuple[dict[str, NDArray], dict[int, Tracks]]:
     """Run every batch (or the listed `batches`) of `episodes` with the policy built by
-    `make_policy(batch_index)`; return metrics (over the batches run, in episode order) and the
-    recorded tracks per batch index."""
+    `make_policy(batch_index)`, batch b's noise from `generator(cfg.seed, stream, month, "sim", b)`;
+    return metrics (over the batches run, in episode order) and the recorded tracks per batch index."""
     slices = batch_slices(len(episodes), cfg.eval.batch_size)
     chosen = range(len(slices)) if batches is None else sorted(set(batches))
     parts: list[dict[str, NDArray]] = []
@@ -120,7 +122,7 @@ def simulate_policy(
     for b in chosen:
         sl = slices[b]
         idx = np.arange(sl.start, sl.stop)
-        rng = generator(cfg.seed, "eval", month, "sim", b)
+        rng = generator(cfg.seed, stream, month, "sim", b)
         sim = BatchSimulator(synthetic, forecast, cfg.sim, len(idx), rng)
         result, tr = run_batch(make_policy(b), sim, episodes.take(idx), record=record)
         parts.append(result)

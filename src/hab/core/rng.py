@@ -6,6 +6,14 @@ import hashlib
 
 import numpy as np
 
+# The two seeded streams of evaluation episodes (and their simulator noise) of a month. The test
+# stream holds the paper's Table 5 episodes: only the pipeline's final evaluation flies it. Every
+# design comparison (the variant runner, tuning, best-model selection) scores on validation
+# episodes instead, drawn the same way from a stream of their own, so no choice is made on the
+# episodes that are reported.
+TEST_STREAM = "eval"
+VALIDATION_STREAM = "validation"
+
 
 def _key_int(key: object) -> int:
     if isinstance(key, (int, np.integer)) and not isinstance(key, bool) and key >= 0:

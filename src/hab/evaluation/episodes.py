@@ -1,12 +1,13 @@
 """Evaluation: a month's seeded evaluation set -> per-episode results of every policy.
 
-For a month, `evaluation_set` draws episodes from `hab.core.rng.generator(cfg.seed, "eval", month)`
-until `cfg.eval.episodes` of them have a forecast score above `cfg.eval.score_threshold` (the
+For a month, `evaluation_set` draws episodes from `hab.core.rng.generator(cfg.seed, stream, month)`
+(`stream` is `hab.core.rng.TEST_STREAM`, "eval", for the reported tables; design comparisons use
+`VALIDATION_STREAM`, episodes drawn the same way that no table reports) until `cfg.eval.episodes` of them have a forecast score above `cfg.eval.score_threshold` (the
 episodes the paper's Table 5 counts), keeping the others before the last for the all-episode
 view: the same episodes for every policy. The tables are in `hab.evaluation.tables`. They run in
 batches of `cfg.eval.batch_size` through the batched simulator, one policy call per step for the
 whole batch. The simulator's vertical-speed noise of batch `b` comes from
-`hab.core.rng.generator(cfg.seed, "eval", month, "sim", b)` (and a random policy's draws from
+`hab.core.rng.generator(cfg.seed, stream, month, "sim", b)` (and a random policy's draws from
 `(..., "policy", name, b)`), so rerunning one batch (to record trajectories) gives the very same
 flights.
 
@@ -32,7 +33,7 @@ from hab.agents.rollout import PolicyFactory, Tracks, batch_slices, run_batch, s
 from hab.core.config import Config
 from hab.core.io import read_table_checked, write_table_atomic
 from hab.core.layout import LEARNED, POLICIES
-from hab.core.rng import generator
+from hab.core.rng import TEST_STREAM, generator
 from hab.sim import Episodes
 from hab.winds.month import MonthData
 
@@ -91,8 +92,8 @@ class EvaluationSet:
         return len(self.episodes)
 
 
-def evaluation_set(month: str, cfg: Config, data: MonthData) -> EvaluationSet:
-    """Draw the month's seeded evaluation stream (`generator(seed, "eval", month)`) until it holds
+def evaluation_set(month: str, cfg: Config, data: MonthData, stream: str = TEST_STREAM) -> EvaluationSet:
+    """Draw the month's seeded evaluation stream (`generator(seed, stream, month)`) until it holds
     `cfg.eval.episodes` episodes whose forecast score is above `cfg.eval.score_threshold`, and
     keep the prefix up to the last of them (only those with `eval.all_episodes` false).
 
@@ -101,7 +102,7 @@ def evaluation_set(month: str, cfg: Config, data: MonthData) -> EvaluationSet:
     hardly ever scores above the threshold.
     """
     want, thr = cfg.eval.episodes, cfg.eval.score_threshold
-    rng = generator(cfg.seed, "eval", month)
+    rng = generator(cfg.seed, stream, month)
     parts, scores = [], []
     n_counted = drawn = 0
     while n_counted < want:
@@ -183,10 +184,12 @@ def read_eval(path: str | Path) -> pd.DataFrame:
 
 
 def make_policy_factory(
-    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | None = None
+    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | None = None,
+    stream: str = TEST_STREAM,
 ) -> PolicyFactory:
     """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle;
-    dqn_tuned is a DQN too, trained with the month's study's best parameters)."""
+    dqn_tuned is a DQN too, trained with the month's study's best parameters); a policy's own
+    draws of batch b come from `generator(cfg.seed, stream, month, "policy", name, b)`."""
     if name in LEARNED:
         if model_path is None:
             tuned = "tuned/" if name == "dqn_tuned" else ""
@@ -196,12 +199,12 @@ def make_policy_factory(
         dqn = dqn.every(cfg.sim.control_interval_steps)
         eps = cfg.eval.dqn_epsilon
         if eps > 0.0:
-            return lambda b: dqn.exploring(eps, generator(cfg.seed, "eval", month, "policy", "dqn", b))
+            return lambda b: dqn.exploring(eps, generator(cfg.seed, stream, month, "policy", "dqn", b))
         return lambda b: dqn
     if name == "stay":
         return lambda b: StayPolicy()
     if name == "random":
-        return lambda b: RandomPolicy(generator(cfg.seed, "eval", month, "policy", "random", b))
+        return lambda b: RandomPolicy(generator(cfg.seed, stream, month, "policy", "random", b))
     if name == "greedy":
         s = cfg.sim
         return lambda b: GreedyPolicy(s.altitude_min_m, s.altitude_max_m, cfg.eval.greedy_tolerance_m)
@@ -214,13 +217,14 @@ def make_policy_factory(
 
 
 def evaluate_policy(
-    policy: str, data: MonthData, cfg: Config, model_path: str | Path | None = None, progress: bool = False
+    policy: str, data: MonthData, cfg: Config, model_path: str | Path | None = None, progress: bool = False,
+    stream: str = TEST_STREAM,
 ) -> pd.DataFrame:
-    """The per-episode frame of `policy` on the month's evaluation set (`evaluation_set`)."""
-    es = evaluation_set(data.month, cfg, data)
-    factory = make_policy_factory(policy, data.month, cfg, data.synthetic, data.forecast, model_path)
+    """The per-episode frame of `policy` on the month's evaluation set of `stream` (`evaluation_set`)."""
+    es = evaluation_set(data.month, cfg, data, stream)
+    factory = make_policy_factory(policy, data.month, cfg, data.synthetic, data.forecast, model_path, stream)
     metrics, _ = simulate_policy(factory, data.synthetic, data.forecast, es.episodes, cfg, data.month,
-                                 progress=progress)
+                                 progress=progress, stream=stream)
     return episode_frame(es.episodes, metrics, episode_start_times(es.episodes, data.synthetic), es.fs_forecast,
                          es.fs_synthetic, seeds=es.index, counted=es.counted)
 
@@ -234,10 +238,12 @@ def run_evaluate(
     out_path: str | Path,
     model_path: str | Path | None = None,
     progress: bool = True,
+    stream: str = TEST_STREAM,
 ) -> pd.DataFrame:
-    """Evaluate `policy` on `month` and write `results/eval/{month}/{policy}.csv`."""
+    """Evaluate `policy` on `month`'s episodes of `stream` and write `out_path` (the pipeline:
+    `results/eval/{month}/{policy}.csv`, the test stream)."""
     data = MonthData.load(month, synthetic_path, forecast_path, cfg.winds.time_interpolation)
-    df = evaluate_policy(policy, data, cfg, model_path, progress=progress)
+    df = evaluate_policy(policy, data, cfg, model_path, progress=progress, stream=stream)
     write_eval(df, out_path)
     return df
 
