@@ -9,6 +9,14 @@ its diff) and `<out>/report.md` + `<out>/scores.json` (the score per module).
 
 Score = killed / (mutants run - accepted equivalents); a timeout counts as killed, a mutant whose
 tests cannot start (incompetent) too. Modules run `--jobs` at a time, each session on one core.
+
+By default each module runs a seeded sample of `--sample` (30) of its mutants in the selective set,
+so that `make mutate` over every module fits about 30 minutes on 2 cores; `--all` runs every one.
+The sample is the first N of the module's selected mutants in source order (line, column, operator,
+occurrence) shuffled by `random.Random(f"{seed}:{path}")`, before the accepted equivalents are taken
+out, so the same module source and seed give the same mutants (a run before new tests and one after
+compare) and a larger sample holds every smaller one. A
+sampled score comes with its 95 % Wilson interval (killed of the sampled non-equivalent mutants).
 """
 
 from __future__ import annotations
@@ -16,7 +24,9 @@ from __future__ import annotations
 import argparse
 import difflib
 import json
+import math
 import os
+import random
 import re
 import shutil
 import sqlite3
@@ -84,12 +94,62 @@ class Outcome:
     survivors: list[dict] = field(default_factory=list)
     seconds: float = 0.0
     baseline_s: float = 0.0
+    population: int = 0  # the module's mutants in the selective set
+    sampled: bool = False  # whether only a sample of them ran
 
     @property
     def score(self) -> float:
         """Killed share of the non-equivalent mutants (%)."""
         n = self.total - self.equivalent
         return 100.0 * self.killed / n if n else 100.0
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """The score's 95 % Wilson interval (%)."""
+        lo, hi = wilson(self.killed, self.total - self.equivalent)
+        return 100.0 * lo, 100.0 * hi
+
+    def score_text(self) -> str:
+        """'93.3 %', with ' (95 % CI 78.7-98.2)' when sampled."""
+        if not self.sampled:
+            return f"{self.score:.1f} %"
+        lo, hi = self.interval
+        return f"{self.score:.1f} % (95 % CI {lo:.1f}-{hi:.1f})"
+
+
+Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion k / n (0..1); (0, 1) when n = 0."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    d = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / d
+    half = z / d * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+OUTSIDE_SAMPLE = "outside the sample"
+# Mutants per module by default: 11 modules at 6 to 14 s a mutant (a simulator module's tests run its
+# kernels as plain Python) is about 45 core-minutes, so `make mutate` on 2 cores takes about 30 minutes.
+DEFAULT_SAMPLE = 30
+
+
+def sample_items(items: list, n: int | None, seed: int, path: str) -> set[str]:
+    """The job ids of a seeded sample of `n` of `items` (cosmic-ray work items; all when `n` is None).
+
+    The items are put in source order first (cosmic-ray's job ids are random), so the sample depends
+    only on the module's mutants, `seed` and `path`."""
+    key = [(tuple(i.mutations[0].start_pos), i.mutations[0].operator_name, i.mutations[0].occurrence, i.job_id)
+           for i in items]
+    key.sort()
+    ids = [k[-1] for k in key]
+    if n is None or n >= len(ids):
+        return set(ids)
+    random.Random(f"{seed}:{path}").shuffle(ids)
+    return set(ids[:n])  # the first n of one seeded shuffle: a larger sample holds every smaller one
 
 
 def load_modules(path: Path = MODULES) -> list[Module]:
@@ -156,12 +216,13 @@ def _env(tree: Path) -> dict[str, str]:
 
 
 def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | None = None,
-               resume: bool = False, retest: bool = False) -> Outcome:
+               resume: bool = False, retest: bool = False, sample: int | None = None, seed: int = 0) -> Outcome:
     """Mutate one module in its own copy of the tree; the outcome (also written to `<out>/<name>.txt`).
 
     With `resume`, a session left by an interrupted run (its tree, config and database) goes on
     where it stopped instead of starting again; with `retest` too, its survivors run again against
-    the tests as they are now (the mutated module's copy is kept)."""
+    the tests as they are now (the mutated module's copy is kept). With `sample`, only a seeded sample
+    of that many of the selected mutants runs (`sample_items`); the others are skipped."""
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
 
@@ -195,18 +256,26 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
         session.unlink(missing_ok=True)
         subprocess.run([*cosmic, "init", str(cfg), str(session)], cwd=tree, env=env, check=True)
         with use_db(str(session), WorkDB.Mode.open) as db:
-            for item in list(db.pending_work_items):
+            items = list(db.pending_work_items)
+            chosen = sample_items([i for i in items if selected(i.mutations[0].operator_name)], sample, seed,
+                                  mod.path)
+            for item in items:
                 spec = item.mutations[0]
                 if not selected(spec.operator_name):
                     db.set_result(item.job_id, WorkResult(output="outside the selective set",
                                                           worker_outcome=WorkerOutcome.SKIPPED))
                     continue
                 before, after = mutant_lines(tree, spec)
+                inside = item.job_id in chosen
+                if not inside:
+                    db.set_result(item.job_id, WorkResult(output=OUTSIDE_SAMPLE,
+                                                          worker_outcome=WorkerOutcome.SKIPPED))
                 for k, e in enumerate(mine):
                     if (e["operator"], e["before"], e["after"]) == (spec.operator_name, before, after):
-                        used.add(k)
-                        db.set_result(item.job_id, WorkResult(output=f"equivalent: {e['reason']}",
-                                                              worker_outcome=WorkerOutcome.SKIPPED))
+                        used.add(k)  # an entry still matching a mutant is not stale, sampled or not
+                        if inside:
+                            db.set_result(item.job_id, WorkResult(output=f"equivalent: {e['reason']}",
+                                                                  worker_outcome=WorkerOutcome.SKIPPED))
                         break
     else:
         used = set(range(len(mine)))  # checked when the session was made
@@ -229,7 +298,10 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
         for item, res in db.completed_work_items:
             if res.worker_outcome == WorkerOutcome.SKIPPED:
                 result.equivalent += (res.output or "").startswith("equivalent:")
+                result.population += (res.output or "") != "outside the selective set"
+                result.sampled |= res.output == OUTSIDE_SAMPLE
                 continue
+            result.population += 1
             spec = item.mutations[0]
             result.total += 1
             if res.worker_outcome == WorkerOutcome.NO_TEST:
@@ -250,8 +322,9 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
     result.total += result.equivalent
     result.seconds = time.monotonic() - start
     stale = [e for k, e in enumerate(mine) if k not in used]
-    lines = [f"{mod.path}: {result.killed} killed of {result.total} mutants, {result.equivalent} accepted "
-             f"equivalent, {len(result.survivors)} survived: score {result.score:.1f} % "
+    of = f" (a sample of {result.population}, seed {seed})" if result.sampled else ""
+    lines = [f"{mod.path}: {result.killed} killed of {result.total} mutants{of}, {result.equivalent} accepted "
+             f"equivalent, {len(result.survivors)} survived: score {result.score_text()} "
              f"({result.seconds:.0f} s, tests {baseline_s:.1f} s unmutated)", ""]
     for s in result.survivors:
         lines += [f"line {s['line']} {s['operator']}", f"  - {s['before']}", f"  + {s['after']}"]
@@ -264,10 +337,11 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
 
 def write_report(results: list[Outcome], out: Path) -> None:
     """`<out>/report.md` (a table of scores and every survivor) and `<out>/scores.json`."""
-    rows = ["| module | mutants | killed | equivalent | survived | score | time |", "|---|---|---|---|---|---|---|"]
+    rows = ["| module | mutants (of) | killed | equivalent | survived | score (95 % Wilson interval if sampled) | time |",
+            "|---|---|---|---|---|---|---|"]
     for r in results:
-        rows.append(f"| `{r.path}` | {r.total} | {r.killed} | {r.equivalent} | {len(r.survivors)} | "
-                    f"{r.score:.1f} % | {r.seconds:.0f} s |")
+        rows.append(f"| `{r.path}` | {r.total} ({r.population}) | {r.killed} | {r.equivalent} | {len(r.survivors)} | "
+                    f"{r.score_text()} | {r.seconds:.0f} s |")
     body = ["# Mutation testing: surviving mutants", "", *rows, ""]
     for r in results:
         body += [f"## {r.path}", ""]
@@ -276,7 +350,9 @@ def write_report(results: list[Outcome], out: Path) -> None:
     (out / "report.md").write_text("\n".join(body))
     old = json.loads((out / "scores.json").read_text()) if (out / "scores.json").exists() else {}
     old.update({r.name: {"path": r.path, "mutants": r.total, "killed": r.killed, "equivalent": r.equivalent,
-                         "survived": len(r.survivors), "score": round(r.score, 1), "seconds": round(r.seconds)}
+                         "survived": len(r.survivors), "score": round(r.score, 1), "seconds": round(r.seconds),
+                         "population": r.population, "sampled": r.sampled,
+                         "interval": [round(x, 1) for x in r.interval] if r.sampled else None}
                 for r in results})
     (out / "scores.json").write_text(json.dumps(old, indent=1, sort_keys=True) + "\n")
 
@@ -293,19 +369,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--retest", action="store_true",
                     help="with --resume: run the survivors again against the current tests")
     ap.add_argument("--min-score", type=float, default=0.0, help="fail below this score (%%) in any module")
+    how = ap.add_mutually_exclusive_group()
+    how.add_argument("--sample", type=int, default=DEFAULT_SAMPLE,
+                     help=f"mutants run per module, a seeded sample of the selected ones (default {DEFAULT_SAMPLE})")
+    how.add_argument("--all", action="store_true", help="run every selected mutant (core-hours)")
+    ap.add_argument("--seed", type=int, default=0, help="the sample's seed (default 0)")
     args = ap.parse_args(argv)
+    if not args.all and args.sample < 1:
+        ap.error("--sample must be at least 1 (or --all)")
+    sample = None if args.all else args.sample
     modules = load_modules(args.modules)
     unknown = set(args.names) - {m.name for m in modules}
     if unknown:
         ap.error(f"unknown module(s) {sorted(unknown)}; mutation/modules.toml has {[m.name for m in modules]}")
     todo = [m for m in modules if not args.names or m.name in args.names]
     equivalents = load_equivalents()
+    args.out = args.out.resolve()  # the sessions run in the copies, so a relative --out would not be found
     args.out.mkdir(parents=True, exist_ok=True)
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(lambda m: run_module(m, args.out, equivalents, args.source, args.resume, args.retest), todo))
+        results = list(pool.map(lambda m: run_module(m, args.out, equivalents, args.source, args.resume, args.retest,
+                                                     sample, args.seed), todo))
     write_report(results, args.out)
     for r in results:
-        print(f"{r.name:12s} {r.score:5.1f} %  {r.killed}/{r.total - r.equivalent} killed, "
+        print(f"{r.name:12s} {r.score_text()}  {r.killed}/{r.total - r.equivalent} killed of {r.population}, "
               f"{r.equivalent} equivalent, {len(r.survivors)} survived, {r.seconds:.0f} s")
     print(f"survivors: {args.out / 'report.md'}")
     return 1 if any(r.score < args.min_score for r in results) else 0
