@@ -135,18 +135,67 @@ def test_missing_cubes_name_the_path(tmp_path, small_cfg) -> None:  # noqa: ANN0
         gymnasium.make("hab/StationKeeping-v0", month="2023-07", config=small_cfg, results_dir=tmp_path)
 
 
-@pytest.mark.slow
-def test_default_make_on_the_built_cubes() -> None:
-    from hab.core.config import load_config
-    from hab.sim.loading import cube_paths
+def _write_north_wind_cubes(results, month: str, levels_hpa, v_ms: float) -> None:  # noqa: ANN001
+    """Synthetic and forecast cubes of `month` under `results/winds/`, written by the pipeline's
+    `write_cube` in its layout (docs/formats.md), on a 0.5 deg grid over the config's region: the
+    wind blows due north at `v_ms` everywhere."""
+    import pandas as pd
+    import xarray as xr
 
+    from hab.sim.loading import cube_paths
+    from hab.winds.cube import write_cube
+
+    start = pd.Timestamp(f"{month}-01")
+    time = pd.date_range(start, periods=13, freq="3h").to_numpy().astype("datetime64[ns]")
+    real = pd.date_range(start, periods=13, freq="12h").to_numpy().astype("datetime64[ns]")
+    lat, lon = np.arange(29.0, 46.01, 0.5), np.arange(-126.0, -98.99, 0.5)
+    alt = np.arange(14000.0, 26001.0, 250.0)
+    coords = {"time": time, "real_time": ("time", real), "latitude": ("latitude", lat, {"units": "degrees_north"}),
+              "longitude": ("longitude", lon, {"units": "degrees_east"})}
+    attrs = {"source": "offline", "stations_used": "{}", "filled_from_previous": "[]", "timewarp_hours": 3.0,
+             "config_hash": "test"}
+    shape = (time.size, alt.size, lat.size, lon.size)
+    dims = ("time", "altitude", "latitude", "longitude")
+    syn = xr.Dataset({"u": (dims, np.zeros(shape, np.float32), {"units": "m s-1"}),
+                      "v": (dims, np.full(shape, v_ms, np.float32), {"units": "m s-1"})},
+                     coords={**coords, "altitude": ("altitude", alt, {"units": "m"})}, attrs=attrs)
+    level = np.asarray(sorted(levels_hpa, reverse=True), dtype=float)
+    fshape = (time.size, level.size, lat.size, lon.size)
+    fdims = ("time", "level", "latitude", "longitude")
+    level_alt = np.linspace(15500.0, 24500.0, level.size)
+    fc = xr.Dataset({"u": (fdims, np.zeros(fshape, np.float32), {"units": "m s-1"}),
+                     "v": (fdims, np.full(fshape, v_ms, np.float32), {"units": "m s-1"}),
+                     "altitude": (fdims, np.broadcast_to(level_alt[None, :, None, None], fshape).astype(np.float32),
+                                  {"units": "m"})},
+                    coords={**coords, "level": ("level", level, {"units": "hPa"})}, attrs=attrs)
+    syn_path, fc_path = cube_paths(month, results)
+    write_cube(syn, syn_path)
+    write_cube(fc, fc_path)
+
+
+def test_default_make_on_the_built_cubes(tmp_path, monkeypatch) -> None:  # noqa: ANN001
+    """`gymnasium.make` with every default (the packaged config, its first month, `results/` of the
+    working directory) on cubes written where and as the pipeline writes them: a due-north wind of
+    10 m/s carries the balloon from its target 6 km per decision (10 steps of 60 s), and the
+    observation, distance and reward say so."""
     cfg = load_config()
-    if not all(p.exists() for p in cube_paths(cfg.months[0], "results")):
-        pytest.skip("the offline cubes are not built (snakemake results/tables/model_variation.csv)")
+    _write_north_wind_cubes(tmp_path / "results", cfg.months[0], cfg.era5.pressure_levels_hpa, 10.0)
+    monkeypatch.chdir(tmp_path)
     env = gymnasium.make("hab/StationKeeping-v0")
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs)
-    for _ in range(100):
+    assert (cfg.sim.dt_s, cfg.sim.control_interval_steps, cfg.sim.reward) == (60.0, 10, "piecewise")
+    n_levels = len(cfg.era5.pressure_levels_hpa)
+    for k in range(1, 9):
         obs, reward, terminated, truncated, step_info = env.step(env.action_space.sample())
-    assert env.observation_space.contains(obs) and not terminated and not truncated
-    assert reward > 0 and step_info["distance_km"] >= 0
+        assert env.observation_space.contains(obs) and not terminated and not truncated
+        # along a meridian the great-circle distance is the distance flown, whatever the Earth's radius
+        assert step_info["distance_km"] == pytest.approx(6.0 * k, abs=1e-6)
+        # the paper's piecewise reward summed over the decision's 10 steps at 0.6 km each:
+        # 2 within 25 km, 1 within 50 km
+        d = 0.6 * np.arange(10 * (k - 1) + 1, 10 * k + 1)
+        assert reward == pytest.approx(float(np.where(d <= 25.0, 2.0, 1.0).sum()))
+        assert obs[1] == pytest.approx(6.0 * k / (cfg.sim.arena_km / 2), abs=1e-5)
+    assert obs[2] == pytest.approx(1.0, abs=1e-5)  # moving straight away from home
+    np.testing.assert_allclose(obs[4:3 + 3 * n_levels:3], 10.0 / 30.0, atol=1e-6)  # every level's speed
+    np.testing.assert_allclose(obs[5:3 + 3 * n_levels:3], 1.0, atol=1e-5)  # every level blows away from home
