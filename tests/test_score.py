@@ -430,3 +430,59 @@ def test_table4_filter_on_the_forecast_score():
     assert fc["difference_mean"] == pytest.approx(0.2)
     with pytest.raises(ValueError, match="unknown table filter"):
         mean_table({"m": df}, "both")
+
+
+# ---- the nearest grid point, bad columns, 64 bins, empty lookups ----------------------------
+
+
+def test_nearest_index_on_ascending_and_descending_axes():
+    from hab.score.algorithm import nearest_index
+
+    up = [30.0, 30.25, 30.5, 30.75]
+    assert nearest_index(up, [30.0, 30.1, 30.13, 30.74, 30.8, 29.9], "latitude").tolist() == [0, 0, 1, 3, 3, 0]
+    # ERA5's latitudes descend: indices are into the axis as given
+    down = up[::-1]
+    assert nearest_index(down, [30.0, 30.1, 30.13, 30.74, 30.8, 29.9], "latitude").tolist() == [3, 3, 2, 0, 0, 3]
+    assert nearest_index([31.0, 30.0], [30.9, 30.2, 29.6], "latitude").tolist() == [0, 1, 1]  # two points, descending
+    assert nearest_index([30.0, 31.0], [30.9, 30.2], "latitude").tolist() == [1, 0]
+    assert nearest_index([30.0], [30.0], "latitude").tolist() == [0]
+    with pytest.raises(ValueError, match=r"2 latitude value\(s\) outside the grid \[30.0, 30.75\], e.g. 31.0"):
+        nearest_index(down, [31.0, 30.2, 29.0], "latitude")
+
+
+def test_a_column_needs_a_level_axis():
+    with pytest.raises(ValueError, match="at least one level"):
+        column_scores(1.0, 2.0)
+    with pytest.raises(ValueError, match="at least one level"):
+        column_scores(np.zeros((3, 0)), np.zeros((3, 0)))
+
+
+def test_sixty_four_bins_match_the_level_by_level_reference():
+    rng = np.random.default_rng(16)
+    u, v = rng.normal(size=(2, 200, 9)) * 10
+    got = column_scores(u, v, 64)
+    np.testing.assert_allclose(got, [brute_column(a, b, 64) for a, b in zip(u, v)])
+    assert got.max() > 0.0  # some columns do hold opposing pairs at 5.6 deg bins
+    # 64 bins: 0 deg opposes 180 deg, not 185.625 deg
+    assert column_scores(*winds([0.0, 180.0]), 64) == 1.0 and column_scores(*winds([0.0, 186.0]), 64) == 0.0
+
+
+def test_a_window_error_names_the_first_window_outside(cfg):
+    ds = make_cube(np.random.default_rng(6))
+    t = ds.time.values
+    starts = np.array([t[-2], t[0], t[-1]])
+    with pytest.raises(ValueError, match=rf"2 window\(s\) of 20.0 h .* e.g. one starting {t[-2]}"):
+        window_scores(ds, 31.0, -110.0, starts, 20.0, cfg.score)
+
+
+def test_lookups_without_any_data_have_no_score(cfg):
+    from hab.score.algorithm import lookup_scores
+
+    gone = ([np.nan] * 7, [np.nan] * 7)
+    pair = ([5.0, -5.0] + [5.0] * 5, [0.0] * 7)
+    ds = _column_cube(3.0, [gone, gone, pair, gone])
+    start = ds.time.values[0]
+    both = lookup_scores(ds, [30.0, 30.0], [-110.0, -110.0], [start, start + np.timedelta64(6, "h")], [0.0, 3.0],
+                         cfg.score)
+    # the first episode's lookups (0 h, 3 h) find no data; the second's (6 h, 9 h) one column of 7 counting
+    assert np.isnan(both[0]) and both[1] == pytest.approx(1.0)

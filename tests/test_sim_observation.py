@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numba
 import numpy as np
@@ -274,3 +275,112 @@ def test_kernel_history_equals_the_numpy_composition_at_every_decision(hold: int
             past[0, done] = -1.0
             np.testing.assert_array_equal(obs[:, base:], _history_numpy(sim, past if hold == 1 else sim._past, interval))
     assert checked >= 15
+
+
+# ---- the observation's writers, called directly on hand-made rows ------------------------------
+
+
+def test_names_and_bounds_of_the_paper_and_history_layouts() -> None:
+    from hab.sim.observation import history_bounds, history_names, obs_bounds, observation_layout
+
+    assert obs_names(2) == ("altitude", "distance", "bearing", "level0_altitude", "level0_speed",
+                            "level0_bearing", "level1_altitude", "level1_speed", "level1_bearing")
+    low, high = obs_bounds(2)
+    assert low.dtype == high.dtype == np.float32
+    assert low.tolist() == [-1, 0, 0, -4, 0, 0, -4, 0, 0]
+    assert high.tolist() == [1, 4, 1, 4, 4, 1, 4, 4, 1]
+    assert history_names(2) == tuple(f"decision{j}_{e}" for j in (1, 2) for e in (
+        "descend", "stay", "ascend", "toward_home", "across_home", "altitude"))
+    h_low, h_high = history_bounds(2)
+    assert h_low.dtype == h_high.dtype == np.float32
+    assert h_low.tolist() == [0, 0, 0, -4, -4, -1] * 2 and h_high.tolist() == [1, 1, 1, 4, 4, 1] * 2
+    names, lo, hi = observation_layout(2, "paper", 3)
+    assert names == obs_names(2) and lo.tolist() == low.tolist() and hi.tolist() == high.tolist()
+    names, lo, hi = observation_layout(2, "history", 2)
+    assert names == obs_names(2) + history_names(2)
+    assert lo.tolist() == low.tolist() + h_low.tolist() and hi.tolist() == high.tolist() + h_high.tolist()
+
+
+def test_write_obs_of_hand_made_rows() -> None:
+    from hab.sim.observation import write_obs
+
+    # two levels; altitudes scaled by mid 20 km and half 5 km, distances by half an arena of 75 km
+    col = np.zeros((3, 2, 2))
+    col[:, 1, 0] = (3.0, 4.0, 30000.0)  # 5 m/s toward 36.87 deg east of north; 2 half-ranges up
+    col[:, 1, 1] = (-150.0, 0.0, -10000.0)  # 150 m/s due west (clipped to 4); 6 half-ranges down (-4)
+    obs = np.full((2, 9), 9.0)
+    # balloon 1 at 27 km (clipped to 1), 30 km from home, home due east, moving due north
+    write_obs(obs, 1, 27000.0, 30.0, 1.0, 0.0, 0.0, 2.0, col, 20000.0, 5000.0, 75.0)
+    assert obs[0].tolist() == [9.0] * 9  # only row i is written
+    want = [1.0, 0.4, 0.5, 2.0, 5.0 / 30.0, math.degrees(math.atan2(4.0, 3.0)) / 180.0, -4.0, 4.0, 1.0]
+    np.testing.assert_allclose(obs[1], want, atol=1e-7)
+    # below the range (clipped to -1), 400 km away (4 half-arenas, the clip), moving straight home
+    write_obs(obs, 1, 10000.0, 400.0, 0.6, 0.8, 3.0, 4.0, col, 20000.0, 5000.0, 75.0)
+    np.testing.assert_allclose(obs[1, :3], [-1.0, 4.0, 0.0], atol=1e-7)
+    write_obs(obs, 1, 18500.0, 37.5, 0.6, 0.8, -3.0, -4.0, col, 20000.0, 5000.0, 75.0)  # straight away
+    np.testing.assert_allclose(obs[1, :3], [-0.3, 0.5, 1.0], atol=1e-7)
+    # level 0's wind (3, 4) against home (0.6, 0.8): straight home; level 1's due west: 180 - 53.13 deg
+    np.testing.assert_allclose(obs[1, [5, 8]], [0.0, (180.0 - math.degrees(math.atan2(4.0, 3.0))) / 180.0],
+                               atol=1e-7)
+
+
+def test_write_history_of_hand_made_memories() -> None:
+    from hab.sim.observation import write_history
+
+    # memory (4, N=2, span 5), newest first; decisions of interval 2 end at columns 0, 2, 4
+    past = np.full((4, 2, 5), -1.0)
+    past[:, 1, 0] = (0, 3.0, 6.0, 19000.0)  # descend, ground velocity (3, 6) m/s, 1 half-range up
+    past[:, 1, 2] = (2, -200.0, 150.0, 30000.0)  # ascend; beyond every clip
+    past[:, 1, 1] = (1, 99.0, 99.0, 99.0)  # inside a decision: never read
+    obs = np.full((2, 20), 7.0)
+    # balloon 1 on the equator at lon 0, home due north (lat 1): toward = v, across = -u (left of north is west)
+    write_history(obs, 1, past, 3, 2, 0.0, 0.0, 1.0, 0.0, 17000.0, 2000.0, 2)
+    assert obs[0].tolist() == [7.0] * 20 and obs[1, :2].tolist() == [7.0, 7.0]
+    np.testing.assert_allclose(obs[1, 2:8], [1, 0, 0, 6.0 / 30.0, -3.0 / 30.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(obs[1, 8:14], [0, 0, 1, 4.0, 4.0, 1.0], atol=1e-12)  # clipped (toward 150, across 200)
+    np.testing.assert_array_equal(obs[1, 14:20], 0.0)  # column 4: no decision yet
+    # home due east: toward = u, across = v
+    write_history(obs, 1, past, 1, 2, 0.0, 0.0, 0.0, 1.0, 17000.0, 2000.0, 2)
+    np.testing.assert_allclose(obs[1, 2:8], [1, 0, 0, 3.0 / 30.0, 6.0 / 30.0, 1.0], atol=1e-12)
+    # home due south-west, and clips below
+    past[:, 1, 0] = (1, 200.0, 200.0, 1000.0)
+    write_history(obs, 1, past, 1, 2, 0.0, 0.0, -1.0, -1.0, 17000.0, 2000.0, 2)
+    lat_home = _xyz_bearing(0.0, 0.0, -1.0, -1.0)
+    toward = (200.0 * lat_home[0] + 200.0 * lat_home[1]) / 30.0
+    across = (-200.0 * lat_home[1] + 200.0 * lat_home[0]) / 30.0
+    np.testing.assert_allclose(obs[1, 2:8], [0, 1, 0, max(toward, -4.0), across, -1.0], atol=1e-12)
+    assert toward < -4.0
+    # on the target: no direction home, so no component toward it or across
+    past[:, 1, 0] = (2, 3.0, 6.0, 17000.0)
+    write_history(obs, 1, past, 1, 2, 33.0, -111.0, 33.0, -111.0, 17000.0, 2000.0, 2)
+    np.testing.assert_allclose(obs[1, 2:8], [0, 0, 1, 0.0, 0.0, 0.0], atol=1e-12)
+
+
+def _xyz_bearing(lat1: float, lon1: float, lat2: float, lon2: float) -> tuple[float, float]:
+    """The unit (east, north) of the initial great-circle bearing, from 3-D unit vectors."""
+    def xyz(lat: float, lon: float) -> np.ndarray:
+        p, q = math.radians(lat), math.radians(lon)
+        return np.array([math.cos(p) * math.cos(q), math.cos(p) * math.sin(q), math.sin(p)])
+    a, b = xyz(lat1, lon1), xyz(lat2, lon2)
+    p, q = math.radians(lat1), math.radians(lon1)
+    t = b - (a @ b) * a
+    e = float(t @ np.array([-math.sin(q), math.cos(q), 0.0]))
+    n = float(t @ np.array([-math.sin(p) * math.cos(q), -math.sin(p) * math.sin(q), math.cos(p)]))
+    return e / math.hypot(e, n), n / math.hypot(e, n)
+
+
+def test_remember_shifts_one_balloons_memory_back_a_step() -> None:
+    from hab.sim.observation import remember
+
+    past = np.arange(4 * 2 * 3, dtype=float).reshape(4, 2, 3)
+    before = past.copy()
+    remember(past, 1, 2.0, 5.0, -6.0, 18000.0)
+    np.testing.assert_array_equal(past[:, 0], before[:, 0])  # the other balloon untouched
+    np.testing.assert_array_equal(past[:, 1, 0], [2.0, 5.0, -6.0, 18000.0])
+    np.testing.assert_array_equal(past[:, 1, 1:], before[:, 1, :2])
+    one = np.zeros((4, 1, 1))
+    remember(one, 0, 1.0, 2.0, 3.0, 4.0)
+    np.testing.assert_array_equal(one[:, 0, 0], [1.0, 2.0, 3.0, 4.0])
+    none = np.zeros((4, 1, 0))
+    remember(none, 0, 1.0, 2.0, 3.0, 4.0)  # no memory (the paper's observation): nothing to do
+    assert none.shape == (4, 1, 0)
