@@ -468,3 +468,113 @@ def test_a_refused_authentication_stops_the_month_naming_the_request(cfg, fixtur
             raw.build_soundings_month(bulk_cfg, "2010-12", tmp_path / "m", raw.fetcher_for(bulk_cfg), progress=False,
                                       times=[T_BULK])
     assert not (tmp_path / "m/manifest.csv").exists()
+
+
+# --------------------------------------------------------------------------- the rules at their bounds
+
+
+def test_the_physical_ranges_and_wind_bounds_are_inclusive_where_documented():
+    lv = _levels(pressure_hpa=[0.0, 0.1, 1100.0, 1100.1, 500, 500, 500, 500],
+                 height_m=[1000, 1000, 1000, 1000, -500.0, -500.1, 60000.0, 60000.1])
+    after = qc.sentinel_values(lv, ())
+    # pressure in (0, 1100] hPa, height in [-500, 60000] m
+    assert qc.keep_not_sentinel(lv, after).tolist() == [False, True, True, False, True, False, True, False]
+    # a sentinel blanks any field it is in, a value outside the ranges only pressure and height
+    t = _levels(pressure_hpa=[900, 800], height_m=[1000, 2000], temperature_c=[-8888.0, 1200.0], speed=[-9999.0, 70000.0])
+    got = qc.sentinel_values(t, qc.SENTINELS["igra2"])
+    assert np.isnan(got["temperature_c"][0]) and got["temperature_c"][1] == 1200.0
+    assert np.isnan(got["speed"][0]) and got["speed"][1] == 70000.0
+    assert got["pressure_hpa"].tolist() == [900, 800] and got["height_m"].tolist() == [1000, 2000]
+    speed = np.array([0.0, 120.0, 120.01, -0.01, 10.0, 10.0, 10.0, 10.0, np.nan])
+    direction = np.array([0.0, 360.0, 10.0, 10.0, -0.01, 360.01, 180.0, np.nan, 90.0])
+    assert qc.wind_out_of_bounds(speed, direction).tolist() == [False, False, True, True, True, True, False, False,
+                                                                 False]
+
+
+def test_duplicates_descent_and_rising_on_short_and_edge_cases():
+    one = _levels(pressure_hpa=[900], height_m=[1000])
+    for rule in (qc.keep_first_of_duplicates, qc.keep_before_descent, qc.keep_rising):
+        assert rule(one).tolist() == [True]
+        assert rule(_levels(pressure_hpa=[], height_m=[])).tolist() == []
+    # NaN equals NaN for duplicates; the later of two equal levels goes, wherever it is
+    dup = _levels(pressure_hpa=[900, 800, 900, 700], height_m=[1000, 2000, 1000, 3000], temperature_c=[1, 2, 1, 3])
+    assert qc.keep_first_of_duplicates(dup).tolist() == [True, True, False, True]
+    assert qc.keep_first_of_duplicates(_levels(pressure_hpa=[900, 800], height_m=[1000, 2000])).tolist() == [True, True]
+    # the highest level last: no tail, nothing dropped; a tail at the top's height or pressure is no descent
+    assert qc.keep_before_descent(_levels(pressure_hpa=[900, 500, 100], height_m=[1000, 5000, 16000])).all()
+    assert qc.keep_before_descent(_levels(pressure_hpa=[900, 100, 100], height_m=[1000, 16000, 15000])).tolist() == [
+        True, True, False]  # the same pressure below the top: the descent begins
+    assert qc.keep_before_descent(_levels(pressure_hpa=[900, 100, 90], height_m=[1000, 16000, 15000])).all()
+    assert qc.keep_before_descent(_levels(pressure_hpa=[900, 100, 200], height_m=[1000, 16000, 16000])).all()
+    two = _levels(pressure_hpa=[100, 200], height_m=[16000, 12000])  # two levels, the second the descent
+    assert qc.keep_before_descent(two).tolist() == [True, False]
+    # rising: a level at the last kept level's height is dropped, at its pressure kept
+    flat = _levels(pressure_hpa=[900, 800, 800, 700], height_m=[1000, 2000, 2000, 3000])
+    assert qc.keep_rising(flat).tolist() == [True, True, False, True]
+    assert qc.keep_rising(_levels(pressure_hpa=[900, 910, 800], height_m=[1000, 1100, 2000])).tolist() == [True, False, True]
+    assert qc.keep_rising(_levels(pressure_hpa=[900, 800], height_m=[2000, 1000])).tolist() == [True, False]
+
+
+def test_clean_levels_returns_speeds_unconverted_and_a_qc_row_in_order():
+    lv = _levels(pressure_hpa=[900, 500, 300], height_m=[1000, 5500, 9000], direction_deg=[90, 90, 90],
+                 speed=[10.0, 240.0, 50.0])
+    kept, report = qc.clean_levels(lv, speed_factor=0.5)  # 240 units at 0.5 m/s each: 120 m/s, the bound itself
+    assert kept["speed"].tolist() == [10.0, 240.0, 50.0] and report.winds_blanked == 0
+    kept, report = qc.clean_levels(lv, speed_factor=0.51)
+    assert np.isnan(kept["speed"][1]) and kept["speed"][[0, 2]].tolist() == [10.0, 50.0] and report.winds_blanked == 1
+    assert lv["speed"][1] == 240.0  # the input is not changed
+    report = qc.LevelQc(levels_in=10, dropped={"sentinel": 1, "incomplete": 2, "duplicate": 0, "descent": 3,
+                                               "not_rising": 1}, winds_blanked=2)
+    assert report.levels_kept == 3
+    assert list(report.as_row().items()) == [("levels_in", 10), ("levels_kept", 3), ("dropped_sentinel", 1),
+                                             ("dropped_incomplete", 2), ("dropped_duplicate", 0),
+                                             ("dropped_descent", 3), ("dropped_not_rising", 1), ("winds_blanked", 2)]
+    assert qc.LevelQc(levels_in=4).as_row()["levels_kept"] == 4
+
+
+def test_assess_at_the_layer_bounds_and_its_sentences():
+    def frame(h, wind):
+        return pd.DataFrame({"height_m": np.asarray(h, dtype=float), "u_ms": np.where(wind, 1.0, np.nan)})
+
+    # the top exactly at the bottom of the layer is in it; levels at either bound count
+    assert qc.assess(frame([500, 15000], [True, True]), LAYER) == (
+        "few_layer_levels", "1 wind level(s) in the flight layer (15000-26250 m); at least 3 needed")
+    assert qc.assess(frame([15000, 20000, 26250], [True, True, True]), LAYER) == ("", "")
+    assert qc.assess(frame([15000, 20000, 26250, 26251], [True, False, True, True]), LAYER)[0] == "few_layer_levels"
+    # the highest level WITH a wind decides the top
+    assert qc.assess(frame([500, 14000, 20000], [True, True, False]), LAYER) == (
+        "top_below_layer", "highest wind level 14000 m is below the flight layer (15000-26250 m)")
+    assert qc.assess(frame([500, 5000], [False, False]), LAYER) == ("no_wind", "no level with a wind (of 2 levels)")
+    assert qc.MIN_FLIGHT_LEVELS == 3
+
+
+def test_station_table_of_a_hand_made_manifest():
+    def row(station, status, levels_in, kept, top, reason="", **drops):
+        return {"station": station, "status": status, "levels_in": levels_in, "levels_kept": kept, "top_height_m": top,
+                "reason": reason, "winds_blanked": drops.pop("winds", 0),
+                **{f"dropped_{r}": drops.get(r, 0) for r in qc.LEVEL_RULES}}
+
+    manifest = pd.DataFrame([
+        row("TUS", "ok", 50, 50, 28000.0),
+        row("TUS", "ok", 50, 47, 30000.0, descent=2, not_rising=1, winds=1),
+        row("TUS", "rejected", 40, 38, 14000.0, "top_below_layer", sentinel=2),
+        row("TUS", "missing", 0, 0, np.nan),
+        row("OUN", "rejected", 10, 10, np.nan, "no_wind", winds=3),
+        row("OUN", "ok", 60, 59, 26000.0, duplicate=1),
+        row("OUN", "rejected", 5, 0, np.nan, "no_levels", incomplete=5),
+    ])
+    t = qc.station_table(manifest, "2023-07")
+    assert list(t.columns) == qc.TABLE_COLUMNS and t["station"].tolist() == ["TUS", "OUN"]  # the manifest's order
+    tus, oun = t.iloc[0], t.iloc[1]
+    assert (tus["month"], tus["ascents"], tus["ok"], tus["ok_with_drops"], tus["rejected"], tus["missing"]) == (
+        "2023-07", 4, 2, 1, 1, 1)
+    assert tus["usable_share"] == pytest.approx(0.5) and oun["usable_share"] == pytest.approx(1 / 3)
+    assert (tus["rejected_top_below_layer"], tus["rejected_no_wind"], tus["rejected_no_levels"]) == (1, 0, 0)
+    assert (oun["rejected_no_wind"], oun["rejected_no_levels"], oun["rejected_few_layer_levels"]) == (1, 1, 0)
+    assert (tus["levels_in"], tus["levels_kept"], tus["dropped_sentinel"], tus["dropped_descent"],
+            tus["dropped_not_rising"], tus["winds_blanked"]) == (140, 135, 2, 2, 1, 1)
+    assert (oun["levels_in"], oun["levels_kept"], oun["dropped_duplicate"], oun["dropped_incomplete"],
+            oun["winds_blanked"]) == (75, 69, 1, 5, 3)
+    assert tus["median_top_m"] == 29000.0 and oun["median_top_m"] == 26000.0  # of the ok ascents only
+    none_ok = qc.station_table(manifest[manifest["station"] == "TUS"].assign(status="missing"), "2023-07").iloc[0]
+    assert none_ok["ok"] == 0 and np.isnan(none_ok["median_top_m"]) and none_ok["usable_share"] == 0.0
