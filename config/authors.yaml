@@ -1,67 +1,30 @@
-# The paper's text and, where it is silent, the authors' published code (USNavalResearchLaboratory/
-# RL-HAB; files and commits in docs/deviations.md), merged over config/config.yaml:
-#   snakemake -c2 results/tables/twr50.csv --configfile config/authors.yaml
-# runs the paper's protocol exactly on the offline data at demo budgets; add config/paper.yaml
-# after it (`--configfile config/authors.yaml config/paper.yaml` keeps paper.yaml's scale but its
-# DQN settings; put authors.yaml last for the authors' DQN at full scale).
-
-winds:
-  # SynthWinds notebook: a 2-D Gaussian over lat/lon per level, sigma 12 grid cells of 0.25 deg
-  smoothing_sigma_cells: 12
-  # forecast.py: a floored time index, the snapshot in effect, for both cubes
-  time_interpolation: previous
+# The authors' published code where it differs from the paper's text (USNavalResearchLaboratory/
+# RL-HAB, "RL-HAB"; the commit of each file is in docs/deviations.md). config/paper.yaml already
+# takes the authors' code wherever the text is silent, so the two together are the authors' code:
+#   snakemake -c4 results/tables/twr50.csv --configfile config/paper.yaml config/authors.yaml
+# Over config/config.yaml alone (--configfile config/authors.yaml) it gives the demo with the
+# authors' departures from the text. Every key names the authors' file it comes from and the part
+# of the paper it departs from; docs/deviations.md measures each alone.
 
 score:
-  # ForecastClassifier: lookups at 0, 6, 12 and 18 h, opposing levels / (levels x 4); no minimum speed
-  lookup_hours: [0, 6, 12, 18]
-  min_speed_ms: 0.0
-  # the heatmap and Table 4 scripts filter on the ERA5 score > 0
-  table_filter: forecast
+  # (Sec. 4.1: each model's own filtered distribution)
+  table_filter: forecast  # RL-HAB's heatmap and Table 4 scripts: every column filtered on the ERA5 score > 0
 
 sim:
-  # RLHAB_gym_DUAL.py: stay is exactly 0 m/s (the paper's Table 1 says 0 +/- 1.25)
+  # RL-HAB env/RLHAB_gym_DUAL.py: stay is exactly 0 m/s (Table 1: 0.00 +/- 1.25 m/s)
   stay_ms: {mean: 0.0, sd: 0.0}
-  # the cliff is 0.4 * 2 * exp(-(d - 50 km) / tau), tau 100 km in the newest code
+  # RL-HAB env/rewards.py: 0.4 * 2 * exp(-(d - 50 km) / tau), i.e. c 0.8, base e (Eqs. 2-4: c 2^(...))
   c_cliff: 0.8
-  cliff_base: 2.718281828459045
-  tau_km: 100.0
-  # the forecast subset is +/- 150 km around the station (a 300 km arena), altitude 15-25.5 km
+  cliff_base: 2.718281828459045  # RL-HAB env/rewards.py, np.exp (Eqs. 2-4: base 2)
+  # RL-HAB env/config/env_config.py: rel_dist 150 km on each side of the station (Sec. 2.1: 150 x 150 km)
   arena_km: 300.0
+  # RL-HAB env/config/env_config.py: alt_max 25 500 m (Table 2: 15-25 km)
   altitude_max_m: 25500.0
-  # balloon.py returns terminated (not truncated) at the 20 h limit: no bootstrap
-  time_limit: terminate
-  # an action every 60 s step, as the paper and the authors' environment
-  control_interval_steps: 1
-  # the paper's Table 2 observation (the demo adds the decision history)
-  observation: paper
 
 train:
-  # the released config rejects score-0 episodes at reset (threshold 0.01; hab's 0.0 with
-  # "strictly above" rejects the same ones); the authors train one model per month
-  score_threshold: 0.0
-  seeds: 1
-  n_envs: 100
-  # the authors keep the last model, not a best-validating checkpoint
+  # RL-HAB env/train-DQN.py keeps the last model (Sec. 4.2: the best-performing one)
   select_best: false
-  total_timesteps: 500000
-  checkpoint_every_steps: 250000
   dqn:
-    # env/train-DQN.py (released): the published hyperparameters
-    learning_rate: 3.0e-5
-    buffer_size: 500000
-    learning_starts: 100
-    batch_size: 512
-    gamma: 0.95
-    train_freq: 1
-    gradient_steps: 1
-    target_update_interval: 125000
-    exploration_fraction: 0.25
+    # RL-HAB env/train-DQN.py: 0.75 -> 0.1 over 25 % (Sec. 2.6: 25-50 % over about a third)
     exploration_initial_eps: 0.75
-    exploration_final_eps: 0.1
-    net_arch: [75, 275, 500, 500, 425, 500, 125, 250]
-
-eval:
-  # evaluate_twr_DUAL.py: model.predict(deterministic=False), i.e. at the final exploration rate
-  dqn_epsilon: 0.1
-  # score-0 episodes are redrawn (threshold as in training)
-  score_threshold: 0.0
+    exploration_fraction: 0.25  # RL-HAB env/train-DQN.py (Sec. 2.6: about a third)
