@@ -10,7 +10,7 @@ import pytest
 
 from hab.cli import main
 from hab.core.config import Station
-from hab.sources import soundings, uwyo
+from hab.sources import qc, soundings, uwyo
 from hab.sources.soundings import SoundingError
 
 OUN = Station(id="OUN", wmo=72357, name="Norman, OK", lat=35.18, lon=-97.44)
@@ -167,3 +167,193 @@ def test_import_of_a_bad_file_writes_nothing_and_names_the_file(fixtures_dir, tm
     err = capsys.readouterr().err
     assert "bad.csv: header only" in err
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- the canonical frame by hand
+
+
+def _frame(speed_unit="m/s", **cols):
+    """`canonical_frame` of hand-made levels (five rising levels with a wind from the east, unless given)."""
+    levels = {"pressure_hpa": [900.0, 700.0, 500.0, 300.0, 100.0], "height_m": [1000.0, 3000.0, 5600.0, 9200.0, 16000.0],
+              "temperature_c": [10.0, 0.0, -20.0, -45.0, -70.0], "dewpoint_c": [5.0, -5.0, -30.0, -60.0, -85.0],
+              "direction_deg": [90.0] * 5, "speed": [10.0] * 5}
+    levels.update(cols)
+    return soundings.canonical_frame(levels, station="TUS", wmo=72274, latitude=32.23, longitude=-110.96,
+                                     time=pd.Timestamp("2023-07-01 12:00"), launch_time=pd.Timestamp("2023-07-01 11:02"),
+                                     speed_unit=speed_unit, source="hand.csv")
+
+
+def test_wind_components_are_the_meteorological_convention():
+    # from the north blows toward the south; from the east toward the west; from 225 toward the north-east
+    u, v = soundings.wind_components(np.array([10.0, 10.0, 10.0, 0.0]), np.array([0.0, 90.0, 225.0, 30.0]))
+    np.testing.assert_allclose(u, [0.0, -10.0, 10.0 / np.sqrt(2), 0.0], atol=1e-12)
+    np.testing.assert_allclose(v, [-10.0, 0.0, 10.0 / np.sqrt(2), 0.0], atol=1e-12)
+
+
+def test_canonical_frame_of_hand_made_levels():
+    df = _frame()
+    assert list(df.columns) == soundings.COLUMNS and len(df) == 5
+    assert df["time"].iloc[0] == pd.Timestamp("2023-07-01 12:00") and df["launch_time"].iloc[4] == pd.Timestamp(
+        "2023-07-01 11:02")
+    assert df["station"].tolist() == ["TUS"] * 5 and df["wmo"].tolist() == [72274] * 5
+    assert df["latitude"].tolist() == [32.23] * 5 and df["longitude"].tolist() == [-110.96] * 5
+    np.testing.assert_allclose(df["u_ms"], -10.0) and np.testing.assert_allclose(df["v_ms"], 0.0, atol=1e-12)
+    assert df["dewpoint_c"].tolist() == [5.0, -5.0, -30.0, -60.0, -85.0]
+    assert df.attrs["qc"].levels_in == 5 and df.attrs["qc"].levels_kept == 5
+    none = soundings.canonical_frame({"pressure_hpa": [900.0, 800.0], "height_m": [1000.0, 2000.0],
+                                      "direction_deg": [90.0, 90.0], "speed": [1.0, 1.0]}, station="X", wmo=None,
+                                     latitude=0.0, longitude=0.0, time=pd.Timestamp("2023-07-01"), launch_time=None,
+                                     speed_unit="m/s", source="x")
+    assert none["launch_time"].isna().all() and none["wmo"].isna().all() and none["temperature_c"].isna().all()
+
+
+def test_knots_are_converted_and_fractional_knots_refused():
+    df = _frame("knot", speed=[10.0, 20.0, 30.0, 40.0, 50.0])
+    np.testing.assert_allclose(df["speed_ms"], np.array([10.0, 20.0, 30.0, 40.0, 50.0]) * 1852.0 / 3600.0, rtol=1e-6)
+    np.testing.assert_allclose(df["u_ms"], -df["speed_ms"])
+    # two of five speeds with fractions is no mislabelling; three of five is
+    assert len(_frame("knot", speed=[10.5, 20.5, 30.0, 40.0, 50.0])) == 5
+    with pytest.raises(SoundingError, match=r"hand.csv: wind speeds labelled knots have decimal fractions \(e.g. 10.5\)"):
+        _frame("knot", speed=[10.5, 20.5, 30.5, 40.0, 50.0])
+    assert len(_frame("knot", speed=[10.5, 20.5, 30.0, 40.0, np.nan])) == 5  # half of the given: not more than half
+    with pytest.raises(SoundingError, match="unknown wind speed unit 'kmh'"):
+        _frame("kmh")
+
+
+def test_impossible_winds_in_more_than_a_twentieth_of_the_levels_are_a_wrong_unit():
+    n = 40
+    levels = {"pressure_hpa": np.linspace(1000.0, 10.0, n), "height_m": np.linspace(100.0, 30000.0, n),
+              "direction_deg": np.full(n, 90.0), "speed": np.full(n, 10.0), "temperature_c": np.full(n, -20.0),
+              "dewpoint_c": np.full(n, -30.0)}
+    speed = levels["speed"].copy()
+    speed[[3, 7]] = 500.0  # 2 of 40 winds: 5 %, not more
+    df = _frame(**{**levels, "speed": speed})
+    assert df["speed_ms"].isna().sum() == 2 and df.attrs["qc"].winds_blanked == 2
+    speed[[3, 7, 9]] = 500.0  # 3 of 40
+    with pytest.raises(SoundingError, match="hand.csv: 3 of 40 wind levels are faster than any upper-air wind"):
+        _frame(**{**levels, "speed": speed})
+    one = levels["speed"][:5].copy()
+    one[0] = 500.0  # one of five is a glitch, blanked
+    assert _frame(speed=one)["speed_ms"].isna().tolist() == [True, False, False, False, False]
+    with pytest.raises(soundings.RejectedAscent, match="no level with a wind") as err:
+        _frame(speed=[np.nan] * 5)
+    assert err.value.reason == "no_wind" and err.value.station == "TUS"
+    with pytest.raises(soundings.RejectedAscent, match=r"hand.csv: no usable level \(of 5\)") as err:
+        _frame(height_m=[np.nan] * 5)
+    assert err.value.reason == "no_levels"
+
+
+def test_numeric_fields_may_be_strings_blanks_or_none():
+    df = _frame(temperature_c=["10", "", None, " -45.5 ", "-70"], speed=["10", "10", "10", "10", "10"])
+    np.testing.assert_array_equal(df["temperature_c"].to_numpy(), [10.0, np.nan, np.nan, -45.5, -70.0])
+    with pytest.raises(SoundingError, match="hand.csv: non-numeric temperature_c 'warm' in data row 3"):
+        _frame(temperature_c=["10", "0", "warm", "-45", "-70"])
+    levels = pd.DataFrame({"pressure_hpa": [900, 800], "height_m": [1000, 2000], "direction_deg": [90, 90],
+                           "speed": [5, 5]})  # integer columns, no temperature column at all
+    df = soundings.canonical_frame(levels, station="X", wmo=None, latitude=0.0, longitude=0.0,
+                                   time=pd.Timestamp("2023-07-01"), launch_time=None, speed_unit="m/s", source="x")
+    assert df["pressure_hpa"].tolist() == [900.0, 800.0] and df["dewpoint_c"].isna().all()
+
+
+def _valid(**cols) -> pd.DataFrame:
+    df = _frame()
+    for k, v in cols.items():
+        df[k] = v
+    return df
+
+
+@pytest.mark.parametrize(("cols", "message"), [
+    ({"pressure_hpa": [900.0, 700.0, 500.0, 300.0, 0.0]}, r"pressure_hpa outside \(0, 1100\] hPa: 0"),
+    ({"pressure_hpa": [1100.1, 700.0, 500.0, 300.0, 100.0]}, r"pressure_hpa outside \(0, 1100\] hPa: 1100.1"),
+    ({"height_m": [1000.0, 3000.0, 3000.0, 9200.0, 16000.0]}, r"duplicated height_m at data rows 2-3 \(3000 m then 3000 m\)"),
+    ({"height_m": [1000.0, 3000.0, 5600.0, 9200.0, 9100.0]}, r"decreasing height_m at data rows 4-5 \(9200 m then 9100 m\)"),
+    ({"pressure_hpa": [900.0, 700.0, 710.0, 300.0, 100.0]},
+     r"pressure_hpa rises with height at data rows 2-3 \(700 hPa at 3000 m, then 710 hPa at 5600 m\)"),
+    ({"speed_ms": [10.0, 10.0, -0.5, 10.0, 10.0]}, "negative speed_ms -0.5"),
+    ({"speed_ms": [10.0, 10.0, 10.0, 120.5, 10.0]}, r"speed_ms 120.5 m/s at 9200 m is faster than any upper-air wind"),
+    ({"direction_deg": [90.0, 90.0, 360.5, 90.0, 90.0]}, r"direction_deg outside \[0, 360\]: 360.5"),
+    ({"direction_deg": [90.0, -0.5, 90.0, 90.0, 90.0]}, r"direction_deg outside \[0, 360\]: -0.5"),
+    ({"u_ms": [-10.0, -10.0, -10.0, -10.0, -10.06]}, "u_ms/v_ms in data row 5 disagree"),
+    ({"v_ms": [0.0, 0.06, 0.0, 0.0, 0.0]}, "u_ms/v_ms in data row 2 disagree"),
+])
+def test_validate_names_the_first_offending_row(cols, message):
+    with pytest.raises(SoundingError, match=f"^where: {message}"):
+        soundings.validate(_valid(**cols), "where")
+
+
+def test_validate_accepts_the_bounds():
+    soundings.validate(_valid(pressure_hpa=[1100.0, 700.0, 700.0, 300.0, 0.1]), "x")  # equal pressures: kept
+    df = _valid(direction_deg=[0.0, 360.0, 90.0, 90.0, 90.0], speed_ms=[0.0, 120.0, 10.0, 10.0, 10.0])
+    df["u_ms"], df["v_ms"] = soundings.wind_components(df["speed_ms"].to_numpy(), df["direction_deg"].to_numpy())
+    df.loc[2, "u_ms"] += 0.04  # within the 0.05 m/s of rounding
+    soundings.validate(df, "x")
+    with pytest.raises(SoundingError, match=r"x: missing column\(s\) \['dewpoint_c'\]"):
+        soundings.validate(df.drop(columns="dewpoint_c"), "x")
+    with pytest.raises(SoundingError, match="x: height_m missing in data row 2"):
+        soundings.validate(_valid(height_m=[1000.0, np.nan, 5600.0, 9200.0, 16000.0]), "x")
+
+
+def test_csv_fields_and_a_file_read_back(tmp_path):
+    df = _frame(temperature_c=[10.123456789, 0.0, np.nan, -45.0, -70.0])
+    text = soundings.format_csv(df, ["time", "launch_time", "station", "wmo", "temperature_c", "height_m"])
+    lines = text.split("\n")
+    assert lines[0] == "time,launch_time,station,wmo,temperature_c,height_m" and lines[-1] == ""
+    assert lines[1] == "2023-07-01T12:00:00,2023-07-01T11:02:00,TUS,72274,10.12346,1000"
+    assert lines[3] == "2023-07-01T12:00:00,2023-07-01T11:02:00,TUS,72274,,5600"
+    mixed = pd.DataFrame({"s": ["a", "b", None], "t": pd.to_datetime([pd.Timestamp("2023-07-01"), None, pd.Timestamp("2023-07-02 06:00")])})
+    assert soundings.format_csv(mixed, ["s", "t"]) == "s,t\na,2023-07-01T00:00:00\nb,\n,2023-07-02T06:00:00\n"
+    path = tmp_path / "TUS" / "2023070112.csv"
+    assert soundings.ascent_path(tmp_path, "TUS", pd.Timestamp("2023-07-01 12:00")) == path
+    soundings.write_canonical(df, path)
+    back = soundings.read_canonical(path)
+    assert back["temperature_c"].iloc[0] == pytest.approx(10.12346, abs=1e-9) and np.isnan(back["temperature_c"].iloc[2])
+    assert back["wmo"].iloc[0] == 72274 and back["station"].iloc[0] == "TUS"
+    bad = path.read_text().replace("TUS,72274,32.23", "TUS,72274,north", 1)
+    path.write_text(bad)
+    with pytest.raises(SoundingError, match=r"2023070112.csv: non-numeric latitude 'north' in data row 1"):
+        soundings.read_canonical(path)
+    path.write_text("time,station\n2023-07-01T12:00:00,TUS\n")
+    with pytest.raises(SoundingError, match=r"missing column\(s\) \['launch_time', 'wmo'"):
+        soundings.read_canonical(path)
+
+
+def test_markers_beside_an_ascent(tmp_path):
+    t = pd.Timestamp("2023-07-01 00:00")
+    assert soundings.ascent_stem(t) == "2023070100"
+    assert soundings.rejected_path(tmp_path, "TUS", t) == tmp_path / "TUS" / "2023070100.rejected"
+    assert soundings.missing_path(tmp_path, "TUS", t) == tmp_path / "TUS" / "2023070100.missing"
+    assert soundings.qc_path(tmp_path / "TUS" / "2023070100.csv") == tmp_path / "TUS" / "2023070100.qc.json"
+    report = qc.LevelQc(levels_in=9, winds_blanked=1)
+    report.dropped["descent"] = 2
+    rej = soundings.rejected_path(tmp_path, "TUS", t)
+    soundings.write_rejected(rej, "no_wind", "no  level\nwith a wind", report)
+    assert soundings.read_rejected(rej) == ("no_wind", "no level with a wind", report.as_row())
+    soundings.write_rejected(rej, "invalid", "bad", None)
+    assert soundings.read_rejected(rej) == ("invalid", "bad", None)
+    rej.write_text("{}")
+    with pytest.raises(SoundingError, match="not a rejected-ascent marker"):
+        soundings.read_rejected(rej)
+    q = soundings.qc_path(tmp_path / "TUS" / "2023070100.csv")
+    assert soundings.read_qc(q) is None
+    soundings.write_qc(q, report)
+    assert soundings.read_qc(q) == report.as_row() and soundings.read_qc(q)["levels_kept"] == 7
+    q.write_text("[1, 2]")
+    with pytest.raises(SoundingError, match="not a level-count file"):
+        soundings.read_qc(q)
+    assert soundings.relpath(tmp_path / "TUS" / "a.csv", tmp_path) == "TUS/a.csv"
+
+
+def test_a_manifest_with_a_bad_status_or_without_a_column_is_refused(tmp_path):
+    path = tmp_path / "manifest.csv"
+    path.write_text("station,wmo,time,status,rows,top_height_m,file\nTUS,,2023-07-01T00:00:00,lost,0,,x\n")
+    with pytest.raises(SoundingError, match="bad status 'lost'"):
+        soundings.read_manifest(path)
+    path.write_text("station,wmo,time,status,rows,file\nTUS,,2023-07-01T00:00:00,ok,3,x\n")
+    with pytest.raises(SoundingError, match=r"missing column\(s\) \['top_height_m'\]"):
+        soundings.read_manifest(path)
+    old = pd.DataFrame([{"station": "TUS", "wmo": 1, "time": "2023-07-01", "status": "ok", "rows": 12,
+                         "top_height_m": 1.0, "file": "x", "reason": None}])
+    full = soundings.with_qc_columns(old)
+    assert (full["levels_in"].iloc[0], full["levels_kept"].iloc[0], full["winds_blanked"].iloc[0]) == (12, 12, 0)
+    assert full["reason"].iloc[0] == "" and full["dropped_sentinel"].iloc[0] == 0
+    assert old["reason"].iloc[0] is None  # the manifest given is not changed
