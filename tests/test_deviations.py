@@ -31,3 +31,129 @@ def test_prepare_links_what_the_scope_reuses(tmp_path):
     assert (tmp_path / "t/results/winds").is_symlink() and not (tmp_path / "t/results/models").exists()
     prepare(Toggle("w", {"winds": {"smoothing_sigma_cells": 12}}, "winds"), base, tmp_path / "w", extra)
     assert not (tmp_path / "w/results/winds").exists() and (tmp_path / "w/data").is_symlink()
+
+
+# -- the record: deviations.csv and the generated block of docs/deviations.md --------------------
+
+import math  # noqa: E402
+import re  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from hab.experiments.deviations import (  # noqa: E402
+    DOC_BEGIN,
+    DOC_END,
+    ELEMENTS,
+    TOGGLE_BY_NAME,
+    doc_block,
+    effect_interval,
+    read_record,
+    record_run,
+    splice_block,
+    write_record,
+)
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "deviations.md"
+RESULTS_CSV = Path(__file__).resolve().parents[1] / "results" / "tables" / "deviations.csv"
+MONTHS = ("2023-01", "2023-04")
+NUMBER = re.compile(r"[+-]?\d+\.\d+")
+
+
+def test_every_element_has_a_toggle_or_a_reason_and_every_toggle_an_element():
+    names = [e.toggle for e in ELEMENTS if e.toggle]
+    assert len(set(names)) == len(names) and set(names) == set(TOGGLE_BY_NAME)
+    for e in ELEMENTS:
+        assert e.paper and e.authors and e.hab and e.why, e.element
+        assert e.toggle or e.not_toggled, f"{e.element}: no toggle and no reason"
+
+
+def test_effect_interval_paired_and_pooled():
+    d, t = np.array([0.40, 0.42, 0.44]), np.array([0.45, 0.46, 0.50])
+    eff, lo, hi = effect_interval(d, t, paired=True)
+    diffs = t - d
+    half = 4.302653 * diffs.std(ddof=1) / math.sqrt(3)
+    assert eff == pytest.approx(diffs.mean()) and (lo, hi) == pytest.approx((eff - half, eff + half), rel=1e-5)
+    # one toggled seed against three default seeds: the default's seed SD, t with 2 df, sqrt(1/3 + 1)
+    eff, lo, hi = effect_interval(d, np.array([0.47]), paired=False)
+    half = 4.302653 * d.std(ddof=1) * math.sqrt(1 / 3 + 1)
+    assert eff == pytest.approx(0.05) and (lo, hi) == pytest.approx((0.05 - half, 0.05 + half), rel=1e-5)
+    assert all(math.isnan(x) for x in effect_interval(np.array([0.4]), np.array([0.5]), paired=False)[1:])
+
+
+def _fake_run(work: Path, twr: dict[str, list[float]], commit: str) -> None:
+    """A toggle folder as the pipeline leaves it: the DQN's evaluation per month and seed."""
+    (work / "results/tables").mkdir(parents=True)
+    (work / "results/tables/policies.csv").write_text("month,policy\n")
+    for month, seeds in twr.items():
+        for k, value in enumerate(seeds):
+            path = work / f"results/eval/{month}/dqn/seed{k}.csv"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            # two counted episodes around the seed's mean and one not counted, which must not count
+            pd.DataFrame({"twr50": [value - 0.01, value + 0.01, 0.0], "counted": [True, True, False]}).to_csv(path)
+    record_run(work, commit, len(next(iter(twr.values()))))
+
+
+@pytest.fixture
+def record(tmp_path):
+    """A small record: the default at three seeds, the decision-interval toggle at one, a doc to write."""
+    root = tmp_path / "deviations"
+    _fake_run(root / "default", {"2023-01": [0.391, 0.402, 0.413], "2023-04": [0.44, 0.45, 0.46]}, "aaa1111")
+    _fake_run(root / "control_interval_paper", {"2023-01": [0.3], "2023-04": [0.5]}, "bbb2222")
+    doc = tmp_path / "deviations.md"
+    doc.write_text(f"# head\n\n{DOC_BEGIN}\nold\n{DOC_END}\n\ntail\n")
+    csv = tmp_path / "deviations.csv"
+    write_record(root, MONTHS, csv, doc)
+    return read_record(csv), doc.read_text()
+
+
+def test_record_has_a_row_per_element_and_measures_the_toggle(record):
+    table, _ = record
+    assert list(table["element"]) == [e.element for e in ELEMENTS]
+    row = table.set_index("toggle_name").loc["control_interval_paper"]
+    assert row["status"] == "measured" and (row["seeds_default"], row["seeds_toggled"]) == (3, 1)
+    assert row["measured_at"] == "aaa1111 / bbb2222"
+    assert row["default_2023-01"] == pytest.approx(0.402) and row["effect_2023-01"] == pytest.approx(-0.102)
+    assert row["effect_lo_2023-01"] < row["effect_2023-01"] < row["effect_hi_2023-01"]
+    other = table.set_index("toggle_name").loc["observation_paper"]
+    assert other["status"].startswith("not measured yet") and math.isnan(other["effect_2023-01"])
+    assert table[table["toggle_name"] == ""]["status"].str.startswith("not toggled: ").all()
+
+
+def test_no_number_of_the_doc_block_disagrees_with_the_csv(record):
+    table, text = record
+    block = text[text.index(DOC_BEGIN):text.index(DOC_END)]
+    assert text.startswith("# head") and text.rstrip().endswith("tail") and "\nold\n" not in text
+    effects = block[block.index("**Measured effects**"):]
+    rows = {line.split(" | ")[0].lstrip("| "): line for line in effects.splitlines() if line.startswith("| ")}
+    for _, r in table[table["status"] == "measured"].iterrows():
+        cells = rows[r["element"]].split(" | ")[-len(MONTHS):]
+        for month, cell in zip(MONTHS, cells):
+            cols = ("effect", "effect_lo", "effect_hi", "toggled", "default")
+            expected = [round(float(r[f"{c}_{month}"]), 3) for c in cols]
+            assert [float(x) for x in NUMBER.findall(cell)] == expected, (r["element"], month, cell)
+
+
+def test_splice_needs_one_block():
+    with pytest.raises(ValueError, match="expected one"):
+        splice_block("no markers", "x", "doc")
+    assert splice_block(f"a{DOC_BEGIN}b{DOC_END}c", "X", "doc") == "aXc"
+
+
+def test_committed_doc_quotes_no_measured_number_outside_its_generated_block():
+    text = DOC.read_text()
+    assert text.count(DOC_BEGIN) == 1 and text.count(DOC_END) == 1
+    outside = text[:text.index(DOC_BEGIN)] + text[text.index(DOC_END):]
+    # the block writes measured values with three decimals; none is typed by hand outside it
+    assert not re.findall(r"\d\.\d{3}\b", outside), "a measured value typed outside the generated block"
+
+
+@pytest.mark.skipif(not RESULTS_CSV.exists(), reason="no results/tables/deviations.csv in this checkout")
+def test_committed_doc_block_is_the_csv():
+    text = DOC.read_text()
+    block = text[text.index(DOC_BEGIN):text.index(DOC_END) + len(DOC_END)]
+    table = read_record(RESULTS_CSV)
+    months = sorted({c.removeprefix("effect_") for c in table if re.fullmatch(r"effect_\d{4}-\d{2}", c)})
+    assert block == doc_block(table, months), "docs/deviations.md is stale: python -m hab.experiments.deviations --table-only --doc docs/deviations.md"
