@@ -1,11 +1,34 @@
-"""The deviation toggles: each is a valid config change of one element, laid out with what it reuses."""
+"""The deviation toggles (each a valid config change of one element, laid out with what it reuses) and
+the record they measure (deviations.csv and the block of docs/deviations.md written from it)."""
 
 from __future__ import annotations
 
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
 import yaml
 
 from hab.core.config import deep_merge, from_dict, load_config
-from hab.experiments.deviations import TOGGLES, Toggle, prepare
+from hab.experiments.deviations import (
+    DOC_BEGIN,
+    DOC_END,
+    ELEMENTS,
+    TOGGLE_BY_NAME,
+    TOGGLES,
+    Toggle,
+    doc_block,
+    effect_interval,
+    measured_at,
+    prepare,
+    read_record,
+    record_run,
+    splice_block,
+    write_record,
+)
 
 
 def test_every_toggle_is_a_valid_config_that_changes_something():
@@ -34,27 +57,6 @@ def test_prepare_links_what_the_scope_reuses(tmp_path):
 
 
 # -- the record: deviations.csv and the generated block of docs/deviations.md --------------------
-
-import math  # noqa: E402
-import re  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import pytest  # noqa: E402
-
-from hab.experiments.deviations import (  # noqa: E402
-    DOC_BEGIN,
-    DOC_END,
-    ELEMENTS,
-    TOGGLE_BY_NAME,
-    doc_block,
-    effect_interval,
-    read_record,
-    record_run,
-    splice_block,
-    write_record,
-)
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "deviations.md"
 RESULTS_CSV = Path(__file__).resolve().parents[1] / "results" / "tables" / "deviations.csv"
@@ -157,3 +159,10 @@ def test_committed_doc_block_is_the_csv():
     table = read_record(RESULTS_CSV)
     months = sorted({c.removeprefix("effect_") for c in table if re.fullmatch(r"effect_\d{4}-\d{2}", c)})
     assert block == doc_block(table, months), "docs/deviations.md is stale: python -m hab.experiments.deviations --table-only --doc docs/deviations.md"
+
+
+def test_a_rerun_that_builds_more_adds_its_commit(tmp_path):
+    record_run(tmp_path, "aaa1111", 1)
+    record_run(tmp_path, "bbb2222", 3)
+    record_run(tmp_path, "bbb2222", 3)
+    assert measured_at(tmp_path) == "aaa1111, bbb2222"

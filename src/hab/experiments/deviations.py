@@ -253,8 +253,12 @@ def git_commit(repo: Path = REPO) -> str:
 
 
 def record_run(work: Path, commit: str, seeds: int) -> None:
-    """Write the toggle folder's record: the commit its tables were built at and its training seeds."""
-    write_text_atomic(work / RUN_RECORD, json.dumps({"commit": commit, "seeds": seeds}) + "\n")
+    """Write the toggle folder's record: the commits its tables were built at (a rerun that built
+    more, e.g. more seeds, adds its commit to the earlier ones) and its training seeds."""
+    path = work / RUN_RECORD
+    earlier = json.loads(path.read_text())["commit"].split(", ") if path.exists() else []
+    commits = ", ".join(dict.fromkeys([*earlier, commit]))
+    write_text_atomic(path, json.dumps({"commit": commits, "seeds": seeds}) + "\n")
 
 
 def measured_at(work: Path) -> str:
@@ -453,7 +457,7 @@ def run(toggle: Toggle, base: Path, out_root: Path, extra: dict[str, Any], cores
         done = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT, env=os.environ.copy())
     if done.returncode != 0:
         raise RuntimeError(f"toggle {toggle.name}: snakemake failed (rc {done.returncode}); see {log}")
-    if "Nothing to be done" not in log.read_text() or not (work / RUN_RECORD).exists():
+    if "Nothing to be done" not in log.read_text():
         record_run(work, commit, int(yaml.safe_load(overlay.read_text())["train"]["seeds"]))
     return work
 
