@@ -25,6 +25,7 @@ Snakemake state: a rerun rebuilds only what changed since.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -247,9 +248,14 @@ def overlay_text(overlay: dict[str, Any], prefix: str = "") -> str:
 
 
 def git_commit(repo: Path = REPO) -> str:
-    """The checkout's commit (short hash, `-dirty` with uncommitted changes), or "unknown"."""
-    done = subprocess.run(["git", "-C", str(repo), "describe", "--always", "--dirty"], capture_output=True, text=True)
-    return done.stdout.strip() or "unknown"
+    """The checkout's commit (short hash), with `+src.<hash>` when the library (src/) has uncommitted
+    changes: the code the pipeline ran is then not the commit's, and the hash tells such runs apart."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True).stdout
+
+    commit = git("rev-parse", "--short", "HEAD").strip() or "unknown"
+    diff = git("diff", "HEAD", "--", "src")
+    return f"{commit}+src.{hashlib.sha1(diff.encode()).hexdigest()[:7]}" if diff else commit
 
 
 def record_run(work: Path, commit: str, seeds: int) -> None:
