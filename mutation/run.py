@@ -96,6 +96,7 @@ class Outcome:
     baseline_s: float = 0.0
     population: int = 0  # the module's mutants in the selective set
     sampled: bool = False  # whether only a sample of them ran
+    unapplied: int = 0  # selected mutants that cosmic-ray cannot write (left out of the population)
 
     @property
     def score(self) -> float:
@@ -132,6 +133,7 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
 
 
 OUTSIDE_SAMPLE = "outside the sample"
+UNAPPLIED = "cosmic-ray cannot apply this mutation"
 # Mutants per module by default: 11 modules at 6 to 14 s a mutant (a simulator module's tests run its
 # kernels as plain Python) is about 45 core-minutes, so `make mutate` on 2 cores takes about 30 minutes.
 DEFAULT_SAMPLE = 30
@@ -257,15 +259,24 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
         subprocess.run([*cosmic, "init", str(cfg), str(session)], cwd=tree, env=env, check=True)
         with use_db(str(session), WorkDB.Mode.open) as db:
             items = list(db.pending_work_items)
-            chosen = sample_items([i for i in items if selected(i.mutations[0].operator_name)], sample, seed,
-                                  mod.path)
+            changed: dict[str, tuple[str, str]] = {}
             for item in items:
                 spec = item.mutations[0]
                 if not selected(spec.operator_name):
                     db.set_result(item.job_id, WorkResult(output="outside the selective set",
                                                           worker_outcome=WorkerOutcome.SKIPPED))
                     continue
-                before, after = mutant_lines(tree, spec)
+                try:
+                    changed[item.job_id] = mutant_lines(tree, spec)
+                except Exception as exc:  # noqa: BLE001  cosmic-ray 8.7 fails on some (an except of a tuple)
+                    db.set_result(item.job_id, WorkResult(output=f"{UNAPPLIED}: {exc!r}",
+                                                          worker_outcome=WorkerOutcome.SKIPPED))
+            chosen = sample_items([i for i in items if i.job_id in changed], sample, seed, mod.path)
+            for item in items:
+                if item.job_id not in changed:
+                    continue
+                spec = item.mutations[0]
+                before, after = changed[item.job_id]
                 inside = item.job_id in chosen
                 if not inside:
                     db.set_result(item.job_id, WorkResult(output=OUTSIDE_SAMPLE,
@@ -298,7 +309,8 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
         for item, res in db.completed_work_items:
             if res.worker_outcome == WorkerOutcome.SKIPPED:
                 result.equivalent += (res.output or "").startswith("equivalent:")
-                result.population += (res.output or "") != "outside the selective set"
+                result.population += not (res.output or "").startswith(("outside the selective set", UNAPPLIED))
+                result.unapplied += (res.output or "").startswith(UNAPPLIED)
                 result.sampled |= res.output == OUTSIDE_SAMPLE
                 continue
             result.population += 1
@@ -326,6 +338,8 @@ def run_module(mod: Module, out: Path, equivalents: list[dict], source: Path | N
     lines = [f"{mod.path}: {result.killed} killed of {result.total} mutants{of}, {result.equivalent} accepted "
              f"equivalent, {len(result.survivors)} survived: score {result.score_text()} "
              f"({result.seconds:.0f} s, tests {baseline_s:.1f} s unmutated)", ""]
+    if result.unapplied:
+        lines += [f"{result.unapplied} selected mutant(s) left out: cosmic-ray cannot apply them", ""]
     for s in result.survivors:
         lines += [f"line {s['line']} {s['operator']}", f"  - {s['before']}", f"  + {s['after']}"]
     for e in stale:
