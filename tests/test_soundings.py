@@ -248,6 +248,9 @@ def test_numeric_fields_may_be_strings_blanks_or_none():
     np.testing.assert_array_equal(df["temperature_c"].to_numpy(), [10.0, np.nan, np.nan, -45.5, -70.0])
     with pytest.raises(SoundingError, match="hand.csv: non-numeric temperature_c 'warm' in data row 3"):
         _frame(temperature_c=["10", "0", "warm", "-45", "-70"])
+    # a column of objects (a parser's mixed cells): a number 0 is 0 deg C, a blank or None missing
+    mixed = pd.Series([0, "5", None, "", -45.0], dtype=object)
+    np.testing.assert_array_equal(_frame(temperature_c=mixed)["temperature_c"].to_numpy(), [0.0, 5.0, np.nan, np.nan, -45.0])
     levels = pd.DataFrame({"pressure_hpa": [900, 800], "height_m": [1000, 2000], "direction_deg": [90, 90],
                            "speed": [5, 5]})  # integer columns, no temperature column at all
     df = soundings.canonical_frame(levels, station="X", wmo=None, latitude=0.0, longitude=0.0,
@@ -264,7 +267,7 @@ def _valid(**cols) -> pd.DataFrame:
 
 @pytest.mark.parametrize(("cols", "message"), [
     ({"pressure_hpa": [900.0, 700.0, 500.0, 300.0, 0.0]}, r"pressure_hpa outside \(0, 1100\] hPa: 0"),
-    ({"pressure_hpa": [1100.1, 700.0, 500.0, 300.0, 100.0]}, r"pressure_hpa outside \(0, 1100\] hPa: 1100.1"),
+    ({"pressure_hpa": [1100.1, 700.0, 500.0, 300.0, 0.0]}, r"pressure_hpa outside \(0, 1100\] hPa: 1100.1"),
     ({"height_m": [1000.0, 3000.0, 3000.0, 9200.0, 16000.0]}, r"duplicated height_m at data rows 2-3 \(3000 m then 3000 m\)"),
     ({"height_m": [1000.0, 3000.0, 5600.0, 9200.0, 9100.0]}, r"decreasing height_m at data rows 4-5 \(9200 m then 9100 m\)"),
     ({"pressure_hpa": [900.0, 700.0, 710.0, 300.0, 100.0]},
@@ -273,6 +276,7 @@ def _valid(**cols) -> pd.DataFrame:
     ({"speed_ms": [10.0, 10.0, 10.0, 120.5, 10.0]}, r"speed_ms 120.5 m/s at 9200 m is faster than any upper-air wind"),
     ({"direction_deg": [90.0, 90.0, 360.5, 90.0, 90.0]}, r"direction_deg outside \[0, 360\]: 360.5"),
     ({"direction_deg": [90.0, -0.5, 90.0, 90.0, 90.0]}, r"direction_deg outside \[0, 360\]: -0.5"),
+    ({"direction_deg": [0.0, 90.0, 400.0, 90.0, -3.0]}, r"direction_deg outside \[0, 360\]: 400$"),
     ({"u_ms": [-10.0, -10.0, -10.0, -10.0, -10.06]}, "u_ms/v_ms in data row 5 disagree"),
     ({"v_ms": [0.0, 0.06, 0.0, 0.0, 0.0]}, "u_ms/v_ms in data row 2 disagree"),
 ])
@@ -337,9 +341,10 @@ def test_markers_beside_an_ascent(tmp_path):
     assert soundings.read_qc(q) is None
     soundings.write_qc(q, report)
     assert soundings.read_qc(q) == report.as_row() and soundings.read_qc(q)["levels_kept"] == 7
-    q.write_text("[1, 2]")
-    with pytest.raises(SoundingError, match="not a level-count file"):
-        soundings.read_qc(q)
+    for text in ("[1, 2]", "{", '{"levels_in": "many"}'):  # not a mapping; not JSON; not a count
+        q.write_text(text)
+        with pytest.raises(SoundingError, match="not a level-count file"):
+            soundings.read_qc(q)
     assert soundings.relpath(tmp_path / "TUS" / "a.csv", tmp_path) == "TUS/a.csv"
 
 
