@@ -3,9 +3,11 @@
     .venv/bin/python -m benchmarks.bench_updates [--reps 150]
 
 On seeded random cubes of a month's size, a HabDQN of the demo profile (64 envs) fills its replay
-buffer with 20 000 decisions, then `DQN.train(gradient_steps, batch_size)` is timed in CPU seconds
-of this thread (one torch thread; robust to other load) for 2 x 256 (the demo's), 1 x 512 (the
-same samples per decision) and 1 x 256, with the demo's network and with [64, 64].
+buffer with 20 000 decisions, then one vec step's updates are timed in CPU seconds of this thread
+(one torch thread; robust to other load) for 2 x 256 (the demo's), 1 x 512 (the same samples per
+decision) and 1 x 256, with the demo's network and with [64, 64], each with two updates of the same
+mathematics: stable-baselines3's own (`DQN.train`, SB3's replay buffer and Adam) and hab's leaner
+one (`HabDQN.train`, `FlatReplayBuffer`, fused Adam; hab.agents.learners).
 """
 
 from __future__ import annotations
@@ -15,6 +17,9 @@ import dataclasses
 import time
 
 import torch
+
+from stable_baselines3 import DQN
+from stable_baselines3.common.buffers import ReplayBuffer
 
 from hab.agents.learners import new_model
 from hab.core.config import load_config
@@ -33,18 +38,22 @@ def main(argv: list[str] | None = None) -> None:
     cfg = load_config()
     r = cfg.region
     winds = cubes.random(n_times=62, lat=(r.lat_min, r.lat_max), lon=(r.lon_min, r.lon_max))
-    print("| network | gradient steps x batch | CPU ms per vec step |\n|---|---|---|")
+    print("| network | gradient steps x batch | update | CPU ms per vec step |\n|---|---|---|---|")
+    sb3 = {"replay_buffer_class": ReplayBuffer, "policy_kwargs": {"optimizer_kwargs": {}}}
     for arch in (list(cfg.train.dqn["net_arch"]), [64, 64]):
-        dqn = {**cfg.train.dqn, "net_arch": arch, "learning_starts": 100}
-        c = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn))
-        model = new_model(c, make_vec_env("2023-07", c.train.n_envs, config=c, seed=0, winds=winds), 0, None)
-        model.learn(20_000)
-        for steps, batch in SHAPES:
-            model.train(gradient_steps=steps, batch_size=batch)
-            t = time.thread_time()
-            for _ in range(args.reps):
-                model.train(gradient_steps=steps, batch_size=batch)
-            print(f"| {arch} | {steps} x {batch} | {1e3 * (time.thread_time() - t) / args.reps:.2f} |", flush=True)
+        for update, extra in (("SB3", sb3), ("hab", {})):
+            dqn = {**cfg.train.dqn, "net_arch": arch, "learning_starts": 100, **extra}
+            c = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn))
+            model = new_model(c, make_vec_env("2023-07", c.train.n_envs, config=c, seed=0, winds=winds), 0, None)
+            model.learn(20_000)
+            train = (lambda g, b, m=model: DQN.train(m, g, b)) if update == "SB3" else model.train
+            for steps, batch in SHAPES:
+                train(steps, batch)
+                t = time.thread_time()
+                for _ in range(args.reps):
+                    train(steps, batch)
+                ms = 1e3 * (time.thread_time() - t) / args.reps
+                print(f"| {arch} | {steps} x {batch} | {update} | {ms:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

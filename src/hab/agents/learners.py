@@ -1,5 +1,7 @@
 """The learners: stable-baselines3's DQN and sb3-contrib's QR-DQN with a batched action selection
-for many parallel envs, their keyword arguments from the config, and the device check."""
+for many parallel envs, a leaner DQN update and replay sampling (the same mathematics as SB3's, with
+less work per gradient step: the hot path of training), their keyword arguments from the config,
+and the device check."""
 
 from __future__ import annotations
 
@@ -9,9 +11,12 @@ from typing import Any
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from hab.core.config import Config, ConfigError
 from hab.core.rng import generator
@@ -33,7 +38,11 @@ def dqn_kwargs(cfg: Config) -> dict[str, Any]:
         policy_kwargs["net_arch"] = [int(n) for n in net_arch]
     if n_quantiles is not None and cfg.train.algorithm == "qrdqn":
         policy_kwargs["n_quantiles"] = int(n_quantiles)
+    # Adam's fused kernel: one call per step for all parameters instead of a dozen small ops per
+    # tensor (the same update up to rounding; on the CPU as on a GPU)
+    policy_kwargs.setdefault("optimizer_kwargs", {"fused": True})
     kwargs["policy_kwargs"] = policy_kwargs
+    kwargs.setdefault("replay_buffer_class", FlatReplayBuffer)
     return kwargs
 
 
@@ -109,8 +118,65 @@ def action_values(model: DQN | QRDQN, obs: torch.Tensor) -> torch.Tensor:
     return model.q_net(obs)
 
 
+class FlatReplayBuffer(ReplayBuffer):
+    """SB3's replay buffer with a cheaper `sample`: the same random draws (the same transitions for
+    the same seed) gathered by one `np.take` per array along the flattened (position, env) axis
+    instead of two-index fancy indexing, and handed to torch without a second copy. Falls back to
+    SB3's sampling with observation normalisation or `optimize_memory_usage`."""
+
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> ReplayBufferSamples:
+        if env is not None or self.optimize_memory_usage:
+            return super()._get_samples(batch_inds, env)
+        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))  # as SB3 draws it
+        flat = batch_inds * self.n_envs + env_indices
+
+        def take(a: np.ndarray) -> torch.Tensor:
+            rows = np.take(a.reshape(-1, *a.shape[2:]), flat, axis=0)
+            return torch.from_numpy(rows).to(self.device)
+
+        dones = (self.dones.reshape(-1)[flat] * (1 - self.timeouts.reshape(-1)[flat])).reshape(-1, 1)
+        rewards = self.rewards.reshape(-1)[flat].reshape(-1, 1)
+        return ReplayBufferSamples(take(self.observations), take(self.actions), take(self.next_observations),
+                                   torch.from_numpy(dones).to(self.device), torch.from_numpy(rewards).to(self.device))
+
+
 class HabDQN(_BatchedActions, DQN):
-    """stable-baselines3's DQN with batched action selection (`_BatchedActions`)."""
+    """stable-baselines3's DQN with batched action selection (`_BatchedActions`) and a leaner update.
+
+    `train` is SB3's DQN update (Huber loss on the 1-step TD target of the target network, gradient
+    norm clipped to `max_grad_norm`, the optimiser's step), with less work per gradient step: no
+    `set_training_mode` walk over the modules (no dropout or batch norm), the gradient clipped
+    with torch's foreach kernels, and the losses summed on the tensor side (no `item()` per step).
+    """
+
+    _params: list[torch.nn.Parameter] | None = None
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_params"]
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        """`gradient_steps` DQN updates on replay batches of `batch_size` transitions."""
+        optimizer = self.policy.optimizer
+        self._update_learning_rate(optimizer)
+        if self._params is None:
+            self._params = list(self.policy.parameters())
+        loss_sum = torch.zeros((), device=self.device)
+        for _ in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discounts = data.discounts if data.discounts is not None else self.gamma
+            with torch.no_grad():
+                next_q = self.q_net_target(data.next_observations).max(dim=1)[0].reshape(-1, 1)
+                target = data.rewards + (1 - data.dones) * discounts * next_q
+            current = torch.gather(self.q_net(data.observations), dim=1, index=data.actions.long())
+            loss = F.smooth_l1_loss(current, target)
+            optimizer.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(self._params, self.max_grad_norm, foreach=True)
+            optimizer.step()
+            loss_sum += loss.detach()
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", float(loss_sum) / max(gradient_steps, 1))
 
 
 class HabQRDQN(_BatchedActions, QRDQN):

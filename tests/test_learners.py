@@ -1,0 +1,68 @@
+"""The learners' leaner update and replay sampling compute what stable-baselines3's own do."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3 import DQN
+from stable_baselines3.common.buffers import ReplayBuffer
+from test_callbacks import LayerVecEnv
+
+from hab.agents.learners import FlatReplayBuffer, HabDQN, dqn_kwargs
+
+
+def filled(cls: type, n_envs: int = 4, rows: int = 50) -> ReplayBuffer:
+    """A buffer of `cls` with `rows` seeded vec steps, some episodes ended and some timed out."""
+    rng = np.random.default_rng(0)
+    buf = cls(400, spaces.Box(-1.0, 1.0, (5,), np.float32), spaces.Discrete(3), device="cpu", n_envs=n_envs)
+    for _ in range(rows):
+        obs = rng.normal(size=(n_envs, 5)).astype(np.float32)
+        done = rng.random(n_envs) < 0.3
+        infos = [{"TimeLimit.truncated": bool(d and rng.random() < 0.5)} for d in done]
+        buf.add(obs, obs + 1.0, rng.integers(0, 3, (n_envs, 1)), rng.normal(size=n_envs).astype(np.float32), done,
+                infos)
+    return buf
+
+
+def test_flat_sampling_draws_the_same_transitions_as_sb3():
+    ours, sb3 = filled(FlatReplayBuffer), filled(ReplayBuffer)
+    np.random.seed(7)
+    a = ours.sample(64)
+    np.random.seed(7)
+    b = sb3.sample(64)
+    for name in ("observations", "actions", "next_observations", "dones", "rewards"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and x.shape == y.shape, name
+        torch.testing.assert_close(x, y, rtol=0, atol=0, msg=name)
+    assert float(b.dones.sum()) > 0  # ended episodes are in the batch, and timeouts are not dones
+    assert float(b.dones.sum()) < float(torch.as_tensor(sb3.dones).sum())
+
+
+def test_the_lean_update_is_sb3s_update(cfg):
+    """HabDQN.train and SB3's DQN.train, from the same weights, buffer and random draws, end at the
+    same weights (the same optimiser: SB3's default Adam on both sides)."""
+    dqn = {**cfg.train.dqn, "learning_starts": 50, "net_arch": [32, 32], "batch_size": 32,
+           "policy_kwargs": {"optimizer_kwargs": {}}, "replay_buffer_class": ReplayBuffer}
+    kwargs = dqn_kwargs(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn)))
+    model = HabDQN("MlpPolicy", LayerVecEnv(n_envs=4, length=20, seed=0), seed=3, device="cpu", **kwargs)
+    model.learn(400)
+    twin = copy.deepcopy(model)
+    before = [p.detach().clone() for p in model.policy.parameters()]
+    np.random.seed(11)
+    model.train(gradient_steps=3, batch_size=32)
+    np.random.seed(11)
+    DQN.train(twin, gradient_steps=3, batch_size=32)
+    for p, q in zip(model.policy.q_net.parameters(), twin.policy.q_net.parameters(), strict=True):
+        torch.testing.assert_close(p, q, rtol=1e-6, atol=1e-7)
+    assert any(not torch.equal(p, p0) for p, p0 in zip(model.policy.parameters(), before, strict=True))
+    assert model._n_updates == twin._n_updates
+
+
+def test_the_default_learner_uses_the_lean_parts(cfg):
+    kwargs = dqn_kwargs(cfg)
+    assert kwargs["replay_buffer_class"] is FlatReplayBuffer
+    assert kwargs["policy_kwargs"]["optimizer_kwargs"] == {"fused": True}
