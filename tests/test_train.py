@@ -122,7 +122,7 @@ class Record(BaseCallback):
 
 def test_dqn_kwargs_moves_net_arch_and_rejects_unknown(cfg):
     kw = dqn_kwargs(cfg)
-    assert kw["policy_kwargs"] == {"net_arch": list(cfg.train.dqn["net_arch"])}
+    assert kw["policy_kwargs"] == {"net_arch": list(cfg.train.dqn["net_arch"]), "optimizer_kwargs": {"fused": True}}
     assert "net_arch" not in kw and kw["learning_rate"] == cfg.train.dqn["learning_rate"]
     bad = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn={"learning_rat": 1e-4}))
     with pytest.raises(ConfigError, match="learning_rat"):
