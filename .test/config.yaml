@@ -33,6 +33,7 @@ eval:
   episodes: 32
   batch_size: 32
   trajectories: 2
+  other_years: [2022]
 experiments:
   seeds: 1
   tuning_trials: 3

@@ -209,6 +209,10 @@ eval:
   # SB3's deterministic=False, i.e. at the final exploration rate)
   dqn_epsilon: 0.0
   policies: [dqn, stay, random, greedy, oracle]
+  # Other years' weather: each month's models and every baseline also fly the same calendar month
+  # of these years (offline: the nature run's new weather of that month; real data: that year's),
+  # Table 5's protocol and episode count (`snakemake -c2 other_years`: results/tables/other_years.csv)
+  other_years: [2022, 2024]
   batch_size: 512
   # greedy: stay once within this many metres of the chosen level's altitude.
   greedy_tolerance_m: 150.0

@@ -241,6 +241,11 @@ properties:
         minItems: 1
         uniqueItems: true
         items: {enum: [dqn, stay, random, greedy, oracle, dqn_tuned]}
+      other_years:
+        type: array
+        uniqueItems: true
+        items: {type: integer, minimum: 1940, maximum: 2100}
+        description: "years whose same calendar month every month's models and baselines also fly (target other_years)"
       batch_size: {type: integer, minimum: 1}
       greedy_tolerance_m: {type: number, exclusiveMinimum: 0}
       oracle:

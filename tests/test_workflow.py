@@ -50,6 +50,18 @@ def test_integration_config_runs_end_to_end(tmp_path):
     again = _snakemake(tmp_path, "results/tables/twr50.csv", "-n")
     assert again.returncode == 0
     assert "Nothing to be done" in again.stdout + again.stderr, again.stdout + again.stderr
+    # other years: the month's own models (no new training) and the baselines on 2022-07's new cubes
+    other = _snakemake(tmp_path, "other_years")
+    assert other.returncode == 0, other.stdout[-4000:] + other.stderr[-8000:]
+    assert "rule train:" not in other.stdout + other.stderr
+    assert (tmp_path / "results/winds/synthetic/2022-07.zarr").is_dir()
+    oy = pd.read_csv(tmp_path / "results/tables/other_years.csv")
+    assert set(oy["month"]) == {"2022-07"} and set(oy["trained_on"]) == {"2023-07"} and set(oy["year"]) == {2022}
+    assert set(oy["policy"]) == set(pol["policy"]) and (oy["counted_episodes"] == 32).all()
+    dqn = oy.set_index("policy").loc["dqn"]
+    assert dqn["seeds"] == 2 and pd.notna(dqn["counted_twr50_minus_greedy"])
+    # other weather: the same policy's TWR50 differs from its Table 5 value
+    assert dqn["counted_twr50_mean"] != pol.set_index("policy").loc["dqn", "counted_twr50_mean"]
     # each config change reruns exactly the jobs whose stage reads it, and what depends on them
     for key, overlay, want in RERUNS:
         got = _rerun_jobs(tmp_path, overlay)

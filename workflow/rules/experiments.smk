@@ -6,6 +6,7 @@
 from hab.experiments.stages import (PERFECT, POOLED, ExperimentLayout, experiment_seeds, flat_paths, reward_variant,
                              score_bin_edges)
 from hab.experiments.importance import importance_study
+from hab.core.months import same_month_of
 
 EXP = ExperimentLayout("results")
 EXP_SEEDS = experiment_seeds(CFG)
@@ -275,6 +276,42 @@ rule exp_timings:
         "../scripts/exp_timings.py"
 
 
+# Other years' weather: each month's main models (every training seed) and every baseline fly the same
+# calendar month of each year of eval.other_years, Table 5's protocol; the models are those of the
+# month (exp_transfer_evaluate), the baselines and the cubes those of the other month's own rules.
+OTHER_YEARS = [(m, same_month_of(m, y)) for m in MONTHS for y in CFG.eval.other_years]
+OTHER_YEARS_FILES = [
+    [m, t, p, [str(EXP.transfer_evaluation(m, t, k)) for k in SEEDS] if p == "dqn" else eval_files(p, t)]
+    for m, t in OTHER_YEARS for p in EVAL_POLICIES
+]
+
+
+rule other_years_table:
+    """Each month's models and the baselines on the same month of other years: TWR50 with intervals,
+    the paired difference to greedy and the gap to the oracle closed."""
+    input:
+        [f for _, _, _, files in OTHER_YEARS_FILES for f in files],
+    output:
+        table=report(str(LAYOUT.table("other_years")), caption="../report/other_years.rst",
+                     category="4.2 Forecast score and TWR evaluation", subcategory="Other years"),
+        figure=report(str(LAYOUT.figure("other_years")), caption="../report/other_years.rst",
+                      category="4.2 Forecast score and TWR evaluation", subcategory="Other years"),
+    params:
+        files=OTHER_YEARS_FILES,
+    log:
+        "logs/eval/other_years_table.log",
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/eval_other_years.py"
+
+
+rule other_years:
+    """The other years' table and figure (eval.other_years)."""
+    input:
+        rules.other_years_table.output,
+
+
 rule paper_experiments:
     """The paper's other findings: rewards, perfect forecasts, transfer across months, tuning importance,
     and the DQN trained with each month's study's best parameters (rule tuned)."""
@@ -288,6 +325,8 @@ rule paper_experiments:
 
 
 localrules:
+    other_years_table,
+    other_years,
     exp_rewards,
     exp_perfect_forecast,
     exp_transfer,

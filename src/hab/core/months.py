@@ -32,3 +32,11 @@ def days_in_month(month: str) -> int:
     """Number of days of `month`."""
     start, end = parse_month(month)
     return int((end - start) / np.timedelta64(1, "D"))
+
+
+def same_month_of(month: str, year: int) -> str:
+    """The calendar month of `month` in `year` (`same_month_of("2023-07", 2022)` is "2022-07")."""
+    parse_month(month)
+    if not 1000 <= int(year) <= 9999:
+        raise ConfigError(f"bad year {year!r}: expected four digits, e.g. 2022")
+    return f"{int(year):04d}-{month[5:]}"

@@ -284,9 +284,10 @@ def draw_snapshot(data: MonthData, tr: Trajectory, cfg: Config, out_path: str | 
         fig.savefig(tmp, format="png")
 
 
-def plot_policies(table: pd.DataFrame, out_path: str | Path, source: str = "") -> None:
+def plot_policies(table: pd.DataFrame, out_path: str | Path, source: str = "",
+                  title: str = "Station keeping per month and policy") -> None:
     """TWR50 per month and policy on the counted episodes (the paper's protocol), with the 95 %
-    intervals of `hab.evaluation.tables.policies_table`, to the PNG `out_path`."""
+    intervals of `hab.evaluation.tables.policies_table` (or `other_years_table`), to the PNG `out_path`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -310,10 +311,11 @@ def plot_policies(table: pd.DataFrame, out_path: str | Path, source: str = "") -
     # below the axes: inside, it hides July's bars, which reach 1
     ax.legend(fontsize=7, ncols=min(len(policies), 6), loc="upper center", bbox_to_anchor=(0.5, -0.08))
     if source:
-        ax.set_title(f"Station keeping per month and policy ({source} data; 95 % intervals)", fontsize=9)
+        ax.set_title(f"{title} ({source} data; 95 % intervals)", fontsize=9)
     _save(fig, out_path)
 
 
-def plot_policies_file(table_csv: str | Path, out_path: str | Path, source: str = "") -> None:
-    """Read `results/tables/policies.csv` and draw `plot_policies`."""
-    plot_policies(pd.read_csv(table_csv), out_path, source)
+def plot_policies_file(table_csv: str | Path, out_path: str | Path, source: str = "",
+                       title: str = "Station keeping per month and policy") -> None:
+    """Read `results/tables/policies.csv` (or `other_years.csv`) and draw `plot_policies`."""
+    plot_policies(pd.read_csv(table_csv), out_path, source, title)
