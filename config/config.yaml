@@ -208,7 +208,9 @@ eval:
   # the DQN's evaluation actions: 0 = greedy; > 0 = epsilon-greedy (the authors evaluate with
   # SB3's deterministic=False, i.e. at the final exploration rate)
   dqn_epsilon: 0.0
-  policies: [dqn, stay, random, greedy, oracle]
+  # dqn_ensemble: every training seed's model of the month as one controller (the mean of their
+  # action values), beside the per-seed mean of dqn
+  policies: [dqn, dqn_ensemble, stay, random, greedy, oracle]
   # Other years' weather: each month's models and every baseline also fly the same calendar month
   # of these years (offline: the nature run's new weather of that month; real data: that year's),
   # Table 5's protocol and episode count (`snakemake -c2 other_years`: results/tables/other_years.csv)

@@ -240,7 +240,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [dqn, stay, random, greedy, oracle, dqn_tuned]}
+        items: {enum: [dqn, stay, random, greedy, oracle, dqn_tuned, dqn_ensemble]}
       other_years:
         type: array
         uniqueItems: true

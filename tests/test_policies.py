@@ -72,3 +72,32 @@ def test_stay_and_random():
     assert np.array_equal(a, b)
     counts = np.bincount(a, minlength=3)
     assert counts.min() > 250 and set(np.unique(a)) == {0, 1, 2}
+
+
+def test_an_ensemble_takes_the_argmax_of_the_mean_action_values():
+    import torch
+    from stable_baselines3 import DQN
+    from test_callbacks import LayerVecEnv
+
+    from hab.agents.policies import DQNPolicy
+
+    env = LayerVecEnv(n_envs=2, length=10, seed=0)
+    nets = [DQN("MlpPolicy", env, seed=s, learning_starts=10, policy_kwargs={"net_arch": [8]}) for s in (1, 2, 3)]
+    obs = np.random.default_rng(0).normal(size=(200, env.observation_space.shape[0])).astype(np.float32)
+    with torch.no_grad():
+        q = [n.q_net(torch.as_tensor(obs)).numpy() for n in nets]
+    members = [DQNPolicy(n, source=f"seed{k}") for k, n in enumerate(nets)]
+    ens = DQNPolicy.ensemble(members).every(5)
+    got = ens.decide(obs)
+    np.testing.assert_array_equal(got, np.argmax(q[0] + q[1] + q[2], axis=1))
+    assert ens.interval_steps == 5 and ens.source == "seed0 + seed1 + seed2"
+    # the networks disagree somewhere, and the ensemble is not any one of them
+    singles = [np.argmax(x, axis=1) for x in q]
+    assert any((got != s).any() for s in singles)
+    # one member is that member
+    np.testing.assert_array_equal(DQNPolicy.ensemble(members[:1]).decide(obs), singles[0])
+    # exploring keeps the members
+    explore = ens.exploring(0.0, np.random.default_rng(0))
+    np.testing.assert_array_equal(explore.decide(obs), got)
+    with pytest.raises(ValueError, match="at least one"):
+        DQNPolicy.ensemble([])

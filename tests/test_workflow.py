@@ -44,7 +44,7 @@ def test_integration_config_runs_end_to_end(tmp_path):
     assert twr["counted_episodes"].tolist() == [32] and (twr["all_episodes"] >= 32).all()
     assert (twr["counted_twr50_ci_lo"] <= twr["counted_twr50_mean"]).all()
     pol = pd.read_csv(tmp_path / "results/tables/policies.csv")
-    assert {"dqn", "stay", "random", "greedy", "oracle"} <= set(pol["policy"])
+    assert {"dqn", "dqn_ensemble", "stay", "random", "greedy", "oracle"} <= set(pol["policy"])
     # the tables equal the committed golden ones (tests/golden.py: exact on the platform that wrote them)
     assert_golden(tmp_path)
     again = _snakemake(tmp_path, "results/tables/twr50.csv", "-n")
@@ -57,7 +57,7 @@ def test_integration_config_runs_end_to_end(tmp_path):
     assert (tmp_path / "results/winds/synthetic/2022-07.zarr").is_dir()
     oy = pd.read_csv(tmp_path / "results/tables/other_years.csv")
     assert set(oy["month"]) == {"2022-07"} and set(oy["trained_on"]) == {"2023-07"} and set(oy["year"]) == {2022}
-    assert set(oy["policy"]) == set(pol["policy"]) and (oy["counted_episodes"] == 32).all()
+    assert set(oy["policy"]) == set(pol["policy"]) - {"dqn_ensemble"} and (oy["counted_episodes"] == 32).all()
     dqn = oy.set_index("policy").loc["dqn"]
     assert dqn["seeds"] == 2 and pd.notna(dqn["counted_twr50_minus_greedy"])
     # other weather: the same policy's TWR50 differs from its Table 5 value
@@ -70,7 +70,8 @@ def test_integration_config_runs_end_to_end(tmp_path):
 
 TARGETS = ("results/tables/twr50.csv", "results/tables/policies.csv", "results/tables/forecast_score_mean.csv",
            "results/tables/model_variation.csv", "results/figures/twr50_vs_forecast_score.png")
-_EVAL_ALL = {"evaluate_baseline": 4, "evaluate_learned": 2, "policies_table": 1, "twr50_heatmaps": 1, "twr50_table": 1}
+_EVAL_ALL = {"evaluate_baseline": 4, "evaluate_learned": 2, "evaluate_ensemble": 1, "policies_table": 1,
+             "twr50_heatmaps": 1, "twr50_table": 1}
 _TRAIN_EVAL = {"train": 2, **_EVAL_ALL}
 # (key, overlay on .test/config.yaml, {rule: jobs} that `snakemake -n` lists for TARGETS)
 RERUNS = [
@@ -85,9 +86,10 @@ RERUNS = [
     ("sim.stay_ms", {"sim": {"stay_ms": {"mean": 0.0, "sd": 0.5}}}, _TRAIN_EVAL),
     ("sim.threads", {"sim": {"threads": 2}}, {}),
     ("train.dqn.gamma", {"train": {"dqn": {"gamma": 0.99}}},
-     {"train": 2, "evaluate_learned": 2, "policies_table": 1, "twr50_heatmaps": 1, "twr50_table": 1}),
+     {"train": 2, "evaluate_learned": 2, "evaluate_ensemble": 1, "policies_table": 1, "twr50_heatmaps": 1,
+      "twr50_table": 1}),
     ("train.seeds", {"train": {"seeds": 3}},
-     {"train": 1, "evaluate_learned": 1, "policies_table": 1, "twr50_table": 1}),
+     {"train": 1, "evaluate_learned": 1, "evaluate_ensemble": 1, "policies_table": 1, "twr50_table": 1}),
     ("eval.episodes", {"eval": {"episodes": 40}}, _EVAL_ALL),
     ("eval.oracle.candidates", {"eval": {"oracle": {"candidates": 5}}}, {"evaluate_baseline": 1, "policies_table": 1}),
     ("eval.heatmap_bins", {"eval": {"heatmap_bins": 5}}, {"twr50_heatmaps": 1}),

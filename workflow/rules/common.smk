@@ -3,7 +3,7 @@
 # reruns what a change affects and nothing else.
 import json
 
-from hab.core.layout import BASELINES, LEARNED, Layout
+from hab.core.layout import BASELINES, ENSEMBLES, LEARNED, Layout
 
 LAYOUT = Layout("results")
 SEEDS = list(range(CFG.train.seeds))

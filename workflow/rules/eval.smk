@@ -73,6 +73,33 @@ rule evaluate_learned:
         "../scripts/eval_policy.py"
 
 
+rule evaluate_ensemble:
+    """Fly all of one month's trained models (every training seed) as one controller, the mean of
+    their action values (dqn_ensemble), on the month's evaluation set."""
+    input:
+        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
+        forecast=str(LAYOUT.cube("forecast", "{month}")),
+        models=[str(LAYOUT.model("{month}", k)) for k in SEEDS],
+    output:
+        str(LAYOUT.evaluation("{month}", "{policy}", learned=False)),
+    wildcard_constraints:
+        policy="|".join(ENSEMBLES),
+    params:
+        config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
+    log:
+        "logs/eval/{month}/{policy}.log",
+    benchmark:
+        "results/benchmarks/rules/eval/{month}/{policy}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    conda:
+        "../envs/hab.yaml"
+    script:
+        "../scripts/eval_policy.py"
+
+
 rule twr50_table:
     """The paper's Table 5: the DQN's TWR50 and forecast score per month, counted and all episodes."""
     input:

@@ -282,7 +282,7 @@ rule exp_timings:
 OTHER_YEARS = [(m, same_month_of(m, y)) for m in MONTHS for y in CFG.eval.other_years]
 OTHER_YEARS_FILES = [
     [m, t, p, [str(EXP.transfer_evaluation(m, t, k)) for k in SEEDS] if p == "dqn" else eval_files(p, t)]
-    for m, t in OTHER_YEARS for p in EVAL_POLICIES
+    for m, t in OTHER_YEARS for p in EVAL_POLICIES if p not in ENSEMBLES
 ]
 
 

@@ -1,4 +1,5 @@
-"""Snakemake: evaluate one policy (a baseline, or one seed's trained model) on one month (rules evaluate_*)."""
+"""Snakemake: evaluate one policy (a baseline, one seed's trained model, or every seed's models as one
+ensemble) on one month (rules evaluate_*)."""
 
 import contextlib
 
@@ -14,7 +15,7 @@ with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contex
         snakemake.input.synthetic,
         snakemake.input.forecast,
         snakemake.output[0],
-        model_path=snakemake.input.get("model") or None,
+        model_path=list(snakemake.input.get("models", [])) or snakemake.input.get("model") or None,
     )
     counted = df["counted"].to_numpy(bool)
     print(f"{len(df)} episodes ({counted.sum()} counted), mean TWR50 {df['twr50'][counted].mean():.3f} counted, "

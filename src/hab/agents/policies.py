@@ -10,6 +10,7 @@ over arrays so that they can be tested on hand-made columns.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -187,15 +188,37 @@ class DQNPolicy:
         self._steps = 0
         shape = model.observation_space.shape
         self.obs_dim = int(shape[0]) if shape else None
+        self.members: tuple[Any, ...] = ()  # further networks of an ensemble (`ensemble`)
 
     def exploring(self, epsilon: float, rng: np.random.Generator) -> DQNPolicy:
         """The same network acting epsilon-greedily: a uniformly random action with probability
         `epsilon` per balloon and decision, drawn from `rng`."""
-        return DQNPolicy(self.model, self.source, epsilon, rng, self.interval_steps)
+        policy = DQNPolicy(self.model, self.source, epsilon, rng, self.interval_steps)
+        policy.members = self.members
+        return policy
 
     def every(self, interval_steps: int) -> DQNPolicy:
         """The same network deciding every `interval_steps` steps (holding its action in between)."""
-        return DQNPolicy(self.model, self.source, self.epsilon, self.rng, interval_steps)
+        policy = DQNPolicy(self.model, self.source, self.epsilon, self.rng, interval_steps)
+        policy.members = self.members
+        return policy
+
+    @classmethod
+    def ensemble(cls, policies: Sequence[DQNPolicy]) -> DQNPolicy:
+        """One controller of several trained networks (a month's seeds): its greedy action is the
+        argmax of their summed (so mean) action values. A vote would tie among three actions of
+        three networks; the mean keeps each network's confidence. The networks must share the
+        observation (size) and the action set."""
+        if not policies:
+            raise ValueError("a DQN ensemble needs at least one model")
+        first = policies[0]
+        odd = [p.source for p in policies if p.obs_dim != first.obs_dim]
+        if odd:
+            raise ValueError(f"DQN ensemble: models {odd} expect observations of another size than "
+                             f"{first.source} ({first.obs_dim})")
+        policy = cls(first.model, " + ".join(p.source for p in policies), interval_steps=first.interval_steps)
+        policy.members = tuple(p.model for p in policies[1:])
+        return policy
 
     @classmethod
     def load(cls, path: str | Path, torch_threads: int = 1, algorithm: str = "dqn") -> DQNPolicy:
@@ -244,7 +267,10 @@ class DQNPolicy:
         from hab.agents.learners import action_values
 
         with torch.no_grad():
-            q = action_values(self.model, torch.as_tensor(obs, device=self.model.device))
+            x = torch.as_tensor(obs, device=self.model.device)
+            q = action_values(self.model, x)
+            for member in self.members:
+                q = q + action_values(member, x)
         actions = q.argmax(dim=1).cpu().numpy().astype(np.int64)
         if self.epsilon > 0.0:
             assert self.rng is not None

@@ -10,13 +10,15 @@ from hab.core.layout import POLICIES
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hab.core.layout import LEARNED, Layout
+    from hab.core.layout import ENSEMBLES, LEARNED, Layout
     from hab.evaluation.episodes import run_evaluate
 
     cfg = config_from_args(args)
     lay = Layout(args.results)
     learned = args.policy in LEARNED
     model = args.model or (lay.model(args.month, args.seed, tuned=args.policy == "dqn_tuned") if learned else None)
+    if args.policy in ENSEMBLES and not args.model:  # every training seed's model of the month
+        model = [lay.model(args.month, k) for k in range(cfg.train.seeds)]
     out = Path(args.out or lay.evaluation(args.month, args.policy, args.seed if learned else None))
     df = run_evaluate(args.month, args.policy, cfg, *lay.cubes(args.month), out, model_path=model)
     cols = ["twr25", "twr50", "twr75", "total_reward", "final_distance_km"]

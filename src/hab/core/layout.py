@@ -12,9 +12,12 @@ from pathlib import Path
 
 # Every evaluation policy; the learned ones are trained per month and seed. dqn_tuned is the DQN
 # trained with the month's Optuna study's best parameters (results/tuning/{month}/best.yaml).
-POLICIES: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle", "dqn_tuned")
+# dqn_ensemble flies all of a month's seeds' DQNs as one controller (the mean of their action
+# values): one evaluation file, like a baseline, but it needs the trained models.
+POLICIES: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle", "dqn_tuned", "dqn_ensemble")
 LEARNED: tuple[str, ...] = ("dqn", "dqn_tuned")
-BASELINES: tuple[str, ...] = tuple(p for p in POLICIES if p not in LEARNED)
+ENSEMBLES: tuple[str, ...] = ("dqn_ensemble",)
+BASELINES: tuple[str, ...] = tuple(p for p in POLICIES if p not in LEARNED and p not in ENSEMBLES)
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ from hab.agents.pool import score_episodes
 from hab.agents.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
 from hab.core.config import Config
 from hab.core.io import read_table_checked, write_table_atomic
-from hab.core.layout import LEARNED, POLICIES
+from hab.core.layout import ENSEMBLES, LEARNED, POLICIES
 from hab.core.rng import TEST_STREAM, generator
 from hab.sim import Episodes
 from hab.winds.month import MonthData
@@ -184,12 +184,25 @@ def read_eval(path: str | Path) -> pd.DataFrame:
 
 
 def make_policy_factory(
-    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | None = None,
+    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | Sequence[str | Path] | None = None,
     stream: str = TEST_STREAM,
 ) -> PolicyFactory:
     """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle;
-    dqn_tuned is a DQN too, trained with the month's study's best parameters); a policy's own
+    dqn_tuned is a DQN too, trained with the month's study's best parameters; dqn_ensemble flies
+    the models of `model_path`, a list of every seed's, as one controller); a policy's own
     draws of batch b come from `generator(cfg.seed, stream, month, "policy", name, b)`."""
+    if name in ENSEMBLES:
+        paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path or [])
+        if not paths:
+            raise ValueError(f"policy {name} for {month} needs the month's models "
+                             f"(results/models/{month}/seed<k>/dqn.zip, every seed)")
+        members = [DQNPolicy.load(p, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
+                   for p in paths]
+        dqn = DQNPolicy.ensemble(members).every(cfg.sim.control_interval_steps)
+        eps = cfg.eval.dqn_epsilon
+        if eps > 0.0:
+            return lambda b: dqn.exploring(eps, generator(cfg.seed, stream, month, "policy", name, b))
+        return lambda b: dqn
     if name in LEARNED:
         if model_path is None:
             tuned = "tuned/" if name == "dqn_tuned" else ""
@@ -217,7 +230,7 @@ def make_policy_factory(
 
 
 def evaluate_policy(
-    policy: str, data: MonthData, cfg: Config, model_path: str | Path | None = None, progress: bool = False,
+    policy: str, data: MonthData, cfg: Config, model_path: str | Path | Sequence[str | Path] | None = None, progress: bool = False,
     stream: str = TEST_STREAM,
 ) -> pd.DataFrame:
     """The per-episode frame of `policy` on the month's evaluation set of `stream` (`evaluation_set`)."""
@@ -236,7 +249,7 @@ def run_evaluate(
     synthetic_path: str | Path,
     forecast_path: str | Path,
     out_path: str | Path,
-    model_path: str | Path | None = None,
+    model_path: str | Path | Sequence[str | Path] | None = None,
     progress: bool = True,
     stream: str = TEST_STREAM,
 ) -> pd.DataFrame:
@@ -249,7 +262,7 @@ def run_evaluate(
 
 
 def record_flights(
-    policy: str, data: MonthData, cfg: Config, rows: Sequence[int], model_path: str | Path | None = None
+    policy: str, data: MonthData, cfg: Config, rows: Sequence[int], model_path: str | Path | Sequence[str | Path] | None = None
 ) -> tuple[list[Tracks], dict[str, NDArray]]:
     """Rerun the batches holding evaluation episodes `rows` (positions in the month's episode
     list) with `policy`, recording positions; return one single-episode `Tracks` per row (in

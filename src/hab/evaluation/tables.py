@@ -253,7 +253,8 @@ def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
     counted episodes with its 95 % interval, the DQN's paired difference to greedy and the share
     of the greedy-to-oracle gap it closes, and the counted/all episode numbers."""
     months = list(dict.fromkeys(policies["month"]))
-    order = [p for p in ("dqn", "dqn_tuned", "stay", "random", "greedy", "oracle") if p in set(policies["policy"])]
+    order = [p for p in ("dqn", "dqn_ensemble", "dqn_tuned", "stay", "random", "greedy", "oracle")
+             if p in set(policies["policy"])]
     t = policies.set_index(["month", "policy"])
     head = ["month", "episodes (counted / all)", *order]
     has_diff = "counted_twr50_minus_greedy" in t.columns and "dqn" in order
