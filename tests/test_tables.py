@@ -114,7 +114,9 @@ def test_summary_markdown_has_every_policy_and_the_paired_columns():
     lines = text.strip().splitlines()
     assert lines[2].startswith("| month | episodes (counted / all) | dqn | greedy | oracle | DQN - greedy | gap closed |")
     assert lines[4].startswith("| 2023-01 | 3 / 4 | 0.550 [")
-    assert lines[4].endswith("| 38 % |")
+    # gap closed 0.15 / 0.4; on every episode seed 0 closes exactly half and seed 1 a quarter, so
+    # resampling episodes changes nothing and resampling the seeds gives 25, 37.5 or 50 %
+    assert lines[4].endswith("| 38 % [25, 50] |")
 
 
 def test_the_tuned_dqn_is_paired_with_the_default_seed_against_seed():
@@ -259,7 +261,7 @@ def test_files_of_the_tables_and_the_summary(tmp_path):
     assert back.shape == table.shape and back.month.tolist() == ["2023-01"] * 3
     out = run_summary(tmp_path / "policies.csv", tmp_path / "summary.md", "offline")
     assert (tmp_path / "summary.md").read_text() == out
-    assert "; offline data." in out and "| 2023-01 | 3 / 4 | 0.550 [" in out and out.endswith("| 38 % |\n")
+    assert "; offline data." in out and "| 2023-01 | 3 / 4 | 0.550 [" in out and out.endswith("| 38 % [25, 50] |\n")
     with pytest.raises(ValueError, match="no evaluation file"):
         read_frames({("2023-01", "dqn"): []})
 
@@ -277,7 +279,7 @@ def test_summary_markdown_orders_policies_and_leaves_out_what_was_not_run():
     cells = lines[4].strip("| ").split(" | ")
     # the DQN: t over its seed means 0.6, 0.5 (half 12.706 x 0.05); stay's TWR50 is 0.1 on every episode
     assert cells[2:4] == ["0.550 [-0.085, 1.185]", "0.100 [0.100, 0.100]"]
-    assert cells[6] == "0.150 [-0.485, 0.785]" and cells[7] == "38 %"
+    assert cells[6] == "0.150 [-0.485, 0.785]" and cells[7] == "38 % [25, 50]"
     # without greedy: no paired columns; a single-valued interval (NaN) prints the mean alone
     only = summary_markdown(policies_table({("2023-01", "oracle"): [eval_frame(1, [0.7], [0.5])],
                                             ("2023-01", "stay"): [eval_frame(1, [0.2], [0.5])]}))
@@ -288,3 +290,30 @@ def test_summary_markdown_orders_policies_and_leaves_out_what_was_not_run():
     flat = _three_policies()
     flat[("2023-01", "oracle")] = flat[("2023-01", "greedy")]
     assert summary_markdown(policies_table(flat)).strip().endswith(" |  |")
+
+
+def test_the_gap_closed_interval_is_a_paired_bootstrap_over_episodes_and_seeds():
+    from hab.evaluation.tables import gap_closed_interval
+
+    rng = np.random.default_rng(5)
+    n = 400
+    fs = np.full(n, 0.5)
+    g = rng.uniform(0.1, 0.5, n)
+    o = np.minimum(1.0, g + 0.4)
+    # a policy halfway between greedy and the oracle on every episode, two seeds a little apart
+    seeds = [eval_frame(n, g + 0.2 + d, fs) for d in (-0.02, 0.02)]
+    greedy, oracle = eval_frame(n, g, fs), eval_frame(n, o, fs)
+    lo, hi = gap_closed_interval(seeds, greedy, oracle, "counted", np.random.default_rng(0))
+    assert lo < 0.5 < hi and hi - lo < 0.3
+    # paired episodes: with one seed exactly halfway on each episode, every resample says 1/2
+    half = [eval_frame(n, (g + o) / 2, fs)]
+    lo1, hi1 = gap_closed_interval(half, greedy, oracle, "counted", np.random.default_rng(0))
+    assert lo1 == pytest.approx(0.5) and hi1 == pytest.approx(0.5)
+    # the seeds' spread widens it: the same mean, seeds 0.1 apart
+    wide = [eval_frame(n, g + 0.2 + d, fs) for d in (-0.1, 0.1)]
+    wlo, whi = gap_closed_interval(wide, greedy, oracle, "counted", np.random.default_rng(0))
+    assert whi - wlo > hi - lo
+    # seeded: the same generator gives the same interval
+    assert gap_closed_interval(seeds, greedy, oracle, "counted", np.random.default_rng(0)) == (lo, hi)
+    # no gap: no interval
+    assert np.isnan(gap_closed_interval(seeds, greedy, greedy, "counted", np.random.default_rng(0))[0])

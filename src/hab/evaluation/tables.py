@@ -15,8 +15,10 @@ Two episode sets, in columns with their own prefix:
 Uncertainty: a learned policy's mean is the mean over its seeds of each seed's mean over
 episodes; with two or more seeds its 95 % interval is Student's t over the seed means (the
 training seed is the dominant source of variation), with one seed (and for the baselines) t over
-episodes. `ci_method` says which. The paired difference to greedy and the share of the
-greedy-to-oracle gap closed use the same rule on per-seed paired means.
+episodes. `ci_method` says which. The paired difference to greedy uses the same rule on per-seed
+paired means. The share of the greedy-to-oracle gap closed has a percentile-bootstrap interval
+(`gap_closed_interval`: episodes resampled, paired across the three policies, and the training
+seeds resampled too), seeded per month, policy and episode set.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import pandas as pd
 from scipy import stats
 
 from hab.core.io import atomic_path
+from hab.core.rng import generator
 
 METRICS: tuple[str, ...] = ("twr25", "twr50", "twr75")
 SETS: tuple[str, ...] = ("counted", "all")
@@ -112,6 +115,49 @@ def paired_seeds(frames: Sequence[pd.DataFrame], base: Sequence[pd.DataFrame], m
     return {"mean": mean, "ci_lo": lo, "ci_hi": hi}
 
 
+GAP_BOOTSTRAP = 2000  # resamples of the gap-closed interval
+
+
+def gap_closed_interval(frames: Sequence[pd.DataFrame], greedy: pd.DataFrame, oracle: pd.DataFrame, which: str,
+                        rng: np.random.Generator, n_boot: int = GAP_BOOTSTRAP, level: float = 0.95
+                        ) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of the share of the greedy-to-oracle TWR50 gap that the
+    policy of `frames` closes, (policy - greedy) / (oracle - greedy), on the episode set `which`.
+
+    Each resample draws the episodes with replacement, the same ones for the policy, greedy and
+    the oracle (the comparison is paired); with several training seeds it also draws the seeds
+    with replacement, so the interval holds both the episodes' and the training's spread.
+    Resamples whose gap is not positive are left out (NaN when all are)."""
+    _check_same_episodes([greedy, oracle, *frames], "gap closed")
+    m = episode_mask(greedy, which)
+    pol = np.stack([df["twr50"].to_numpy(dtype=np.float64)[m] for df in frames])  # (seeds, episodes)
+    g = greedy["twr50"].to_numpy(dtype=np.float64)[m]
+    o = oracle["twr50"].to_numpy(dtype=np.float64)[m]
+    n, seeds = g.size, pol.shape[0]
+    if n == 0:
+        return float("nan"), float("nan")
+    shares = []
+    for start in range(0, n_boot, 250):  # chunks keep the (seeds, resamples, episodes) gather small
+        k = min(250, n_boot - start)
+        idx = rng.integers(0, n, size=(k, n))
+        per_seed = pol[:, idx].mean(axis=2)  # (seeds, k)
+        if seeds > 1:
+            pick = rng.integers(0, seeds, size=(k, seeds))
+            p_mean = per_seed[pick, np.arange(k)[:, None]].mean(axis=1)
+        else:
+            p_mean = per_seed[0]
+        g_mean, o_mean = g[idx].mean(axis=1), o[idx].mean(axis=1)
+        gap = o_mean - g_mean
+        with np.errstate(invalid="ignore", divide="ignore"):
+            shares.append(np.where(gap > 0, (p_mean - g_mean) / gap, np.nan))
+    x = np.concatenate(shares)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return float("nan"), float("nan")
+    lo, hi = np.percentile(x, [50 * (1 - level), 50 * (1 + level)])
+    return float(lo), float(hi)
+
+
 def twr50_table(frames: Mapping[str, Sequence[pd.DataFrame]]) -> pd.DataFrame:
     """The paper's Table 5 from the DQN's frames by month (one per seed): per episode set, the
     number of episodes, mean and SD of TWR50 (with the CI) and of the forecast score (forecast cube)."""
@@ -170,6 +216,9 @@ def policies_table(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame
                     o = float(seed_means(oracle, "twr50", which).mean())
                     gap = o - g
                     row[f"{which}_gap_closed"] = (row[f"{which}_twr50_mean"] - g) / gap if gap > 0 else float("nan")
+                    rng = generator(0, "gap closed", month, policy, which)
+                    lo, hi = gap_closed_interval(fr, greedy[0], oracle[0], which, rng)
+                    row[f"{which}_gap_closed_ci_lo"], row[f"{which}_gap_closed_ci_hi"] = lo, hi
             default = frames.get((month, "dqn"))
             if policy == "dqn_tuned" and default is not None:
                 d = paired_seeds(fr, default, "twr50", which)
@@ -272,7 +321,11 @@ def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
             row.append(_cell(r["counted_twr50_minus_greedy"], r["counted_twr50_minus_greedy_ci_lo"],
                              r["counted_twr50_minus_greedy_ci_hi"]))
             gap = r.get("counted_gap_closed", float("nan"))
-            row.append(f"{100 * gap:.0f} %" if np.isfinite(gap) else "")
+            lo, hi = r.get("counted_gap_closed_ci_lo", float("nan")), r.get("counted_gap_closed_ci_hi", float("nan"))
+            cell = f"{100 * gap:.0f} %" if np.isfinite(gap) else ""
+            if cell and np.isfinite(lo) and np.isfinite(hi):
+                cell += f" [{100 * lo:.0f}, {100 * hi:.0f}]"
+            row.append(cell)
         lines.append("| " + " | ".join(row) + " |")
     note = (f"Mean TWR50 on the episodes with forecast score > 0 (the paper's Table 5 protocol), "
             f"95 % intervals in brackets{f'; {source} data' if source else ''}.")
