@@ -258,6 +258,7 @@ properties:
           terminal_weight_per_km: {type: number, minimum: 0}
           tolerance_m: {type: number, exclusiveMinimum: 0}
           plan_dt_s: {type: number, exclusiveMinimum: 0}
+          segments: {enum: [1, 2], description: "altitude segments of a plan (2: a target for the first half of the horizon, another after)"}
       trajectories: {type: integer, minimum: 1}
       heatmap_bins: {type: integer, minimum: 2}
       heatmap_min_count: {type: integer, minimum: 1}

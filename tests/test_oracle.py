@@ -106,3 +106,43 @@ def test_oracle_plan_switches_toward_home(two_layer_month, cfg):
     sim.X[1, 1] -= 0.5  # balloon 1 ~45 km west
     target = OraclePolicy(d.synthetic, d.forecast, c.sim, c.eval.oracle).plan(sim)
     assert target[0] > 20000.0 and target[1] < 20000.0
+
+
+def test_two_segment_plans_are_every_ordered_pair():
+    from hab.agents.oracle import plan_targets
+
+    cand = np.array([[17000.0, 15000.0, 25000.0], [21000.0, 15000.0, 25000.0]])
+    first, second = plan_targets(cand, 1)
+    np.testing.assert_array_equal(first, cand)
+    np.testing.assert_array_equal(second, cand)
+    first, second = plan_targets(cand, 2)
+    assert first.shape == second.shape == (2, 9)
+    # plan j * 3 + k: candidate j, then candidate k
+    np.testing.assert_array_equal(first[0], [17000] * 3 + [15000] * 3 + [25000] * 3)
+    np.testing.assert_array_equal(second[1], [21000, 15000, 25000] * 3)
+    with pytest.raises(ValueError, match="segments"):
+        plan_targets(cand, 3)
+
+
+def test_the_two_segment_oracle_is_never_below_the_one_segment_one(two_layer_month, cfg):
+    """Its plans include the one-target plans, so at the same state its best plan scores at least as
+    high for every balloon (and higher for some); flown on the same episodes its mean TWR50 is not lower."""
+    from hab.evaluation.episodes import evaluate_policy
+    from hab.sim import BatchSimulator, Episodes
+
+    c1 = small_cfg(cfg)
+    c2 = dataclasses.replace(c1, eval=dataclasses.replace(c1.eval, oracle=dataclasses.replace(c1.eval.oracle,
+                                                                                              segments=2)))
+    d = two_layer_month
+    rng = np.random.default_rng(3)
+    n = 12
+    ep = Episodes(np.full(n, 36.0), np.full(n, -109.5), np.full(n, 3600.0), rng.uniform(15500.0, 24500.0, n))
+    sim = BatchSimulator(d.synthetic, d.forecast, c1.sim, n, np.random.default_rng(0))
+    sim.reset(episodes=ep)
+    sim.X[1] += rng.uniform(-0.6, 0.6, n)  # scattered around the target
+    _, s1 = OraclePolicy(d.synthetic, d.forecast, c1.sim, c1.eval.oracle).plan_scored(sim)
+    _, s2 = OraclePolicy(d.synthetic, d.forecast, c2.sim, c2.eval.oracle).plan_scored(sim)
+    assert (s2 >= s1 - 1e-9).all() and (s2 > s1 + 1e-6).any()
+    one = evaluate_policy("oracle", d, c1)["twr50"].to_numpy()
+    two = evaluate_policy("oracle", d, c2)["twr50"].to_numpy()
+    assert two.mean() >= one.mean() - 1e-9

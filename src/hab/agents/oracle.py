@@ -12,12 +12,15 @@ report one). Receding horizon over altitude targets:
   (`get_state`). The rollout steps `plan_dt_s` (default 300 s, five simulator steps) at a time,
   with a hold band wide enough (half the largest vertical move of a planner step) that the
   controller does not overshoot;
-- the candidate with the highest horizon reward minus `terminal_weight_per_km` times its final
-  distance (km) wins, and the controller flies toward it in the real (noisy) simulator until the
-  next replan.
+- with `segments: 2` a plan is a pair of those targets, the first flown for the first half of the
+  horizon and the second after it ((K + 1)^2 plans, the one-target plans among them): a plan can
+  climb into one layer and then drop into another;
+- the plan with the highest horizon reward minus `terminal_weight_per_km` times its final
+  distance (km) wins, and the controller flies toward its first target in the real (noisy)
+  simulator until the next replan.
 
-Cost: about (K + 1) * H / (R * plan_dt_s / dt_s) times the episode's own balloon-steps
-(default 10 * 120 / (30 * 5) = 8).
+Cost: about (K + 1)^segments * H / (R * plan_dt_s / dt_s) times the episode's own balloon-steps
+(default, one segment: 10 * 120 / (30 * 5) = 8).
 """
 
 from __future__ import annotations
@@ -45,6 +48,19 @@ def candidate_altitudes(alt_m: ArrayLike, k: int, alt_min_m: float, alt_max_m: f
     alt = np.asarray(alt_m, dtype=np.float64).reshape(-1)
     grid = np.linspace(alt_min_m, alt_max_m, k)
     return np.concatenate([alt[:, None], np.broadcast_to(grid, (alt.size, k))], axis=1)
+
+
+def plan_targets(cand: ArrayLike, segments: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The plans' (first, second) target altitudes (N, P) from the candidates (N, C): one segment,
+    P = C and the same target twice; two segments, P = C * C, every ordered pair (plan j * C + k:
+    candidate j, then k), so the one-target plans (j == k, and j == 0 holding first) are among them."""
+    cand = np.asarray(cand, dtype=np.float64)
+    if segments == 1:
+        return cand, cand
+    if segments != 2:
+        raise ValueError(f"eval.oracle.segments must be 1 or 2, got {segments}")
+    n, c = cand.shape
+    return np.repeat(cand, c, axis=1), np.tile(cand, (1, c))
 
 
 def plan_scores(
@@ -95,24 +111,33 @@ class OraclePolicy:
         return self._planner
 
     def plan(self, sim: Any) -> NDArray[np.float64]:
-        """Best target altitude (m) of every balloon of `sim` over the coming horizon."""
+        """Best (first) target altitude (m) of every balloon of `sim` over the coming horizon."""
+        return self.plan_scored(sim)[0]
+
+    def plan_scored(self, sim: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """`plan`'s targets (m) and each balloon's best plan score (horizon reward, less the
+        weighted final distance)."""
         n = sim.n
         cand = candidate_altitudes(sim.alt, self.cfg.candidates, self.sim_cfg.altitude_min_m, self.sim_cfg.altitude_max_m)
-        c = cand.shape[1]
+        first, second = plan_targets(cand, self.cfg.segments)
+        c = first.shape[1]
         planner = self._planner_for(n * c)
         planner.set_state(branch_state(sim.get_state(), c), restore_rng=False)
-        targets = cand.reshape(-1)  # balloon-major: row i * c + j is balloon i, candidate j
         remaining = int(self.sim_cfg.steps - np.max(sim.steps))
         horizon = max(1, -(-min(self.cfg.horizon_steps, remaining) // self.plan_ratio))  # planner steps
+        switch = horizon if self.cfg.segments == 1 else -(-horizon // 2)  # the second target's first step
         total = np.zeros(n * c)
         dist = np.zeros(n * c)
-        for _ in range(horizon):
+        for k in range(horizon):
+            targets = (first if k < switch else second).reshape(-1)  # balloon-major: row i * c + j
             actions = altitude_actions(planner.alt, targets, self.plan_tolerance_m)
             _, reward, _, info = planner.step(actions)
             total += reward * self.plan_ratio  # in simulator-step units
             dist = info["distance_km"]
         scores = plan_scores(total.reshape(n, c), np.asarray(dist).reshape(n, c), self.cfg.terminal_weight_per_km)
-        return cand[np.arange(n), best_candidate(scores)]
+        best = best_candidate(scores)
+        rows = np.arange(n)
+        return first[rows, best], scores[rows, best]
 
     def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
         """Actions (N,) of the altitude controller toward the planned target, replanning every

@@ -215,6 +215,9 @@ class OracleConfig:
     terminal_weight_per_km: float = 0.02
     tolerance_m: float = 150.0
     plan_dt_s: float = 300.0
+    # altitude segments of a plan: 1 = one target for the whole horizon; 2 = one target for its
+    # first half and another for the rest ((K + 1)^2 plans, the one-target ones among them)
+    segments: int = 1
 
 
 @dataclass(frozen=True)
