@@ -134,7 +134,7 @@ def test_no_number_of_the_doc_block_disagrees_with_the_csv(record):
         cells = rows[r["element"]].split(" | ")[-len(MONTHS):]
         for month, cell in zip(MONTHS, cells):
             cols = ("effect", "effect_lo", "effect_hi", "toggled", "default")
-            expected = [round(float(r[f"{c}_{month}"]), 3) for c in cols]
+            expected = [round(float(r[f"{c}_{month}"]), 3) for c in cols if not math.isnan(r[f"{c}_{month}"])]
             assert [float(x) for x in NUMBER.findall(cell)] == expected, (r["element"], month, cell)
 
 
@@ -166,3 +166,15 @@ def test_a_rerun_that_builds_more_adds_its_commit(tmp_path):
     record_run(tmp_path, "bbb2222", 3)
     record_run(tmp_path, "bbb2222", 3)
     assert measured_at(tmp_path) == "aaa1111, bbb2222"
+
+
+def test_a_failed_run_is_recorded_as_failed_with_its_error(tmp_path):
+    from hab.experiments.deviations import run_failure
+
+    work = tmp_path / "threshold_authors"
+    work.mkdir()
+    (work / "snakemake.log").write_text("Building DAG\nValueError: no episode above 0.8\nWorkflowError:\n"
+                                        "Exiting because a job execution failed. Look above for error messages\n")
+    assert run_failure(work) == "ValueError: no episode above 0.8"
+    (work / "snakemake.log").write_text("Nothing to be done\n")
+    assert run_failure(work) == ""

@@ -29,6 +29,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from dataclasses import dataclass, field
@@ -138,7 +139,8 @@ ELEMENTS: tuple[Element, ...] = (
             "config/paper.yaml: `train.score_threshold: 0.8` falling to 0.01 over training (the authors')",
             "the text gives no number, so the profile takes the authors'; hab's validation episodes "
             "(best-checkpoint selection) are drawn above `train.score_threshold`, i.e. above 0.8, where "
-            "the authors have no validation", None,
+            "the authors have no validation; a month with no candidate window above 0.8 stops training "
+            "(the authors' reset would redraw until one)", None,
             "a paper-scale setting (150 M steps per model); the demo's own threshold is the row above"),
     Element("Reported DQN", "one 'best-performing preliminary DQN model' (Sec. 4.2)",
             "one model per month, the last checkpoint", "the mean over 3 training seeds of each seed's "
@@ -316,6 +318,18 @@ def effect_interval(default: np.ndarray, toggled: np.ndarray, paired: bool,
     return effect, effect - half, effect + half
 
 
+def run_failure(work: Path) -> str:
+    """The error a toggle folder's last Snakemake run stopped on ("" when it did not fail)."""
+    log = work / "snakemake.log"
+    if not log.exists():
+        return ""
+    lines = log.read_text().splitlines()
+    if not any(line.startswith("Exiting because a job execution failed") for line in lines):
+        return ""
+    errors = [line.strip() for line in lines if re.match(r"\s*\w+Error: ", line) and "WorkflowError" not in line]
+    return errors[0] if errors else "see its snakemake.log"
+
+
 def element_row(e: Element, out_root: Path, months: Sequence[str]) -> dict[str, Any]:
     """One row of deviations.csv: the element's texts, its toggle and status, and per month the
     default's and the toggle's seed mean, the effect (toggled - default) and its seed interval."""
@@ -334,7 +348,8 @@ def element_row(e: Element, out_root: Path, months: Sequence[str]) -> dict[str, 
     toggled = metric_values(out_root / t.name, t.metric)
     common = [m for m in months if m in default and m in toggled]
     if not common:
-        return row
+        failure = run_failure(out_root / t.name)
+        return row | ({"status": f"not measured: its run failed ({failure})"} if failure else {})
     row |= {"status": "measured", "seeds_default": len(default[common[0]]), "seeds_toggled": len(toggled[common[0]]),
             "measured_at": f"{measured_at(out_root / 'default')} / {measured_at(out_root / t.name)}"}
     for m in common:
