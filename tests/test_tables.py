@@ -317,3 +317,60 @@ def test_the_gap_closed_interval_is_a_paired_bootstrap_over_episodes_and_seeds()
     assert gap_closed_interval(seeds, greedy, oracle, "counted", np.random.default_rng(0)) == (lo, hi)
     # no gap: no interval
     assert np.isnan(gap_closed_interval(seeds, greedy, greedy, "counted", np.random.default_rng(0))[0])
+
+
+def test_the_summary_cell_of_the_gap_closed_from_a_hand_made_table():
+    from hab.evaluation.tables import summary_markdown
+
+    def row(policy, gap, lo, hi):
+        return {"month": "2023-04", "policy": policy, "counted_episodes": 9, "all_episodes": 12,
+                "counted_twr50_mean": 0.5, "counted_twr50_ci_lo": 0.4, "counted_twr50_ci_hi": 0.6,
+                "counted_twr50_minus_greedy": 0.1, "counted_twr50_minus_greedy_ci_lo": 0.05,
+                "counted_twr50_minus_greedy_ci_hi": 0.15, "counted_gap_closed": gap, "counted_gap_closed_ci_lo": lo,
+                "counted_gap_closed_ci_hi": hi}
+
+    table = pd.DataFrame([row("dqn", 0.95, 0.9, 1.0), row("greedy", np.nan, np.nan, np.nan)])
+    assert summary_markdown(table).strip().splitlines()[-1] == (
+        "| 2023-04 | 9 / 12 | 0.500 [0.400, 0.600] | 0.500 [0.400, 0.600] | 0.100 [0.050, 0.150] | 95 % [90, 100] |")
+    # no point estimate (no gap on the mean), whatever the resamples: an empty cell, no bare interval
+    table = pd.DataFrame([row("dqn", np.nan, 0.2, 0.7), row("greedy", np.nan, np.nan, np.nan)])
+    assert summary_markdown(table).strip().endswith("| 0.100 [0.050, 0.150] |  |")
+    table = pd.DataFrame([row("dqn", 0.3, np.nan, 0.7), row("greedy", np.nan, np.nan, np.nan)])
+    assert summary_markdown(table).strip().endswith("| 30 % |")
+
+
+class _Recording:
+    """A generator that records the size of every draw of `integers`."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng, self.sizes = np.random.default_rng(seed), []
+
+    def integers(self, low, high, size):  # noqa: ANN001, ANN201
+        self.sizes.append((high, size))
+        return self.rng.integers(low, high, size=size)
+
+
+def test_the_gap_closed_bootstrap_draws_n_boot_resamples_and_seeds_only_when_there_are_several():
+    from hab.evaluation.tables import gap_closed_interval
+
+    fs = [0.5] * 5
+    greedy = eval_frame(5, [0.2, 0.4, 0.1, 0.6, 0.3], fs)
+    oracle = eval_frame(5, [0.6, 0.8, 0.5, 1.0, 0.9], fs)
+    dqn = [eval_frame(5, [0.4, 0.6, 0.3, 0.8, 0.5], fs), eval_frame(5, [0.3, 0.7, 0.2, 0.9, 0.4], fs)]
+    one = _Recording(0)
+    gap_closed_interval(dqn[:1], greedy, oracle, "all", one, n_boot=2000)
+    assert one.sizes == [(5, (250, 5))] * 8  # 2000 resamples of the 5 episodes, no seed to draw
+    two = _Recording(0)
+    gap_closed_interval(dqn, greedy, oracle, "all", two, n_boot=600)
+    assert two.sizes == [(5, (250, 5)), (2, (250, 2))] * 2 + [(5, (100, 5)), (2, (100, 2))]
+
+
+def test_the_other_years_table_puts_the_training_month_and_the_year_first():
+    from hab.evaluation.tables import other_years_table
+
+    fs = [0.5, 0.5, 0.5]
+    t = other_years_table({("2023-07", "2022-07", "dqn"): [eval_frame(3, [0.2, 0.4, 0.6], fs)],
+                           ("2023-07", "2024-07", "dqn"): [eval_frame(3, [0.1, 0.1, 0.4], fs)]})
+    assert list(t.columns[:4]) == ["trained_on", "year", "month", "policy"]
+    assert t["year"].tolist() == [2022, 2024] and t["trained_on"].tolist() == ["2023-07"] * 2
+    assert t["counted_twr50_mean"].tolist() == pytest.approx([0.4, 0.2])
