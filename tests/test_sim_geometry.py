@@ -91,7 +91,7 @@ def test_angle_to_deg_against_math_acos() -> None:
     assert angle_to_deg(3.0, 4.0, 0.0, 0.0) == 90.0
 
 
-def test_angle_to_deg_of_parallel_vectors_whose_cosine_rounds_past_one() -> None:
+def test_angle_to_deg_of_aligned_vectors_whose_cosine_rounds_past_one() -> None:
     # (u e + v n) / |(u, v)| is 1 + 2e-16 (and -1 - 2e-16) in floats for these: 0 and 180 deg, not NaN
     u, v = 15.826477138596843, -14.6958584556347
     e, n = 0.7327970939725069, -0.6804472198969211
