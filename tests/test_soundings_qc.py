@@ -485,6 +485,11 @@ def test_the_physical_ranges_and_wind_bounds_are_inclusive_where_documented():
     assert np.isnan(got["temperature_c"][0]) and got["temperature_c"][1] == 1200.0
     assert np.isnan(got["speed"][0]) and got["speed"][1] == 70000.0
     assert got["pressure_hpa"].tolist() == [900, 800] and got["height_m"].tolist() == [1000, 2000]
+    # Iowa State's three sentinels (docs/soundings-qc.md) blank any field, the pressure's 9999.9 included
+    ia = _levels(pressure_hpa=[900, 800, 700], height_m=[1000, 2000, 3000], temperature_c=[9999.9, 99999.0, -9999.0],
+                 dewpoint_c=[9999.8, 99998.0, -9998.0])
+    got = qc.sentinel_values(ia, qc.SENTINELS["iastate"])
+    assert np.isnan(got["temperature_c"]).all() and got["dewpoint_c"].tolist() == [9999.8, 99998.0, -9998.0]
     speed = np.array([0.0, 120.0, 120.01, -0.01, 10.0, 10.0, 10.0, 10.0, np.nan])
     direction = np.array([0.0, 360.0, 10.0, 10.0, -0.01, 360.01, 180.0, np.nan, 90.0])
     assert qc.wind_out_of_bounds(speed, direction).tolist() == [False, False, True, True, True, True, False, False,
@@ -513,6 +518,9 @@ def test_duplicates_descent_and_rising_on_short_and_edge_cases():
     assert qc.keep_rising(flat).tolist() == [True, True, False, True]
     assert qc.keep_rising(_levels(pressure_hpa=[900, 910, 800], height_m=[1000, 1100, 2000])).tolist() == [True, False, True]
     assert qc.keep_rising(_levels(pressure_hpa=[900, 800], height_m=[2000, 1000])).tolist() == [True, False]
+    # heights rising but every pressure rising too (mixed-up columns): only the first level stands
+    assert qc.keep_rising(_levels(pressure_hpa=[900, 910, 920], height_m=[1000, 1100, 1200])).tolist() == [True, False,
+                                                                                                          False]
 
 
 def test_clean_levels_returns_speeds_unconverted_and_a_qc_row_in_order():
@@ -529,7 +537,7 @@ def test_clean_levels_returns_speeds_unconverted_and_a_qc_row_in_order():
     assert list(report.as_row().items()) == [("levels_in", 10), ("levels_kept", 3), ("dropped_sentinel", 1),
                                              ("dropped_incomplete", 2), ("dropped_duplicate", 0),
                                              ("dropped_descent", 3), ("dropped_not_rising", 1), ("winds_blanked", 2)]
-    assert qc.LevelQc(levels_in=4).as_row()["levels_kept"] == 4
+    assert qc.LevelQc(levels_in=4).as_row()["levels_kept"] == 4 and qc.LevelQc(levels_in=4).winds_blanked == 0
 
 
 def test_assess_at_the_layer_bounds_and_its_sentences():
