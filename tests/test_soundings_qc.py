@@ -531,6 +531,9 @@ def test_clean_levels_returns_speeds_unconverted_and_a_qc_row_in_order():
     kept, report = qc.clean_levels(lv, speed_factor=0.51)
     assert np.isnan(kept["speed"][1]) and kept["speed"][[0, 2]].tolist() == [10.0, 50.0] and report.winds_blanked == 1
     assert lv["speed"][1] == 240.0  # the input is not changed
+    # by default the speeds are m/s: a 100 m/s jet is no glitch
+    _, default = qc.clean_levels(_levels(pressure_hpa=[200], height_m=[12000], direction_deg=[270], speed=[100.0]))
+    assert default.winds_blanked == 0
     report = qc.LevelQc(levels_in=10, dropped={"sentinel": 1, "incomplete": 2, "duplicate": 0, "descent": 3,
                                                "not_rising": 1}, winds_blanked=2)
     assert report.levels_kept == 3
