@@ -505,6 +505,9 @@ def test_duplicates_descent_and_rising_on_short_and_edge_cases():
     dup = _levels(pressure_hpa=[900, 800, 900, 700], height_m=[1000, 2000, 1000, 3000], temperature_c=[1, 2, 1, 3])
     assert qc.keep_first_of_duplicates(dup).tolist() == [True, True, False, True]
     assert qc.keep_first_of_duplicates(_levels(pressure_hpa=[900, 800], height_m=[1000, 2000])).tolist() == [True, True]
+    assert qc.keep_first_of_duplicates(_levels(pressure_hpa=[900, 900], height_m=[1000, 1000])).tolist() == [True, False]
+    assert qc.keep_first_of_duplicates(_levels(pressure_hpa=[900, 800, 800], height_m=[1000, 2000, 2000])).tolist() == [
+        True, True, False]
     # the highest level last: no tail, nothing dropped; a tail at the top's height or pressure is no descent
     assert qc.keep_before_descent(_levels(pressure_hpa=[900, 500, 100], height_m=[1000, 5000, 16000])).all()
     assert qc.keep_before_descent(_levels(pressure_hpa=[900, 100, 100], height_m=[1000, 16000, 15000])).tolist() == [
@@ -518,6 +521,9 @@ def test_duplicates_descent_and_rising_on_short_and_edge_cases():
     assert qc.keep_rising(flat).tolist() == [True, True, False, True]
     assert qc.keep_rising(_levels(pressure_hpa=[900, 910, 800], height_m=[1000, 1100, 2000])).tolist() == [True, False, True]
     assert qc.keep_rising(_levels(pressure_hpa=[900, 800], height_m=[2000, 1000])).tolist() == [True, False]
+    # a pressure rising by half a hectopascal is still rising
+    assert qc.keep_rising(_levels(pressure_hpa=[900, 900.5, 800], height_m=[1000, 1100, 2000])).tolist() == [True, False,
+                                                                                                          True]
     # heights rising but every pressure rising too (mixed-up columns): only the first level stands
     assert qc.keep_rising(_levels(pressure_hpa=[900, 910, 920], height_m=[1000, 1100, 1200])).tolist() == [True, False,
                                                                                                           False]
@@ -580,6 +586,7 @@ def test_station_table_of_a_hand_made_manifest():
     assert (tus["month"], tus["ascents"], tus["ok"], tus["ok_with_drops"], tus["rejected"], tus["missing"]) == (
         "2023-07", 4, 2, 1, 1, 1)
     assert tus["usable_share"] == pytest.approx(0.5) and oun["usable_share"] == pytest.approx(1 / 3)
+    assert oun["ok_with_drops"] == 1 and oun["ok"] == 1  # its one ok ascent lost a level
     assert (tus["rejected_top_below_layer"], tus["rejected_no_wind"], tus["rejected_no_levels"]) == (1, 0, 0)
     assert (oun["rejected_no_wind"], oun["rejected_no_levels"], oun["rejected_few_layer_levels"]) == (1, 1, 0)
     assert (tus["levels_in"], tus["levels_kept"], tus["dropped_sentinel"], tus["dropped_descent"],
