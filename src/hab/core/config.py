@@ -229,10 +229,10 @@ class EvalConfig:
     all_episodes: bool = True
     # the DQN's evaluation actions: greedy (0) or epsilon-greedy with this epsilon
     dqn_epsilon: float = 0.0
-    policies: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle")
+    policies: tuple[str, ...] = ("dqn", "dqn_ensemble", "stay", "random", "greedy", "oracle")
     # years whose same calendar month each month's models and the baselines also fly (new weather:
     # on the offline source the nature run of that month, on real data that year's data)
-    other_years: tuple[int, ...] = ()
+    other_years: tuple[int, ...] = (2022, 2024)
     batch_size: int = 512
     greedy_tolerance_m: float = 150.0
     oracle: OracleConfig = OracleConfig()
