@@ -20,6 +20,10 @@ effect (toggled minus default) and its 95 % interval over the training seeds, an
 folder was built at. `--doc docs/deviations.md` writes the doc's generated block from that CSV;
 `--table-only` runs nothing. `--only NAME ...` runs some toggles. A toggle's folder keeps its
 Snakemake state: a rerun rebuilds only what changed since.
+
+Why one module: most of its length is `ELEMENTS`, the record's data (one entry per departure),
+and an element, its toggle, the CSV row it measures and the doc cell it renders change together;
+split over files, a new departure would need edits in three places that no test ties together.
 """
 
 from __future__ import annotations
