@@ -149,17 +149,11 @@ class HabDQN(_BatchedActions, DQN):
     with torch's foreach kernels, and the losses summed on the tensor side (no `item()` per step).
     """
 
-    _params: list[torch.nn.Parameter] | None = None
-
-    def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_params"]
-
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """`gradient_steps` DQN updates on replay batches of `batch_size` transitions."""
         optimizer = self.policy.optimizer
         self._update_learning_rate(optimizer)
-        if self._params is None:
-            self._params = list(self.policy.parameters())
+        params = list(self.policy.parameters())
         loss_sum = torch.zeros((), device=self.device)
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
@@ -171,7 +165,7 @@ class HabDQN(_BatchedActions, DQN):
             loss = F.smooth_l1_loss(current, target)
             optimizer.zero_grad()
             loss.backward()
-            torch.nn.utils.clip_grad_norm_(self._params, self.max_grad_norm, foreach=True)
+            torch.nn.utils.clip_grad_norm_(params, self.max_grad_norm, foreach=True)
             optimizer.step()
             loss_sum += loss.detach()
         self._n_updates += gradient_steps

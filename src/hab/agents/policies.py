@@ -170,6 +170,7 @@ class DQNPolicy:
         epsilon: float = 0.0,
         rng: np.random.Generator | None = None,
         interval_steps: int = 1,
+        members: Sequence[Any] = (),
     ) -> None:
         if not 0.0 <= epsilon <= 1.0:
             raise ValueError(f"DQN policy {source}: epsilon must be in [0, 1], got {epsilon}")
@@ -188,20 +189,16 @@ class DQNPolicy:
         self._steps = 0
         shape = model.observation_space.shape
         self.obs_dim = int(shape[0]) if shape else None
-        self.members: tuple[Any, ...] = ()  # further networks of an ensemble (`ensemble`)
+        self.members = tuple(members)  # further networks of an ensemble (`ensemble`), same observation
 
     def exploring(self, epsilon: float, rng: np.random.Generator) -> DQNPolicy:
         """The same network acting epsilon-greedily: a uniformly random action with probability
         `epsilon` per balloon and decision, drawn from `rng`."""
-        policy = DQNPolicy(self.model, self.source, epsilon, rng, self.interval_steps)
-        policy.members = self.members
-        return policy
+        return DQNPolicy(self.model, self.source, epsilon, rng, self.interval_steps, self.members)
 
     def every(self, interval_steps: int) -> DQNPolicy:
         """The same network deciding every `interval_steps` steps (holding its action in between)."""
-        policy = DQNPolicy(self.model, self.source, self.epsilon, self.rng, interval_steps)
-        policy.members = self.members
-        return policy
+        return DQNPolicy(self.model, self.source, self.epsilon, self.rng, interval_steps, self.members)
 
     @classmethod
     def ensemble(cls, policies: Sequence[DQNPolicy]) -> DQNPolicy:
@@ -216,9 +213,8 @@ class DQNPolicy:
         if odd:
             raise ValueError(f"DQN ensemble: models {odd} expect observations of another size than "
                              f"{first.source} ({first.obs_dim})")
-        policy = cls(first.model, " + ".join(p.source for p in policies), interval_steps=first.interval_steps)
-        policy.members = tuple(p.model for p in policies[1:])
-        return policy
+        return cls(first.model, " + ".join(p.source for p in policies), interval_steps=first.interval_steps,
+                   members=[p.model for p in policies[1:]])
 
     @classmethod
     def load(cls, path: str | Path, torch_threads: int = 1, algorithm: str = "dqn") -> DQNPolicy:

@@ -2,7 +2,8 @@
 
 For a month, `evaluation_set` draws episodes from `hab.core.rng.generator(cfg.seed, stream, month)`
 (`stream` is `hab.core.rng.TEST_STREAM`, "eval", for the reported tables; design comparisons use
-`VALIDATION_STREAM`, episodes drawn the same way that no table reports) until `cfg.eval.episodes` of them have a forecast score above `cfg.eval.score_threshold` (the
+`VALIDATION_STREAM`, episodes drawn the same way that no table reports) until `cfg.eval.episodes`
+of them have a forecast score above `cfg.eval.score_threshold` (the
 episodes the paper's Table 5 counts), keeping the others before the last for the all-episode
 view: the same episodes for every policy. The tables are in `hab.evaluation.tables`. They run in
 batches of `cfg.eval.batch_size` through the batched simulator, one policy call per step for the
@@ -183,36 +184,36 @@ def read_eval(path: str | Path) -> pd.DataFrame:
 # ---------------------------------------------------------------------------------------------
 
 
+ModelPaths = str | Path | Sequence[str | Path] | None  # one model, or every seed's for an ensemble
+
+
+def load_learned(name: str, month: str, cfg: Config, model_path: ModelPaths) -> DQNPolicy:
+    """The DQN controller of learned policy `name` (dqn, dqn_tuned: one model; dqn_ensemble: the
+    models of `model_path`, every seed's, as one), deciding every `sim.control_interval_steps`."""
+    paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path or [])
+    if not paths or (name in LEARNED and len(paths) != 1):
+        tuned = "tuned/" if name == "dqn_tuned" else ""
+        what = "the month's models, every seed" if name in ENSEMBLES else "one model path"
+        raise ValueError(f"policy {name} for {month} needs {what} (results/models/{month}/{tuned}seed<k>/dqn.zip)")
+    members = [DQNPolicy.load(p, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
+               for p in paths]
+    return DQNPolicy.ensemble(members).every(cfg.sim.control_interval_steps)
+
+
 def make_policy_factory(
-    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: str | Path | Sequence[str | Path] | None = None,
+    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: ModelPaths = None,
     stream: str = TEST_STREAM,
 ) -> PolicyFactory:
     """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle;
     dqn_tuned is a DQN too, trained with the month's study's best parameters; dqn_ensemble flies
-    the models of `model_path`, a list of every seed's, as one controller); a policy's own
-    draws of batch b come from `generator(cfg.seed, stream, month, "policy", name, b)`."""
-    if name in ENSEMBLES:
-        paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path or [])
-        if not paths:
-            raise ValueError(f"policy {name} for {month} needs the month's models "
-                             f"(results/models/{month}/seed<k>/dqn.zip, every seed)")
-        members = [DQNPolicy.load(p, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
-                   for p in paths]
-        dqn = DQNPolicy.ensemble(members).every(cfg.sim.control_interval_steps)
-        eps = cfg.eval.dqn_epsilon
+    the models of `model_path`, a list of every seed's, as one controller); a policy's own draws
+    of batch b come from `generator(cfg.seed, stream, month, "policy", key, b)` (key: "dqn" for
+    dqn and dqn_tuned, else the policy's name)."""
+    if name in LEARNED or name in ENSEMBLES:
+        dqn = load_learned(name, month, cfg, model_path)
+        eps, key = cfg.eval.dqn_epsilon, "dqn" if name in LEARNED else name
         if eps > 0.0:
-            return lambda b: dqn.exploring(eps, generator(cfg.seed, stream, month, "policy", name, b))
-        return lambda b: dqn
-    if name in LEARNED:
-        if model_path is None:
-            tuned = "tuned/" if name == "dqn_tuned" else ""
-            raise ValueError(f"policy {name} for {month} needs a model path "
-                             f"(results/models/{month}/{tuned}seed<k>/dqn.zip)")
-        dqn = DQNPolicy.load(model_path, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
-        dqn = dqn.every(cfg.sim.control_interval_steps)
-        eps = cfg.eval.dqn_epsilon
-        if eps > 0.0:
-            return lambda b: dqn.exploring(eps, generator(cfg.seed, stream, month, "policy", "dqn", b))
+            return lambda b: dqn.exploring(eps, generator(cfg.seed, stream, month, "policy", key, b))
         return lambda b: dqn
     if name == "stay":
         return lambda b: StayPolicy()
@@ -230,7 +231,7 @@ def make_policy_factory(
 
 
 def evaluate_policy(
-    policy: str, data: MonthData, cfg: Config, model_path: str | Path | Sequence[str | Path] | None = None, progress: bool = False,
+    policy: str, data: MonthData, cfg: Config, model_path: ModelPaths = None, progress: bool = False,
     stream: str = TEST_STREAM,
 ) -> pd.DataFrame:
     """The per-episode frame of `policy` on the month's evaluation set of `stream` (`evaluation_set`)."""
@@ -249,7 +250,7 @@ def run_evaluate(
     synthetic_path: str | Path,
     forecast_path: str | Path,
     out_path: str | Path,
-    model_path: str | Path | Sequence[str | Path] | None = None,
+    model_path: ModelPaths = None,
     progress: bool = True,
     stream: str = TEST_STREAM,
 ) -> pd.DataFrame:
@@ -262,7 +263,7 @@ def run_evaluate(
 
 
 def record_flights(
-    policy: str, data: MonthData, cfg: Config, rows: Sequence[int], model_path: str | Path | Sequence[str | Path] | None = None
+    policy: str, data: MonthData, cfg: Config, rows: Sequence[int], model_path: ModelPaths = None
 ) -> tuple[list[Tracks], dict[str, NDArray]]:
     """Rerun the batches holding evaluation episodes `rows` (positions in the month's episode
     list) with `policy`, recording positions; return one single-episode `Tracks` per row (in
