@@ -32,7 +32,6 @@ from hab.evaluation.tables import t_interval
 from hab.winds.month import MonthData
 
 DOUBLINGS = {
-    "default": {},
     "candidates x2": {"candidates": 18},
     "horizon x2": {"horizon_steps": 240},
     "replan x2": {"replan_steps": 15},
@@ -69,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
             ref = twr if ref is None else ref
             mean, lo, hi = t_interval(twr)
             d, dlo, dhi = t_interval(twr - ref)
-            rows.append({"month": month, "variant": name, "oracle": {**dataclasses.asdict(cfg.eval.oracle)},
+            rows.append({"month": month, "variant": name, "oracle": dataclasses.asdict(cfg.eval.oracle),
                          "episodes": twr.size, "twr50": mean, "twr50_ci_lo": lo, "twr50_ci_hi": hi,
                          "change": d, "change_ci_lo": dlo, "change_ci_hi": dhi, "cpu_s": cpu})
             print(f"{month} {name:>20}: TWR50 {mean:.3f} [{lo:.3f}, {hi:.3f}], change {d:+.3f} "

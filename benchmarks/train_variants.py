@@ -21,8 +21,6 @@ the training wall time. Results go to `--out` (CSV, one row per variant and mont
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -43,11 +41,9 @@ BASELINES = ("greedy", "oracle")
 
 
 def baseline_key(cfg: Config) -> str:
-    """A short hash of what a baseline's validation flights depend on (seed, sim, eval, winds), so
-    variants that change none of it share the baselines' flights."""
-    d = cfg.to_dict()
-    text = json.dumps({k: d[k] for k in ("seed", "sim", "eval", "winds")}, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:12]
+    """What a baseline's validation flights depend on (seed, sim, eval, winds), hashed, so variants
+    that change none of it share the baselines' flights."""
+    return cfg.hash("seed", "sim", "eval", "winds")
 
 
 def validation_eval(cfg: Config, month: str, policy: str, lay: Layout, out: Path,
@@ -91,8 +87,10 @@ def run_variants(base: Config, variants: Mapping[str, dict[str, Any]], months: S
                 "variant": name, "month": month, "episodes": "validation", "seeds": seeds,
                 "dqn": r["counted_twr50_mean"], "dqn_ci_lo": r["counted_twr50_ci_lo"],
                 "dqn_ci_hi": r["counted_twr50_ci_hi"],
-                "greedy": table.loc["greedy", "counted_twr50_mean"], "oracle": table.loc["oracle", "counted_twr50_mean"],
-                "minus_greedy": r["counted_twr50_minus_greedy"], "minus_greedy_ci_lo": r["counted_twr50_minus_greedy_ci_lo"],
+                "greedy": table.loc["greedy", "counted_twr50_mean"],
+                "oracle": table.loc["oracle", "counted_twr50_mean"],
+                "minus_greedy": r["counted_twr50_minus_greedy"],
+                "minus_greedy_ci_lo": r["counted_twr50_minus_greedy_ci_lo"],
                 "minus_greedy_ci_hi": r["counted_twr50_minus_greedy_ci_hi"], "gap_closed": r["counted_gap_closed"],
                 "train_s_per_seed": sum(wall) / len(wall) if wall else float("nan"),
             })
@@ -106,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--variant", action="append", required=True, metavar="NAME=YAML",
                    help="a named config overlay, e.g. long='{train: {total_timesteps: 3000000}}'")
-    p.add_argument("--config", nargs="*", default=[], help="config files under the variants (default config/config.yaml)")
+    p.add_argument("--config", nargs="*", default=[],
+                   help="config files under the variants (default config/config.yaml)")
     p.add_argument("--results", default="results")
     p.add_argument("--out", default="results/tables/train_variants.csv")
     args = p.parse_args(argv)

@@ -22,7 +22,8 @@ def test_same_month_of_another_year():
 def test_each_month_is_paired_on_the_other_years_episodes():
     fs = [0.5, 0.0, 0.5, 0.5]
     frames = {
-        ("2023-07", "2022-07", "dqn"): [eval_frame(4, [0.8, 0.0, 0.6, 0.7], fs), eval_frame(4, [0.6, 0.0, 0.6, 0.5], fs)],
+        ("2023-07", "2022-07", "dqn"): [eval_frame(4, [0.8, 0.0, 0.6, 0.7], fs),
+                                        eval_frame(4, [0.6, 0.0, 0.6, 0.5], fs)],
         ("2023-07", "2022-07", "greedy"): [eval_frame(4, [0.4, 0.9, 0.4, 0.4], fs)],
         ("2023-07", "2022-07", "oracle"): [eval_frame(4, [1.0, 1.0, 1.0, 0.7], fs)],
         ("2023-01", "2024-01", "dqn"): [eval_frame(4, [0.2, 0.2, 0.2, 0.2], fs)],
