@@ -35,6 +35,7 @@ include: "workflow/rules/sim.smk"
 include: "workflow/rules/train.smk"
 include: "workflow/rules/eval.smk"
 include: "workflow/rules/experiments.smk"
+include: "workflow/rules/regions.smk"
 
 
 rule all:

@@ -38,3 +38,10 @@ experiments:
   seeds: 1
   tuning_trials: 3
   tuning_timesteps: 3000
+# The other region of the region-transfer test, shrunk like the home one: two of its sites.
+regions:
+  equatorial:
+    region: {lat_min: -5.0, lat_max: 5.0, lon_min: -78.0, lon_max: -68.0}
+    stations:
+      - {id: SKBO, wmo: 80222, name: "Bogota El Dorado, CO", lat: 4.70, lon: -74.15, elevation_m: 2547}
+      - {id: SKLT, wmo: 80398, name: "Leticia, CO", lat: -4.19, lon: -69.94, elevation_m: 84}

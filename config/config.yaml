@@ -12,12 +12,15 @@ seed: 20230101
 # Months to build, train and evaluate, as YYYY-MM.
 months: ["2023-01", "2023-04", "2023-07", "2023-10"]
 
-# The region of the master forecast (degrees; longitude in [-180, 180)).
+# The region of the master forecast (degrees; longitude in [-180, 180)), its name (a label of the
+# region-transfer tables) and the offline source's climatology of it (southwest | equatorial).
 region:
   lat_min: 30.0
   lat_max: 45.0
   lon_min: -125.0
   lon_max: -100.0
+  name: southwest
+  climate: southwest
 
 era5:
   dataset: reanalysis-era5-pressure-levels
@@ -249,3 +252,22 @@ experiments:
   # the importance study per month: random-search trials (no pruning) of tuning_timesteps env steps
   tuning_trials: 8
   tuning_timesteps: 100000
+
+# Other regions, for the paper's region-transfer claim (results/tables/region_transfer.csv, not part
+# of `all`): name -> overlay of the sections that differ (region, stations, offline, soundings, era5).
+# Each region's whole pipeline runs under regions/<name>/ (a Snakemake module) with this config
+# merged under the overlay; the home region's targets keep their paths.
+regions:
+  equatorial:
+    # 5 S-10 N over the eastern Pacific and north-western South America (docs/offline-source.md)
+    region: {lat_min: -5.0, lat_max: 10.0, lon_min: -92.0, lon_max: -67.0, climate: equatorial}
+    # The region's radiosonde sites (coordinates and elevations as in NOAA's station lists); the
+    # tropics launch far fewer sondes than the USA. Check their ids against IGRA2's station list
+    # before `source: real` (soundings.igra2_ids maps ICAO ids that are not "USM000" + WMO).
+    stations:
+      - {id: SKBO, wmo: 80222, name: "Bogota El Dorado, CO", lat: 4.70, lon: -74.15, elevation_m: 2547}
+      - {id: SEST, wmo: 84008, name: "San Cristobal, Galapagos, EC", lat: -0.92, lon: -89.62, elevation_m: 19}
+      - {id: MROC, wmo: 78762, name: "Juan Santamaria, CR", lat: 9.99, lon: -84.21, elevation_m: 921}
+      - {id: SKLT, wmo: 80398, name: "Leticia, CO", lat: -4.19, lon: -69.94, elevation_m: 84}
+    soundings:
+      igra2_ids: {SKBO: COM00080222, SEST: ECM00084008, MROC: CSM00078762, SKLT: COM00080398}

@@ -36,6 +36,8 @@ properties:
       lat_max: {type: number, minimum: -90, maximum: 90}
       lon_min: {type: number, minimum: -180, maximum: 180}
       lon_max: {type: number, minimum: -180, maximum: 180}
+      name: {type: string, pattern: "^[a-z][a-z0-9_]*$", description: "a label of the region-transfer tables"}
+      climate: {enum: [southwest, equatorial], description: "the offline source's climatology (hab.sources.climates)"}
 
   era5:
     type: object
@@ -279,3 +281,18 @@ properties:
         items: {type: number, minimum: 0, maximum: 1}
       tuning_trials: {type: integer, minimum: 2}
       tuning_timesteps: {type: integer, minimum: 1}
+
+  regions:
+    type: object
+    description: "other regions, name -> overlay of the sections that differ; each has its own pipeline in regions/<name>/"
+    propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [region, stations]
+      properties:
+        region: {type: object}
+        stations: {type: array}
+        offline: {type: object}
+        soundings: {type: object}
+        era5: {type: object}

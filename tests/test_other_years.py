@@ -7,7 +7,7 @@ from test_tables import eval_frame
 
 from hab.core.errors import ConfigError
 from hab.core.months import same_month_of
-from hab.evaluation.tables import other_years_table
+from hab.evaluation.transfer import other_years_table
 
 
 def test_same_month_of_another_year():

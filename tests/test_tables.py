@@ -366,7 +366,7 @@ def test_the_gap_closed_bootstrap_draws_n_boot_resamples_and_seeds_only_when_the
 
 
 def test_the_other_years_table_puts_the_training_month_and_the_year_first():
-    from hab.evaluation.tables import other_years_table
+    from hab.evaluation.transfer import other_years_table
 
     fs = [0.5, 0.5, 0.5]
     t = other_years_table({("2023-07", "2022-07", "dqn"): [eval_frame(3, [0.2, 0.4, 0.6], fs)],

@@ -62,6 +62,23 @@ def test_integration_config_runs_end_to_end(tmp_path):
     assert dqn["seeds"] == 2 and pd.notna(dqn["counted_twr50_minus_greedy"])
     # other weather: the same policy's TWR50 differs from its Table 5 value
     assert dqn["counted_twr50_mean"] != pol.set_index("policy").loc["dqn", "counted_twr50_mean"]
+    # region transfer: the equatorial region's own pipeline under regions/equatorial/ (its raw data, cubes
+    # and models), the home models reused, every region's models flown in both regions
+    region = _snakemake(tmp_path, "region_transfer")
+    log = region.stdout + region.stderr
+    assert region.returncode == 0, region.stdout[-4000:] + region.stderr[-8000:]
+    assert "rule train:" not in log and "rule equatorial_train:" in log
+    assert (tmp_path / "regions/equatorial/data/raw/era5/2023-07.nc").is_file()
+    assert (tmp_path / "regions/equatorial/results/models/2023-07/seed1/dqn.zip").is_file()
+    rt = pd.read_csv(tmp_path / "results/tables/region_transfer.csv", keep_default_na=False, na_values=[""])
+    assert set(rt["flown_in"]) == {"southwest", "equatorial"} and (rt["counted_episodes"] == 32).all()
+    away = rt[rt["policy"].str.startswith("dqn_") & (rt["trained_in"] != rt["flown_in"])]
+    assert len(away) == 2 and away["counted_twr50_minus_local"].notna().all() and (away["seeds"] == 2).all()
+    # the home region's own row is Table 5's DQN
+    home = rt[(rt["flown_in"] == "southwest") & (rt["policy"] == "dqn_southwest")].iloc[0]
+    assert home["counted_twr50_mean"] == pytest.approx(pol.set_index("policy").loc["dqn", "counted_twr50_mean"])
+    scores = pd.read_csv(tmp_path / "results/tables/region_scores.csv")
+    assert list(scores["region"]) == ["southwest", "equatorial"]
     # each config change reruns exactly the jobs whose stage reads it, and what depends on them
     for key, overlay, want in RERUNS:
         got = _rerun_jobs(tmp_path, overlay)
@@ -94,6 +111,8 @@ RERUNS = [
     ("eval.oracle.candidates", {"eval": {"oracle": {"candidates": 5}}}, {"evaluate_baseline": 1, "policies_table": 1}),
     ("eval.heatmap_bins", {"eval": {"heatmap_bins": 5}}, {"twr50_heatmaps": 1}),
     ("tune.trials", {"tune": {"trials": 3}}, {}),
+    # another region's settings never touch the home region's jobs
+    ("regions", {"regions": {"equatorial": {"region": {"lat_max": 6.0}}}}, {}),
 ]
 
 

@@ -2,6 +2,7 @@
 # job declares, as its `config` param, exactly the config keys its stage reads, so that Snakemake
 # reruns what a change affects and nothing else.
 import json
+from pathlib import Path
 
 from hab.core.layout import BASELINES, ENSEMBLES, LEARNED, Layout
 
@@ -14,6 +15,12 @@ def month_logs(stage):
     return f"logs/{stage}/{{month}}.log"
 
 
+def beside_curve(name):
+    """A training job's folder `name` (checkpoints, tb) beside its learning curve, i.e. in its training
+    folder: a function of the job's output, so that a region's module (its outputs prefixed) gets its own."""
+    return lambda wildcards, output: str(Path(output.curve).parent / name)
+
+
 def config_keys(*keys):
     """The values of the config `keys` (sections or dotted keys, e.g. "eval.oracle"), as a stable
     JSON string (a job parameter)."""
@@ -24,8 +31,25 @@ def config_keys(*keys):
 HAB_CMD = f"{sys.executable} -m hab.cli"
 
 
-def eval_files(policy, month):
-    """The evaluation files of `policy` in `month` (one per training seed for learned policies)."""
+def eval_files(policy, month, layout=LAYOUT):
+    """The evaluation files of `policy` in `month` (one per training seed for learned policies), under
+    `layout` (another region's: `hab.core.layout.region_layout`)."""
     if policy in LEARNED:
-        return [str(LAYOUT.evaluation(month, policy, k)) for k in SEEDS]
-    return [str(LAYOUT.evaluation(month, policy))]
+        return [str(layout.evaluation(month, policy, k)) for k in SEEDS]
+    return [str(layout.evaluation(month, policy))]
+
+
+def region_transfer_files(layouts):
+    """[trained, flown, month, policy, paths]: every region's DQN (its own evaluation files where it
+    flies at home, the transfer files elsewhere) and every baseline, on each region's evaluation sets
+    (`layouts`: region name -> its results layout, the home region's first)."""
+    rows = []
+    for flown in layouts:
+        for m in MONTHS:
+            for trained in layouts:
+                own = eval_files("dqn", m, layouts[flown])
+                away = [str(LAYOUT.region_transfer_evaluation(trained, flown, m, k)) for k in SEEDS]
+                rows.append([trained, flown, m, "dqn", own if trained == flown else away])
+            rows += [["", flown, m, p, eval_files(p, m, layouts[flown])]
+                     for p in EVAL_POLICIES if p not in LEARNED and p not in ENSEMBLES]
+    return rows

@@ -28,7 +28,7 @@ rule exp_train:
         variant="|".join(EXP_TRAINED),
         seed=r"\d+",
     params:
-        checkpoints=lambda wc: str(EXP.variant(wc.variant).training_dir(wc.month, wc.seed) / "checkpoints"),
+        checkpoints=beside_curve("checkpoints"),
         config=config_keys(*TRAIN_KEYS),
     log:
         "logs/experiments/train/{variant}/{month}/seed{seed}.log",
@@ -57,7 +57,7 @@ rule exp_train_pooled:
         seed=r"\d+",
     params:
         months=MONTHS,
-        checkpoints=lambda wc: str(EXP.variant(POOLED).training_dir("all", wc.seed) / "checkpoints"),
+        checkpoints=beside_curve("checkpoints"),
         config=config_keys("months", *TRAIN_KEYS),
     log:
         "logs/experiments/train/pooled/seed{seed}.log",

@@ -21,8 +21,8 @@ rule train:
     wildcard_constraints:
         seed=r"\d+",
     params:
-        checkpoints=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed) / "checkpoints"),
-        tensorboard=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed) / "tb"),
+        checkpoints=beside_curve("checkpoints"),
+        tensorboard=beside_curve("tb"),
         config=config_keys(*TRAIN_KEYS),
     log:
         "logs/train/{month}/seed{seed}.log",
@@ -100,8 +100,8 @@ rule train_tuned:
     wildcard_constraints:
         seed=r"\d+",
     params:
-        checkpoints=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed, tuned=True) / "checkpoints"),
-        tensorboard=lambda wc: str(LAYOUT.training_dir(wc.month, wc.seed, tuned=True) / "tb"),
+        checkpoints=beside_curve("checkpoints"),
+        tensorboard=beside_curve("tb"),
         config=config_keys(*TRAIN_KEYS),
     log:
         "logs/train/{month}/tuned/seed{seed}.log",

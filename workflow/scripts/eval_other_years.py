@@ -2,7 +2,7 @@
 
 import contextlib
 
-from hab.evaluation.tables import run_other_years_table
+from hab.evaluation.transfer import run_other_years_table
 from hab.report.plots.results import plot_policies_file
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):

@@ -8,7 +8,7 @@ the `Config` (or the one section it needs) as an argument.
 Units are in the field names: `_m` metres, `_km` kilometres, `_ms` m/s, `_s` seconds,
 `_hpa` hectopascal, `_deg` degrees.
 
-Why one module of ~490 lines: most of it is the frozen dataclass of each config section, one
+Why one module of ~550 lines: most of it is the frozen dataclass of each config section, one
 screen each, kept together so that they can be read against `config/schema.yaml` in one place;
 the loader, merge and cross-section checks that build them are the rest.
 """
@@ -38,18 +38,22 @@ DEFAULT_CONFIG = Path(str(importlib.resources.files("hab") / "data" / "config.ya
 SCHEMA = Path(str(importlib.resources.files("hab") / "data" / "schema.yaml"))
 
 
-# Keys that change how fast a stage runs but never its results; provenance hashes leave them out.
-NOT_HASHED = (("sim", "threads"),)
+# Keys that never change a stage's results (how fast it runs; the other regions, which have their own
+# pipelines); provenance hashes leave them out.
+NOT_HASHED = (("sim", "threads"), ("regions",))
 
 
 @dataclass(frozen=True)
 class Region:
-    """Bounds of the master forecast region (deg N, deg E in [-180, 180))."""
+    """Bounds of the master forecast region (deg N, deg E in [-180, 180)), its name (a label of the
+    region-transfer tables) and the offline source's climatology of it (`hab.sources.climates`)."""
 
     lat_min: float
     lat_max: float
     lon_min: float
     lon_max: float
+    name: str = "home"
+    climate: Literal["southwest", "equatorial"] = "southwest"
 
 
 @dataclass(frozen=True)
@@ -275,6 +279,12 @@ class Config:
     tune: TuneConfig = TuneConfig()
     eval: EvalConfig = EvalConfig()
     experiments: ExperimentsConfig = ExperimentsConfig()
+    # other regions (name -> overlay of the sections that differ), each with its own pipeline
+    regions: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def for_region(self, name: str) -> Config:
+        """The config of the other region `name`: this one with the region's overlay merged over it."""
+        return from_dict(region_config_dict(self.to_dict(), name))
 
     def station(self, station_id: str) -> Station:
         """The configured station with this ICAO id (ConfigError if unknown)."""
@@ -388,6 +398,18 @@ def deep_merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def region_config_dict(data: dict[str, Any], name: str) -> dict[str, Any]:
+    """The plain config of the other region `name` of `data["regions"]`: its overlay merged over `data`
+    (lists such as the stations replaced), `region.name` set to `name`, and no other regions of its own."""
+    regions = data.get("regions") or {}
+    if name not in regions:
+        raise ConfigError(f"config regions: no region {name!r}; the config has {sorted(regions)}")
+    out = deep_merge(data, regions[name])
+    out["region"] = {**out["region"], "name": name}
+    out["regions"] = {}
+    return out
+
+
 def validate_dict(data: dict[str, Any]) -> None:
     """Validate plain config data against config/schema.yaml (ConfigError naming the key)."""
     import jsonschema
@@ -404,8 +426,11 @@ def validate_dict(data: dict[str, Any]) -> None:
 
 @functools.cache
 def _packaged_optional() -> str:
-    """The packaged default config without the schema's required keys, as JSON (cached, copied per use)."""
-    required = set(yaml.safe_load(SCHEMA.read_text()).get("required", []))
+    """The packaged default config without the schema's required keys, as JSON (cached, copied per use).
+
+    Nor its `regions`: the other regions are a config's own choice (a config without the key has none,
+    and a region's own config, which has none, does not get them back)."""
+    required = {*yaml.safe_load(SCHEMA.read_text()).get("required", []), "regions"}
     data = yaml.safe_load(DEFAULT_CONFIG.read_text())
     return json.dumps({k: v for k, v in data.items() if k not in required})
 
@@ -450,6 +475,13 @@ def check(cfg: Config) -> None:
     if not s.inner_radius_km < s.radius_km:
         raise ConfigError(f"config sim.inner_radius_km: {s.inner_radius_km:g} km must be below sim.radius_km "
                           f"({s.radius_km:g} km): the inner circle lies inside the station circle")
+    for name in cfg.regions:
+        if name == cfg.region.name:
+            raise ConfigError(f"config regions.{name}: the name is the home region's (region.name); rename one")
+        try:
+            cfg.for_region(name)
+        except ConfigError as exc:
+            raise ConfigError(f"config regions.{name} (merged over the home config): {exc}") from None
     if not cfg.eval.policies:
         raise ConfigError("config eval.policies: empty; list at least one of dqn, stay, random, greedy, oracle")
     check_device(cfg.train.device, "config train.device")

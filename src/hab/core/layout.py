@@ -64,6 +64,11 @@ class Layout:
             return self.root / "eval" / str(month) / policy / f"seed{seed}.csv"
         return self.root / "eval" / str(month) / f"{policy}.csv"
 
+    def region_transfer_evaluation(self, trained: str, flown: str, month: str, seed: int | str) -> Path:
+        """The evaluation CSV of region `trained`'s model of `month` (one training seed) flown on region
+        `flown`'s evaluation set of that month."""
+        return self.root / "region_transfer" / str(trained) / str(flown) / str(month) / f"seed{seed}.csv"
+
     def table(self, name: str) -> Path:
         """A results table (CSV)."""
         return self.root / "tables" / f"{name}.csv"
@@ -75,3 +80,13 @@ class Layout:
     def soundings_qc(self) -> tuple[Path, Path]:
         """The soundings' quality-control table (one row per month and station) and its figure."""
         return self.table("soundings_qc"), self.figure("soundings_qc")
+
+
+# Each other region of the config's `regions` runs the whole pipeline under regions/<name>/ (a
+# Snakemake module of the workflow with its paths prefixed), so its results are there.
+REGIONS_DIR = Path("regions")
+
+
+def region_layout(name: str) -> Layout:
+    """The results layout of the other region `name` (relative to the workflow's directory)."""
+    return Layout(REGIONS_DIR / name / "results")

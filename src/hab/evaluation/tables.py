@@ -230,35 +230,6 @@ def policies_table(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame
     return pd.DataFrame(rows)
 
 
-def other_years_table(frames: Mapping[tuple[str, str, str], Sequence[pd.DataFrame]]) -> pd.DataFrame:
-    """The per-policy table of each month's models flown on the same calendar month of other years.
-
-    `frames[(trained_on, month, policy)]`: the frames of `policy` on `month`'s evaluation set, where
-    the learned policies' models are those trained on `trained_on` (the baselines need no training).
-    Per (trained_on, month) the rows are `policies_table`'s (the paired difference to greedy and the
-    gap to the oracle closed are on `month`'s episodes), with `trained_on` and `year` in front."""
-    groups: dict[tuple[str, str], dict[Key, Sequence[pd.DataFrame]]] = {}
-    for (trained_on, month, policy), fr in frames.items():
-        groups.setdefault((trained_on, month), {})[(month, policy)] = fr
-    parts = []
-    for (trained_on, month), fr in groups.items():
-        t = policies_table(fr)
-        t.insert(0, "year", int(month[:4]))
-        t.insert(0, "trained_on", trained_on)
-        parts.append(t)
-    return pd.concat(parts, ignore_index=True)
-
-
-def run_other_years_table(paths: Mapping[tuple[str, str, str], Sequence[str | Path]], out_path: str | Path
-                          ) -> pd.DataFrame:
-    """Read the evaluation files of every (trained_on, month, policy) and write `other_years_table`."""
-    from hab.evaluation.episodes import read_eval
-
-    table = other_years_table({k: [read_eval(p) for p in ps] for k, ps in paths.items()})
-    write_table(table, out_path)
-    return table
-
-
 def write_table(df: pd.DataFrame, path: str | Path) -> None:
     """Write a results table to CSV atomically (4 decimals)."""
     with atomic_path(path) as tmp:

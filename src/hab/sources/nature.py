@@ -6,22 +6,23 @@ samples it, vectorised over numpy arrays of points.
 
 Vertical coordinate. `zeta` (m) is the log-pressure height of the month's reference
 atmosphere: the geopotential height that pressure p has in the reference temperature
-profile at 35 N (`Climatology.zeta_of_pressure`). The winds are functions of
+profile at the region's reference latitude (`Climatology.zeta_of_pressure`). The winds are functions of
 (zeta, lat, lon, t). The true geopotential height of a pressure surface is
 `zeta + height_offset(zeta, lat, lon, t)`, where the offset (tens to hundreds of metres)
 is in geostrophic balance with the winds: the climatological part integrates
 f u_clim across latitude, the anomaly part is f psi / g of the anomaly streamfunction psi.
 The temperature follows hydrostatically: T = T_ref(zeta) (1 + d offset / d zeta).
 
-Winds = a monthly climatological profile (tables below, documented with their sources in
-docs/offline-source.md) + anomalies: sums of random non-divergent plane waves drawn per month
-from `hab.core.rng`: small-scale modes (horizontal wavelengths 300-4000 km, vertical 1.5-12 km,
-periods 1-10 days, drifting with the flow) and deep planetary-scale ones (2500-8000 km,
-10-30 km, 5-25 days; strongest in winter).
+Winds = a monthly climatological profile (the region's tables in `hab.sources.climates`, with
+their sources in docs/offline-source.md; in the tropics with the QBO) + anomalies: sums of random
+non-divergent plane waves drawn per month from `hab.core.rng`: small-scale modes (south-western
+tables: horizontal wavelengths 300-4000 km, vertical 1.5-12 km, periods 1-10 days, drifting with
+the flow) and planetary-scale ones (2500-8000 km, 10-30 km deep, 5-25 days, strongest in winter;
+in the tropics the equatorial waves: 4000-20000 km, 4-12 km deep, 4-20 days).
 
 Units: m, m/s, hPa, K, s (time is seconds since the first instant of the month, UTC).
 
-Why one module of ~480 lines: the winds, the heights and the temperature are one balanced model
+Why one module of ~450 lines: the winds, the heights and the temperature are one balanced model
 (each derived from the same streamfunction and climatology tables); split, the balance would be
 spread over files that must change together.
 """
@@ -39,71 +40,14 @@ from hab.core.config import OfflineConfig, Region
 from hab.core.geo import G0, KM_PER_DEG_LAT
 from hab.core.months import parse_month
 from hab.core.rng import generator
+from hab.sources.climates import ANCHOR_MONTHS, SOUTHWEST, WIND_KNOTS_KM, ClimateTables, climate_tables
 
 R_DRY = 287.05  # J kg-1 K-1
-OMEGA = 7.292115e-5  # s-1, Earth's rotation rate
-REF_LAT = 35.0  # deg N: latitude of the climatological profiles
 SEA_LEVEL_HPA = 1015.0
-F0 = 2.0 * OMEGA * np.sin(np.radians(REF_LAT))  # Coriolis parameter at REF_LAT (s-1)
 M_PER_DEG = KM_PER_DEG_LAT * 1000.0
 BUOYANCY_FREQUENCY = 0.02  # s-1, typical of the lower stratosphere
-
-# --- Climatology (see docs/offline-source.md for sources) ----------------------------------
-# Anchor months; other months are interpolated periodically between them.
-ANCHOR_MONTHS = (1, 4, 7, 9, 10)
-# Heights (km) of the wind-table knots.
-WIND_KNOTS_KM = np.array([0, 3, 6, 9, 11, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30], dtype=float)
-# Zonal wind u (m/s) at 35 N, one row per anchor month.
-U35_MS = np.array(
-    [
-        [3, 10, 20, 31, 37, 38, 30, 20, 12, 7, 5, 6, 8, 11, 15],  # January
-        [3, 8, 15, 24, 28, 28, 22, 15, 10, 6, 4, 2, 0, -2, -4],  # April
-        [1, 3, 6, 10, 13, 14, 12, 7, 2, -3, -7, -11, -14, -17, -20],  # July
-        [0, 2, 4, 8, 13, 15, 15, 10, 2, -4, -8, -11, -13, -14, -14],  # September
-        [2, 6, 13, 21, 25, 26, 21, 14, 10, 7, 6, 6, 7, 8, 9],  # October
-    ],
-    dtype=float,
-)
-# Meridional gradient du/dlat (m/s per deg, positive: more westerly to the north).
-DUDLAT_MS_PER_DEG = np.array(
-    [
-        [0, 0, 0, -0.5, -1.0, -1.0, -0.5, 0, 0.3, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
-        [0, 0, 0.2, 0.3, 0.3, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
-        [0, 0.2, 0.5, 0.8, 1.0, 1.0, 0.8, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
-        [0, 0.2, 0.5, 0.8, 1.0, 1.0, 0.8, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
-        [0, 0.1, 0.3, 0.4, 0.4, 0.4, 0.3, 0.2, 0.2, 0.2, 0.2, 0.3, 0.3, 0.3, 0.3],
-    ]
-)
-# Reference temperature at 35 N: sea level, tropopause (height km, K), 20, 25, 30 km (K).
-# Above 30 km the profile warms towards the stratopause (265 K at 50 km).
-TEMPERATURE_KNOTS = np.array(
-    # T0,  z_trop_km, T_trop, T20,  T25,  T30
-    [
-        [284.0, 12.5, 214.0, 214.0, 218.0, 224.0],  # January
-        [291.0, 14.5, 208.0, 213.0, 219.0, 226.0],  # April
-        [302.0, 16.2, 201.0, 211.0, 220.0, 228.0],  # July
-        [298.0, 16.5, 199.0, 211.0, 220.0, 227.0],  # September
-        [294.0, 15.0, 205.0, 212.0, 219.0, 226.0],  # October
-    ]
-)
-# Relative amplitude of the anomalies with height (times anomaly_scale_ms = RMS per component).
-ENVELOPE_KNOTS_KM = WIND_KNOTS_KM
-ENVELOPE = np.array([0.5, 0.8, 1.1, 1.5, 1.7, 1.7, 1.4, 1.1, 1.0, 1.0, 1.0, 1.05, 1.1, 1.2, 1.3])
-# Seasonal factor of the anomaly amplitude (winter stratosphere most disturbed).
-SEASON_FACTOR = np.array([1.0, 0.9, 0.8, 0.8, 0.7])
-# Deep, slow planetary-scale waves (what a reanalysis resolves): their RMS relative to
-# anomaly_scale_ms per anchor month, and their growth with height into the stratosphere.
-PLANETARY_FACTOR = np.array([1.6, 0.9, 0.3, 0.3, 1.1])
-PLANETARY_ENVELOPE = np.array([0.3, 0.4, 0.5, 0.5, 0.5, 0.5, 0.6, 0.7, 0.8, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5])
-
-# Spectrum of the anomaly modes (all log-uniform; periods of either sign).
-HORIZONTAL_WAVELENGTH_KM = (300.0, 4000.0)
-VERTICAL_WAVELENGTH_M = (1500.0, 12000.0)
-PERIOD_DAYS = (1.0, 10.0)
-PLANETARY_HORIZONTAL_KM = (2500.0, 8000.0)
-PLANETARY_VERTICAL_M = (10000.0, 30000.0)
-PLANETARY_PERIOD_DAYS = (5.0, 25.0)
 DRIFT_FRACTION = 0.7  # modes drift at this fraction of the mean wind of a random steering level
+ENVELOPE_KNOTS_KM = WIND_KNOTS_KM
 
 _Z_GRID_M = np.arange(0.0, 60000.0 + 1.0, 20.0)
 
@@ -139,7 +83,8 @@ class Climatology:
     """The monthly climatological state: u(zeta, lat), the reference temperature and pressure."""
 
     month_of_year: int
-    u35_ms: NDArray[np.float64]  # at WIND_KNOTS_KM
+    tables: ClimateTables
+    u_ms: NDArray[np.float64]  # at WIND_KNOTS_KM, at tables.ref_lat (the QBO included)
     dudlat: NDArray[np.float64]  # m/s per deg at WIND_KNOTS_KM
     temperature_km: NDArray[np.float64]  # knots of the reference temperature profile
     temperature_k: NDArray[np.float64]
@@ -148,11 +93,15 @@ class Climatology:
     lnp_grid: NDArray[np.float64]  # ln(p/hPa) on _Z_GRID_M (reference atmosphere)
 
     @classmethod
-    def for_month(cls, month_of_year: int) -> Climatology:
-        """The climatology of a calendar month (1-12), interpolated between the anchor months."""
+    def for_month(cls, month_of_year: int, tables: ClimateTables = SOUTHWEST,
+                  start: pd.Timestamp | None = None) -> Climatology:
+        """The climatology of a calendar month (1-12), interpolated between the anchor months of
+        `tables`; `start` (the month's first instant) places the QBO of tables that have one."""
         if not 1 <= month_of_year <= 12:
             raise ValueError(f"month of year {month_of_year} is not in 1..12")
-        t0, zt, tt, t20, t25, t30 = _blend(TEMPERATURE_KNOTS, month_of_year)
+        if tables.qbo_amplitude_ms is not None and start is None:
+            raise ValueError(f"the {tables.name} climatology has a QBO: give the month's start")
+        t0, zt, tt, t20, t25, t30 = _blend(tables.temperature, month_of_year)
         tkm = np.array([0.0, zt, 20.0, 25.0, 30.0, 50.0, 60.0])
         tk = np.array([t0, tt, t20, t25, t30, 265.0, 250.0])
         if zt >= 20.0:
@@ -163,12 +112,13 @@ class Climatology:
         lnp = np.log(SEA_LEVEL_HPA) - G0 / R_DRY * integral
         return cls(
             month_of_year=month_of_year,
-            u35_ms=_blend(U35_MS, month_of_year),
-            dudlat=_blend(DUDLAT_MS_PER_DEG, month_of_year),
+            tables=tables,
+            u_ms=_blend(tables.u_ms, month_of_year) + (tables.qbo_ms(start) if start is not None else 0.0),
+            dudlat=_blend(tables.dudlat_ms_per_deg, month_of_year),
             temperature_km=tkm,
             temperature_k=tk,
-            anomaly_factor=float(_blend(SEASON_FACTOR, month_of_year)),
-            planetary_factor=float(_blend(PLANETARY_FACTOR, month_of_year)),
+            anomaly_factor=float(_blend(tables.season_factor, month_of_year)),
+            planetary_factor=float(_blend(tables.planetary_factor, month_of_year)),
             lnp_grid=lnp,
         )
 
@@ -193,21 +143,22 @@ class Climatology:
     def u(self, zeta_m: ArrayLike, lat: ArrayLike) -> NDArray[np.float64]:
         """Climatological zonal wind (m/s)."""
         zk = np.asarray(zeta_m, dtype=float) / 1000.0
-        u0 = np.interp(zk, WIND_KNOTS_KM, self.u35_ms)
+        u0 = np.interp(zk, WIND_KNOTS_KM, self.u_ms)
         u1 = np.interp(zk, WIND_KNOTS_KM, self.dudlat)
-        return u0 + u1 * (np.asarray(lat, dtype=float) - REF_LAT)
+        return u0 + u1 * (np.asarray(lat, dtype=float) - self.tables.ref_lat)
 
     def height_offset(self, zeta_m: ArrayLike, lat: ArrayLike) -> NDArray[np.float64]:
         """Climatological height of pressure surfaces minus zeta (m), geostrophic with `u`."""
         zk = np.asarray(zeta_m, dtype=float) / 1000.0
-        u0 = np.interp(zk, WIND_KNOTS_KM, self.u35_ms)
+        u0 = np.interp(zk, WIND_KNOTS_KM, self.u_ms)
         u1 = np.interp(zk, WIND_KNOTS_KM, self.dudlat)
-        dlat = np.asarray(lat, dtype=float) - REF_LAT
-        return -(F0 / G0) * M_PER_DEG * (u0 * dlat + 0.5 * u1 * dlat**2)
+        dlat = np.asarray(lat, dtype=float) - self.tables.ref_lat
+        return -(self.tables.f0 / G0) * M_PER_DEG * (u0 * dlat + 0.5 * u1 * dlat**2)
 
     def envelope(self, zeta_m: ArrayLike) -> NDArray[np.float64]:
         """Relative anomaly amplitude with height (dimensionless, times the season factor)."""
-        return self.anomaly_factor * np.interp(np.asarray(zeta_m, dtype=float) / 1000.0, ENVELOPE_KNOTS_KM, ENVELOPE)
+        return self.anomaly_factor * np.interp(np.asarray(zeta_m, dtype=float) / 1000.0, ENVELOPE_KNOTS_KM,
+                                               self.tables.envelope)
 
 
 class State(NamedTuple):
@@ -229,7 +180,7 @@ class Modes:
     Each mode is a streamfunction wave psi = a cos(phase); its wind is non-divergent,
     u = -dpsi/dy, v = dpsi/dx, so `amp_u`, `amp_v` (m/s) and `amp_psi` (m2/s) are tied
     by the wave vector. x, y (m) are east/north distances from the region's centre on a
-    local plane (x uses cos(REF_LAT)).
+    local plane (x uses the cos of the climatology's reference latitude).
     """
 
     kx: NDArray[np.float64]  # rad/m
@@ -259,16 +210,16 @@ class Modes:
 
     @classmethod
     def draw(cls, rng: np.random.Generator, n: int, rms_ms: float, clim: Climatology,
-             horizontal_km: tuple[float, float] = HORIZONTAL_WAVELENGTH_KM,
-             vertical_m: tuple[float, float] = VERTICAL_WAVELENGTH_M,
-             period_days: tuple[float, float] = PERIOD_DAYS) -> Modes:
-        """`n` random modes whose sum has RMS `rms_ms` (m/s) per wind component."""
+             horizontal_km: tuple[float, float], vertical_m: tuple[float, float],
+             period_days: tuple[float, float] = (1.0, 10.0)) -> Modes:
+        """`n` random modes whose sum has RMS `rms_ms` (m/s) per wind component: horizontal
+        wavelengths (km), vertical wavelengths (m) and periods (days) log-uniform in the ranges."""
         lh = 1000.0 * np.exp(rng.uniform(*np.log(horizontal_km), n))
         alpha = rng.uniform(0.0, 2 * np.pi, n)
         lz = np.exp(rng.uniform(*np.log(vertical_m), n)) * rng.choice([-1.0, 1.0], n)
         period = 86400.0 * np.exp(rng.uniform(*np.log(period_days), n)) * rng.choice([-1.0, 1.0], n)
         steering_m = rng.uniform(3000.0, 28000.0, n)
-        cx = DRIFT_FRACTION * clim.u(steering_m, REF_LAT) + rng.normal(0.0, 3.0, n)
+        cx = DRIFT_FRACTION * clim.u(steering_m, clim.tables.ref_lat) + rng.normal(0.0, 3.0, n)
         cy = rng.normal(0.0, 2.0, n)
         phase0 = rng.uniform(0.0, 2 * np.pi, n)
         k = 2 * np.pi / lh
@@ -286,17 +237,19 @@ class Modes:
             amp_v=-s * np.cos(alpha),
             # geostrophic (f psi) for balanced modes, capped by the gravity-wave polarisation
             # |phi'| = N |u'| / |m| so that temperature anomalies stay |T'|/T <= N |u'| / g.
-            amp_psi=s * np.minimum(1.0 / k, BUOYANCY_FREQUENCY / (F0 * np.abs(m))),
+            amp_psi=s * np.minimum(1.0 / k, BUOYANCY_FREQUENCY / (clim.tables.f0 * np.abs(m))),
         )
 
 
 @dataclass(frozen=True, eq=False)
 class Anomalies:
-    """A set of modes with an amplitude profile in zeta: anomaly = envelope(zeta) * sum of modes."""
+    """A set of modes with an amplitude profile in zeta: anomaly = envelope(zeta) * sum of modes;
+    `f0` (s-1) turns their streamfunction into heights."""
 
     modes: Modes
     envelope_km: NDArray[np.float64]
     envelope: NDArray[np.float64]
+    f0: float
 
     def _env(self, zeta_m: NDArray) -> NDArray:
         return np.interp(zeta_m / 1000.0, self.envelope_km, self.envelope)
@@ -310,8 +263,8 @@ class Anomalies:
         s, c = _sincos(ph)
         env = self._env(z)
         denv = (self._env(z + 50.0) - self._env(z - 50.0)) / 100.0
-        psi = (F0 / G0) * (c @ md.amp_psi)
-        dpsi = -(F0 / G0) * (s @ (md.amp_psi * md.m))
+        psi = (self.f0 / G0) * (c @ md.amp_psi)
+        dpsi = -(self.f0 / G0) * (s @ (md.amp_psi * md.m))
         return State(env * (s @ md.amp_u), env * (s @ md.amp_v), env * psi, denv * psi + env * dpsi)
 
     def on_grid(self, x_m: NDArray, y_m: NDArray, zeta_m: NDArray, t_s: NDArray,
@@ -338,7 +291,7 @@ class Anomalies:
             wind = np.concatenate([ct[None] * md.amp_u, ct[None] * md.amp_v]).reshape(-1, len(md))
             f = np.concatenate([wind.real, wind.imag], axis=1) @ for_imag
             out[:2, a:a + len(t)] = f.reshape(2, len(t), nl, ny, nx)
-            geo = ct * (md.amp_psi * F0 / G0)
+            geo = ct * (md.amp_psi * self.f0 / G0)
             out[2, a:a + len(t)] = (np.concatenate([geo.real, geo.imag], axis=1) @ for_real).reshape(len(t), nl, ny, nx)
         return out[0] * env, out[1] * env, out[2] * env
 
@@ -368,17 +321,20 @@ class NatureRun:
         planetary-scale ones).
         """
         start, _ = parse_month(month)
-        clim = Climatology.for_month(start.month)
-        rng = generator(seed, "nature", month)
-        small = Modes.draw(rng, n_modes, anomaly_scale_ms, clim)
-        planetary = Modes.draw(rng, max(1, n_modes // 4), anomaly_scale_ms, clim, PLANETARY_HORIZONTAL_KM,
-                               PLANETARY_VERTICAL_M, PLANETARY_PERIOD_DAYS)
+        tables = climate_tables(region.climate)
+        clim = Climatology.for_month(start.month, tables, start)
+        rng = generator(seed, "nature", *tables.stream, month)
+        small = Modes.draw(rng, n_modes, anomaly_scale_ms, clim, tables.horizontal_km, tables.vertical_m,
+                           tables.period_days)
+        planetary = Modes.draw(rng, max(1, n_modes // 4), anomaly_scale_ms, clim, tables.planetary_horizontal_km,
+                               tables.planetary_vertical_m, tables.planetary_period_days)
         return cls(
             month=month,
             start=start,
             climate=clim,
-            anomalies=(Anomalies(small, ENVELOPE_KNOTS_KM, clim.anomaly_factor * ENVELOPE),
-                       Anomalies(planetary, ENVELOPE_KNOTS_KM, clim.planetary_factor * PLANETARY_ENVELOPE)),
+            anomalies=(Anomalies(small, ENVELOPE_KNOTS_KM, clim.anomaly_factor * tables.envelope, tables.f0),
+                       Anomalies(planetary, ENVELOPE_KNOTS_KM, clim.planetary_factor * tables.planetary_envelope,
+                                 tables.f0)),
             lat0=0.5 * (region.lat_min + region.lat_max),
             lon0=0.5 * (region.lon_min + region.lon_max),
         )
@@ -391,7 +347,7 @@ class NatureRun:
         large-scale error modes of RMS `era5_error_ms` per component and a constant bias of
         magnitude `era5_bias_ms` (m/s) in a direction drawn per month are added.
         """
-        rng = generator(seed, "era5-error", self.month)
+        rng = generator(seed, "era5-error", *self.climate.tables.stream, self.month)
         kept = []
         for an in self.anomalies:
             md = an.modes
@@ -401,7 +357,7 @@ class NatureRun:
         n_err = max(1, offline.n_modes // 4)
         err_modes = Modes.draw(rng, n_err, offline.era5_error_ms, self.climate,
                                horizontal_km=(1000.0, 4000.0), vertical_m=(6000.0, 15000.0))
-        err = Anomalies(err_modes, np.array([0.0, 60.0]), np.array([1.0, 1.0]))
+        err = Anomalies(err_modes, np.array([0.0, 60.0]), np.array([1.0, 1.0]), self.climate.tables.f0)
         direction = rng.uniform(0.0, 2 * np.pi)
         bias = (offline.era5_bias_ms * np.cos(direction), offline.era5_bias_ms * np.sin(direction))
         return replace(self, anomalies=(*kept, err), bias_ms=(float(bias[0]), float(bias[1])))
@@ -409,7 +365,7 @@ class NatureRun:
     # --- coordinates ---
     def xy_m(self, lat: ArrayLike, lon: ArrayLike) -> tuple[NDArray, NDArray]:
         """East/north distances (m) of (lat, lon) (deg) from the region's centre on the local plane."""
-        x = (np.asarray(lon, dtype=float) - self.lon0) * M_PER_DEG * np.cos(np.radians(REF_LAT))
+        x = (np.asarray(lon, dtype=float) - self.lon0) * M_PER_DEG * np.cos(np.radians(self.climate.tables.ref_lat))
         y = (np.asarray(lat, dtype=float) - self.lat0) * M_PER_DEG
         return x, y
 
