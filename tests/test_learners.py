@@ -66,3 +66,29 @@ def test_the_default_learner_uses_the_lean_parts(cfg):
     kwargs = dqn_kwargs(cfg)
     assert kwargs["replay_buffer_class"] is FlatReplayBuffer
     assert kwargs["policy_kwargs"]["optimizer_kwargs"] == {"fused": True}
+
+
+def test_n_step_returns_get_sb3s_n_step_buffer_and_the_lean_update_bootstraps_with_its_discounts(cfg):
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    dqn = {**cfg.train.dqn, "learning_starts": 50, "net_arch": [32, 32], "batch_size": 32, "n_steps": 3,
+           "policy_kwargs": {"optimizer_kwargs": {}}}
+    kwargs = dqn_kwargs(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn)))
+    assert "replay_buffer_class" not in kwargs
+    model = HabDQN("MlpPolicy", LayerVecEnv(n_envs=4, length=20, seed=0), seed=3, device="cpu", **kwargs)
+    assert isinstance(model.replay_buffer, NStepReplayBuffer) and model.replay_buffer.n_steps == 3
+    model.learn(400)
+    np.random.seed(5)
+    batch = model.replay_buffer.sample(64)
+    gamma = model.gamma
+    # three steps ahead unless the episode ended sooner: gamma^3, gamma^2 or gamma
+    d = batch.discounts.numpy().ravel().astype(np.float64)
+    assert np.isclose(d[:, None], gamma ** np.arange(1, 4)[None, :], rtol=1e-6).any(axis=1).all(), d
+    assert float(batch.discounts.min()) < gamma  # most bootstrap three steps ahead
+    twin = copy.deepcopy(model)
+    np.random.seed(11)
+    model.train(gradient_steps=2, batch_size=32)
+    np.random.seed(11)
+    DQN.train(twin, gradient_steps=2, batch_size=32)
+    for p, q in zip(model.policy.q_net.parameters(), twin.policy.q_net.parameters(), strict=True):
+        torch.testing.assert_close(p, q, rtol=1e-6, atol=1e-7)

@@ -42,7 +42,10 @@ def dqn_kwargs(cfg: Config) -> dict[str, Any]:
     # tensor (the same update up to rounding; on the CPU as on a GPU)
     policy_kwargs.setdefault("optimizer_kwargs", {"fused": True})
     kwargs["policy_kwargs"] = policy_kwargs
-    kwargs.setdefault("replay_buffer_class", FlatReplayBuffer)
+    if int(kwargs.get("n_steps", 1)) == 1:
+        # n-step returns (`train.dqn.n_steps` > 1) need SB3's NStepReplayBuffer, which SB3 sets up only
+        # when no buffer class is given (it ignores n_steps, with a warning, beside another class)
+        kwargs.setdefault("replay_buffer_class", FlatReplayBuffer)
     return kwargs
 
 

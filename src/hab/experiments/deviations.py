@@ -61,6 +61,8 @@ class Toggle:
     # the number its effect is read on: the DQN's Table 5 mean TWR50 (counted episodes), or a
     # Table 3-4 column of the forecast-score tables for a toggle that changes only those
     metric: str = "dqn_twr50"
+    # why it has not been run where that is its cost (the record says so beside the command)
+    cost: str = ""
 
 
 TOGGLES: tuple[Toggle, ...] = (
@@ -90,7 +92,10 @@ TOGGLES: tuple[Toggle, ...] = (
     Toggle("lr_paper", {"train": {"dqn": {"learning_rate": 1e-4}}}, "train",
            "learning rate 1e-4, the top of the paper's best range"),
     Toggle("net_authors", {"train": {"dqn": {"net_arch": [75, 275, 500, 500, 425, 500, 125, 250]}}}, "train",
-           "the authors' 8-layer network"),
+           "the authors' 8-layer network",
+           cost="its gradient steps take about 10x the default network's on CPU (docs/training.md, the paper "
+                "profile's throughput), so one seed of the four months is about 40 CPU-minutes more than the "
+                "other training toggles; a machine with a GPU or more cores"),
     Toggle("threshold_authors", {"train": {"score_threshold": 0.8, "curriculum_final_threshold": 0.01,
                                            "curriculum_fraction": 1.0}}, "train",
            "training threshold falling 0.8 -> 0.01 over training"),
@@ -347,7 +352,8 @@ def element_row(e: Element, out_root: Path, months: Sequence[str]) -> dict[str, 
         return row
     t = TOGGLE_BY_NAME[e.toggle]
     row |= {"toggle": overlay_text(t.overlay), "metric": t.metric,
-            "status": f"not measured yet: python -m hab.experiments.deviations --only {t.name}"}
+            "status": f"not measured yet{f' ({t.cost})' if t.cost else ''}: "
+                      f"python -m hab.experiments.deviations --only {t.name}"}
     default = metric_values(out_root / "default", t.metric)
     toggled = metric_values(out_root / t.name, t.metric)
     common = [m for m in months if m in default and m in toggled]
