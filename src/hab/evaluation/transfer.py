@@ -107,6 +107,6 @@ def run_region_transfer_table(paths: Mapping[tuple[str, str, str, str], Sequence
     if out_figure is not None:
         from hab.report.plots.results import plot_policies
 
-        fig = table.assign(month=table["month"] + " in " + table["flown_in"])
+        fig = table.assign(month=table["month"] + "\nin " + table["flown_in"])
         plot_policies(fig, out_figure, source, title="Each region's models in every region")
     return table, score_table

@@ -309,7 +309,8 @@ def plot_policies(table: pd.DataFrame, out_path: str | Path, source: str = "",
     ax.set_ylabel("mean TWR50, episodes with forecast score > 0")
     ax.grid(axis="y", alpha=0.3)
     # below the axes: inside, it hides July's bars, which reach 1
-    ax.legend(fontsize=7, ncols=min(len(policies), 6), loc="upper center", bbox_to_anchor=(0.5, -0.08))
+    label_lines = max(str(m).count("\n") for m in months) + 1  # below multi-line month labels
+    ax.legend(fontsize=7, ncols=min(len(policies), 6), loc="upper center", bbox_to_anchor=(0.5, -0.08 * label_lines))
     if source:
         ax.set_title(f"{title} ({source} data; 95 % intervals)", fontsize=9)
     _save(fig, out_path)
