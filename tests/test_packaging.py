@@ -53,7 +53,8 @@ def test_from_dict_with_only_required_keys_gives_the_pipelines_defaults() -> Non
     required = yaml.safe_load(C.SCHEMA.read_text())["required"]
     cfg = C.from_dict({k: data[k] for k in required})
     assert cfg.train.dqn == data["train"]["dqn"]  # the pipeline's DQN settings, not SB3's defaults
-    assert cfg == C.load_config()
+    # every default but the other regions, which a config must list itself (its own regions' configs have none)
+    assert cfg == dataclasses.replace(C.load_config(), regions={}) and not cfg.regions
     with pytest.raises(C.ConfigError, match="stations"):
         C.from_dict({k: data[k] for k in required if k != "stations"})
 

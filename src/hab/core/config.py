@@ -52,7 +52,7 @@ class Region:
     lat_max: float
     lon_min: float
     lon_max: float
-    name: str = "home"
+    name: str = "southwest"
     climate: Literal["southwest", "equatorial"] = "southwest"
 
 

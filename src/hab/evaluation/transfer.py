@@ -94,19 +94,13 @@ def region_scores_table(scores: Mapping[str, tuple[str | Path, str | Path]]) -> 
 
 def run_region_transfer_table(paths: Mapping[tuple[str, str, str, str], Sequence[str | Path]],
                               scores: Mapping[str, tuple[str | Path, str | Path]], out_table: str | Path,
-                              out_scores: str | Path, out_figure: str | Path | None = None, source: str = ""
-                              ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Read every (trained_in, flown_in, month, policy)'s evaluation files and write `region_transfer_table`,
-    `region_scores_table` and (with `out_figure`) the figure."""
+                              out_scores: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Read every (trained_in, flown_in, month, policy)'s evaluation files and write `region_transfer_table`
+    and `region_scores_table`."""
     from hab.evaluation.episodes import read_eval
 
     table = region_transfer_table({k: [read_eval(p) for p in ps] for k, ps in paths.items()})
     write_table(table, out_table)
     score_table = region_scores_table(scores)
     write_table(score_table, out_scores)
-    if out_figure is not None:
-        from hab.report.plots.results import plot_policies
-
-        fig = table.assign(month=table["month"] + "\nin " + table["flown_in"])
-        plot_policies(fig, out_figure, source, title="Each region's models in every region")
     return table, score_table

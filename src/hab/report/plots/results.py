@@ -320,3 +320,10 @@ def plot_policies_file(table_csv: str | Path, out_path: str | Path, source: str 
                        title: str = "Station keeping per month and policy") -> None:
     """Read `results/tables/policies.csv` (or `other_years.csv`) and draw `plot_policies`."""
     plot_policies(pd.read_csv(table_csv), out_path, source, title)
+
+
+def plot_region_transfer(table: pd.DataFrame, out_path: str | Path, source: str = "") -> None:
+    """`hab.evaluation.transfer.region_transfer_table` drawn as `plot_policies` draws Table 5, one group
+    per month and flown region."""
+    groups = table.assign(month=table["month"] + "\nin " + table["flown_in"])
+    plot_policies(groups, out_path, source, title="Each region's models in every region")
