@@ -7,6 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from test_offline import _columns
+
 from hab.core.config import ConfigError, load_config
 from hab.score.algorithm import column_scores
 from hab.sources import offline
@@ -21,7 +23,7 @@ def test_unknown_climate_names_the_known_ones():
 
 
 def test_southwest_anchor_month_is_its_table():
-    clim = Climatology.for_month(1, SOUTHWEST)
+    clim = Climatology.for_month(pd.Timestamp("2023-01-01"), SOUTHWEST)
     assert np.array_equal(clim.u_ms, SOUTHWEST.u_ms[0])
     assert np.allclose(clim.u(WIND_KNOTS_KM * 1000.0, 35.0), SOUTHWEST.u_ms[0])
     assert not SOUTHWEST.qbo_ms(pd.Timestamp("2023-01-01")).any()
@@ -37,8 +39,8 @@ def test_qbo_descends_a_km_a_month_and_turns_over_in_its_period():
     assert feb[k24] == pytest.approx(EQUATORIAL.qbo_amplitude_ms[k24] * np.cos(2 * np.pi / 28))
     assert later[k24] == pytest.approx(-EQUATORIAL.qbo_amplitude_ms[k24])  # easterly half a period later
     assert not jan[WIND_KNOTS_KM < 18].any() and jan[k22] > 0
-    with pytest.raises(ValueError, match="QBO"):
-        Climatology.for_month(1, EQUATORIAL)
+    clim = Climatology.for_month(pd.Timestamp("2023-01-01"), EQUATORIAL)
+    assert np.allclose(clim.u_ms, EQUATORIAL.u_ms[0] + jan)  # the January table with the month's QBO
 
 
 @pytest.fixture(scope="module")
@@ -47,21 +49,11 @@ def regions():
     return cfg, cfg.for_region("equatorial")
 
 
-def _columns(cfg, month, n=600):
-    """u, v (n, levels) of random columns 15-25 km of the region's nature run."""
-    r, rng = cfg.region, np.random.default_rng(0)
-    lat = rng.uniform(r.lat_min, r.lat_max, n)[:, None]
-    lon = rng.uniform(r.lon_min, r.lon_max, n)[:, None]
-    t = rng.uniform(0, 28 * 86400, n)[:, None]
-    _, st = offline.nature_run(cfg, month).at_heights(np.arange(15000.0, 25001.0, 250.0)[None, :], lat, lon, t)
-    return st.u, st.v
-
-
 def test_equatorial_region_has_its_own_weather_and_more_diversity(regions):
     home, eq = regions
     assert eq.region.climate == "equatorial" and eq.region.name == "equatorial" and not eq.regions
-    u_home, v_home = _columns(home, "2023-10")
-    u_eq, v_eq = _columns(eq, "2023-10")
+    u_home, v_home = _columns(offline.nature_run(home, "2023-10"), n=600, box=home.region)
+    u_eq, v_eq = _columns(offline.nature_run(eq, "2023-10"), n=600, box=eq.region)
     # October: the south-west's westerlies give few opposing winds; weak tropical winds and the QBO's shear many
     assert (column_scores(u_eq, v_eq) > 0).mean() > 0.9 > 0.5 > (column_scores(u_home, v_home) > 0).mean()
     assert abs(u_eq.mean()) < 10 and 2 < np.median(np.sqrt(0.5 * (u_eq.var(0) + v_eq.var(0)))) < 8
@@ -80,8 +72,9 @@ def test_tropical_tropopause_is_high_and_cold(regions):
 def test_region_overlay_errors_name_the_region(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("regions: {equatorial: {region: {lat_min: 10.0, lat_max: -5.0}}}\n")
+    cfg = load_config("config/config.yaml", bad)  # the home config is fine: the region fails where it is built
     with pytest.raises(ConfigError, match=r"regions\.equatorial .*empty bounds"):
-        load_config("config/config.yaml", bad)
+        cfg.for_region("equatorial")
     same = tmp_path / "same.yaml"
     same.write_text("regions: {southwest: {region: {climate: equatorial},\n"
                     "  stations: [{id: SKBO, wmo: 80222, name: Bogota, lat: 4.7, lon: -74.15}]}}\n")

@@ -1,11 +1,10 @@
 # Other regions (the config's `regions`) and the paper's region-transfer claim (its Discussion: models
 # trained in one region do worse in another than models trained there). Each other region's whole
 # pipeline is this workflow again, as a Snakemake module: its config is the home config with the
-# region's overlay merged over it (hab.core.config.region_config_dict; it has no regions of its own),
+# region's overlay merged over it (`Config.for_region`, which validates it; it has no regions of its own),
 # its paths are prefixed with regions/<name>/ and its rules are named <name>_<rule> (e.g.
 # `snakemake -c2 equatorial_evaluation`). The home region's targets keep their paths.
 # `region_transfer` flies every region's models of each month in every region, Table 5's protocol.
-from hab.core.config import region_config_dict
 from hab.core.layout import region_layout
 
 HOME = CFG.region.name
@@ -23,11 +22,11 @@ for _region in CFG.regions:
         snakefile:
             str(Path(workflow.basedir) / "Snakefile")
         config:
-            region_config_dict(config, _region)
+            CFG.for_region(_region).to_dict()
         prefix:
             str(REGION_LAYOUT[_region].root.parent)
 
-    use rule * from REGION_MODULE exclude all as REGION_ALIAS*
+    use rule * from REGION_MODULE exclude all, region_transfer_evaluate, region_transfer_table, region_transfer as REGION_ALIAS*
 
 
 rule region_transfer_evaluate:

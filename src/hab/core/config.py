@@ -283,8 +283,12 @@ class Config:
     regions: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def for_region(self, name: str) -> Config:
-        """The config of the other region `name`: this one with the region's overlay merged over it."""
-        return from_dict(region_config_dict(self.to_dict(), name))
+        """The config of the other region `name`: this one with the region's overlay merged over it
+        (ConfigError naming `regions.<name>` if the merged config is invalid)."""
+        try:
+            return from_dict(region_config_dict(self.to_dict(), name))
+        except ConfigError as exc:
+            raise ConfigError(f"config regions.{name} (merged over the home config): {exc}") from None
 
     def station(self, station_id: str) -> Station:
         """The configured station with this ICAO id (ConfigError if unknown)."""
@@ -475,13 +479,11 @@ def check(cfg: Config) -> None:
     if not s.inner_radius_km < s.radius_km:
         raise ConfigError(f"config sim.inner_radius_km: {s.inner_radius_km:g} km must be below sim.radius_km "
                           f"({s.radius_km:g} km): the inner circle lies inside the station circle")
+    # (each region's merged config is validated where it is built, `Config.for_region`: the workflow
+    # builds them once at its start, and every job's config load does not pay for them again)
     for name in cfg.regions:
         if name == cfg.region.name:
             raise ConfigError(f"config regions.{name}: the name is the home region's (region.name); rename one")
-        try:
-            cfg.for_region(name)
-        except ConfigError as exc:
-            raise ConfigError(f"config regions.{name} (merged over the home config): {exc}") from None
     if not cfg.eval.policies:
         raise ConfigError("config eval.policies: empty; list at least one of dqn, stay, random, greedy, oracle")
     check_device(cfg.train.device, "config train.device")
