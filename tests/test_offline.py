@@ -35,11 +35,15 @@ def small_cfg(cfg):
     )
 
 
-def _columns(nature: NatureRun, n: int = 800, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """u, v (n, levels) of random columns 15-25 km (every 250 m of geopotential height)."""
+SOUTHWEST_BOX = Region(lat_min=30.0, lat_max=45.0, lon_min=-125.0, lon_max=-100.0)
+
+
+def _columns(nature: NatureRun, n: int = 800, seed: int = 0, box: Region = SOUTHWEST_BOX
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """u, v (n, levels) of random columns 15-25 km (every 250 m of geopotential height) over `box`."""
     rng = np.random.default_rng(seed)
-    lat = rng.uniform(30, 45, n)[:, None]
-    lon = rng.uniform(-125, -100, n)[:, None]
+    lat = rng.uniform(box.lat_min, box.lat_max, n)[:, None]
+    lon = rng.uniform(box.lon_min, box.lon_max, n)[:, None]
     t = rng.uniform(0, 28 * 86400, n)[:, None]
     z = np.arange(15000.0, 25001.0, 250.0)[None, :]
     _, st = nature.at_heights(z, lat, lon, t)

@@ -43,12 +43,13 @@ class ClimateTables:
     season_factor: NDArray[np.float64]
     planetary_factor: NDArray[np.float64]
     planetary_envelope: NDArray[np.float64]
-    horizontal_km: tuple[float, float]
-    vertical_m: tuple[float, float]
-    period_days: tuple[float, float]
     planetary_horizontal_km: tuple[float, float]
     planetary_vertical_m: tuple[float, float]
     planetary_period_days: tuple[float, float]
+    # the small-scale modes' spectrum (log-uniform ranges; periods of either sign), alike in both regions
+    horizontal_km: tuple[float, float] = (300.0, 4000.0)
+    vertical_m: tuple[float, float] = (1500.0, 12000.0)
+    period_days: tuple[float, float] = (1.0, 10.0)
     stream: tuple[str, ...] = ()
     # the quasi-biennial oscillation: amplitude (m/s) at the knots, period (months), downward phase
     # speed (km per month) and the month (YYYY-MM) whose westerly maximum sits at `qbo_ref_km`
@@ -111,9 +112,6 @@ SOUTHWEST = ClimateTables(
     season_factor=np.array([1.0, 0.9, 0.8, 0.8, 0.7]),  # the winter stratosphere most disturbed
     planetary_factor=np.array([1.6, 0.9, 0.3, 0.3, 1.1]),
     planetary_envelope=np.array([0.3, 0.4, 0.5, 0.5, 0.5, 0.5, 0.6, 0.7, 0.8, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5]),
-    horizontal_km=(300.0, 4000.0),
-    vertical_m=(1500.0, 12000.0),
-    period_days=(1.0, 10.0),
     planetary_horizontal_km=(2500.0, 8000.0),
     planetary_vertical_m=(10000.0, 30000.0),
     planetary_period_days=(5.0, 25.0),
@@ -153,9 +151,6 @@ EQUATORIAL = ClimateTables(
     season_factor=np.array([1.0, 1.0, 1.0, 1.0, 1.0]),  # little seasonality in the tropics
     planetary_factor=np.array([0.8, 0.8, 0.8, 0.8, 0.8]),
     planetary_envelope=np.array([0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]),
-    horizontal_km=(300.0, 4000.0),
-    vertical_m=(1500.0, 12000.0),
-    period_days=(1.0, 10.0),
     # Kelvin and mixed Rossby-gravity waves: planetary zonal scales, a few km deep, 4-20 days
     planetary_horizontal_km=(4000.0, 20000.0),
     planetary_vertical_m=(4000.0, 12000.0),

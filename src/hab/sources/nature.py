@@ -47,7 +47,6 @@ SEA_LEVEL_HPA = 1015.0
 M_PER_DEG = KM_PER_DEG_LAT * 1000.0
 BUOYANCY_FREQUENCY = 0.02  # s-1, typical of the lower stratosphere
 DRIFT_FRACTION = 0.7  # modes drift at this fraction of the mean wind of a random steering level
-ENVELOPE_KNOTS_KM = WIND_KNOTS_KM
 
 _Z_GRID_M = np.arange(0.0, 60000.0 + 1.0, 20.0)
 
@@ -93,14 +92,10 @@ class Climatology:
     lnp_grid: NDArray[np.float64]  # ln(p/hPa) on _Z_GRID_M (reference atmosphere)
 
     @classmethod
-    def for_month(cls, month_of_year: int, tables: ClimateTables = SOUTHWEST,
-                  start: pd.Timestamp | None = None) -> Climatology:
-        """The climatology of a calendar month (1-12), interpolated between the anchor months of
-        `tables`; `start` (the month's first instant) places the QBO of tables that have one."""
-        if not 1 <= month_of_year <= 12:
-            raise ValueError(f"month of year {month_of_year} is not in 1..12")
-        if tables.qbo_amplitude_ms is not None and start is None:
-            raise ValueError(f"the {tables.name} climatology has a QBO: give the month's start")
+    def for_month(cls, start: pd.Timestamp, tables: ClimateTables = SOUTHWEST) -> Climatology:
+        """The climatology of the month starting at `start` (UTC): `tables` interpolated between their
+        anchor months, with the QBO of that month where the tables have one."""
+        month_of_year = start.month
         t0, zt, tt, t20, t25, t30 = _blend(tables.temperature, month_of_year)
         tkm = np.array([0.0, zt, 20.0, 25.0, 30.0, 50.0, 60.0])
         tk = np.array([t0, tt, t20, t25, t30, 265.0, 250.0])
@@ -113,7 +108,7 @@ class Climatology:
         return cls(
             month_of_year=month_of_year,
             tables=tables,
-            u_ms=_blend(tables.u_ms, month_of_year) + (tables.qbo_ms(start) if start is not None else 0.0),
+            u_ms=_blend(tables.u_ms, month_of_year) + tables.qbo_ms(start),
             dudlat=_blend(tables.dudlat_ms_per_deg, month_of_year),
             temperature_km=tkm,
             temperature_k=tk,
@@ -157,7 +152,7 @@ class Climatology:
 
     def envelope(self, zeta_m: ArrayLike) -> NDArray[np.float64]:
         """Relative anomaly amplitude with height (dimensionless, times the season factor)."""
-        return self.anomaly_factor * np.interp(np.asarray(zeta_m, dtype=float) / 1000.0, ENVELOPE_KNOTS_KM,
+        return self.anomaly_factor * np.interp(np.asarray(zeta_m, dtype=float) / 1000.0, WIND_KNOTS_KM,
                                                self.tables.envelope)
 
 
@@ -211,7 +206,7 @@ class Modes:
     @classmethod
     def draw(cls, rng: np.random.Generator, n: int, rms_ms: float, clim: Climatology,
              horizontal_km: tuple[float, float], vertical_m: tuple[float, float],
-             period_days: tuple[float, float] = (1.0, 10.0)) -> Modes:
+             period_days: tuple[float, float]) -> Modes:
         """`n` random modes whose sum has RMS `rms_ms` (m/s) per wind component: horizontal
         wavelengths (km), vertical wavelengths (m) and periods (days) log-uniform in the ranges."""
         lh = 1000.0 * np.exp(rng.uniform(*np.log(horizontal_km), n))
@@ -322,7 +317,7 @@ class NatureRun:
         """
         start, _ = parse_month(month)
         tables = climate_tables(region.climate)
-        clim = Climatology.for_month(start.month, tables, start)
+        clim = Climatology.for_month(start, tables)
         rng = generator(seed, "nature", *tables.stream, month)
         small = Modes.draw(rng, n_modes, anomaly_scale_ms, clim, tables.horizontal_km, tables.vertical_m,
                            tables.period_days)
@@ -332,8 +327,8 @@ class NatureRun:
             month=month,
             start=start,
             climate=clim,
-            anomalies=(Anomalies(small, ENVELOPE_KNOTS_KM, clim.anomaly_factor * tables.envelope, tables.f0),
-                       Anomalies(planetary, ENVELOPE_KNOTS_KM, clim.planetary_factor * tables.planetary_envelope,
+            anomalies=(Anomalies(small, WIND_KNOTS_KM, clim.anomaly_factor * tables.envelope, tables.f0),
+                       Anomalies(planetary, WIND_KNOTS_KM, clim.planetary_factor * tables.planetary_envelope,
                                  tables.f0)),
             lat0=0.5 * (region.lat_min + region.lat_max),
             lon0=0.5 * (region.lon_min + region.lon_max),
@@ -356,7 +351,8 @@ class NatureRun:
             kept.append(replace(an, modes=md.scaled(w)))
         n_err = max(1, offline.n_modes // 4)
         err_modes = Modes.draw(rng, n_err, offline.era5_error_ms, self.climate,
-                               horizontal_km=(1000.0, 4000.0), vertical_m=(6000.0, 15000.0))
+                               horizontal_km=(1000.0, 4000.0), vertical_m=(6000.0, 15000.0),
+                               period_days=self.climate.tables.period_days)
         err = Anomalies(err_modes, np.array([0.0, 60.0]), np.array([1.0, 1.0]), self.climate.tables.f0)
         direction = rng.uniform(0.0, 2 * np.pi)
         bias = (offline.era5_bias_ms * np.cos(direction), offline.era5_bias_ms * np.sin(direction))
