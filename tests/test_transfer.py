@@ -49,7 +49,7 @@ def test_region_transfer_refuses_models_seeded_differently():
         ("a", "a", "2023-07", "dqn"): [eval_frame(2, [0.9, 0.9], fs), eval_frame(2, [0.8, 0.8], fs)],
         ("b", "a", "2023-07", "dqn"): [eval_frame(2, [0.5, 0.5], fs)],
     }
-    with pytest.raises(ValueError, match="1 seeds against 2"):
+    with pytest.raises(ValueError, match="2023-07 in a: b's models against the local ones: .*1 seeds against 2"):
         region_transfer_table(frames)
 
 

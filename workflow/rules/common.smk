@@ -47,9 +47,9 @@ def region_transfer_files(layouts):
     for flown in layouts:
         for m in MONTHS:
             for trained in layouts:
-                own = eval_files("dqn", m, layouts[flown])
-                away = [str(LAYOUT.region_transfer_evaluation(trained, flown, m, k)) for k in SEEDS]
-                rows.append([trained, flown, m, "dqn", own if trained == flown else away])
+                paths = (eval_files("dqn", m, layouts[flown]) if trained == flown
+                         else [str(LAYOUT.region_transfer_evaluation(trained, flown, m, k)) for k in SEEDS])
+                rows.append([trained, flown, m, "dqn", paths])
             rows += [["", flown, m, p, eval_files(p, m, layouts[flown])]
                      for p in EVAL_POLICIES if p not in LEARNED and p not in ENSEMBLES]
     return rows

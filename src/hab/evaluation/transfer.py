@@ -53,29 +53,31 @@ def region_transfer_table(frames: Mapping[tuple[str, str, str, str], Sequence[pd
     named `<policy>_<trained_in>` (paired difference to greedy and gap closed on the flown region's
     episodes); a model flown away from home also gets `*_twr50_minus_local`, its paired difference
     to the models trained in the flown region (seed against seed, same episodes)."""
-    groups: dict[tuple[str, str], dict[Key, Sequence[pd.DataFrame]]] = {}
-    origin: dict[tuple[str, str, str], tuple[str, str]] = {}
+    groups: dict[tuple[str, str], dict[str, tuple[str, str, Sequence[pd.DataFrame]]]] = {}
     for (trained_in, flown_in, month, policy), fr in frames.items():
         name = f"{policy}_{trained_in}" if trained_in else policy
-        groups.setdefault((flown_in, month), {})[(month, name)] = fr
-        origin[(flown_in, month, name)] = (trained_in, policy)
+        groups.setdefault((flown_in, month), {})[name] = (trained_in, policy, fr)
     parts = []
-    for (flown_in, month), fr in groups.items():
-        t = policies_table(fr)
-        trained = [origin[(flown_in, month, p)][0] for p in t["policy"]]
-        for which in SETS:
-            cols = {k: [] for k in ("minus_local", "minus_local_ci_lo", "minus_local_ci_hi")}
-            for name, tr in zip(t["policy"], trained):
-                policy = origin[(flown_in, month, name)][1]
-                local = fr.get((month, f"{policy}_{flown_in}"))
-                d = (paired_seeds(fr[(month, name)], local, "twr50", which) if tr and tr != flown_in and local
-                     else {"mean": float("nan"), "ci_lo": float("nan"), "ci_hi": float("nan")})
-                cols["minus_local"].append(d["mean"])
-                cols["minus_local_ci_lo"].append(d["ci_lo"])
-                cols["minus_local_ci_hi"].append(d["ci_hi"])
-            for k, v in cols.items():
-                t[f"{which}_twr50_{k}"] = v
-        t.insert(1, "trained_in", trained)
+    for (flown_in, month), members in groups.items():
+        t = policies_table({(month, name): fr for name, (_, _, fr) in members.items()})
+        extra = []
+        for name in t["policy"]:
+            trained_in, policy, fr = members[name]
+            local = members.get(f"{policy}_{flown_in}")
+            row: dict[str, object] = {"trained_in": trained_in}
+            for which in SETS:
+                d = dict.fromkeys(("mean", "ci_lo", "ci_hi"), float("nan"))
+                if trained_in not in ("", flown_in) and local:
+                    try:
+                        d = paired_seeds(fr, local[2], "twr50", which)
+                    except ValueError as exc:
+                        raise ValueError(f"{month} in {flown_in}: {trained_in}'s models against the local ones: "
+                                         f"{exc}") from None
+                row |= {f"{which}_twr50_minus_local": d["mean"], f"{which}_twr50_minus_local_ci_lo": d["ci_lo"],
+                        f"{which}_twr50_minus_local_ci_hi": d["ci_hi"]}
+            extra.append(row)
+        t = pd.concat([t, pd.DataFrame(extra, index=t.index)], axis=1)
+        t.insert(1, "trained_in", t.pop("trained_in"))
         t.insert(0, "flown_in", flown_in)
         parts.append(t)
     return pd.concat(parts, ignore_index=True)
