@@ -42,24 +42,33 @@ def test_flat_sampling_draws_the_same_transitions_as_sb3():
     assert float(b.dones.sum()) < float(torch.as_tensor(sb3.dones).sum())
 
 
-def test_the_lean_update_is_sb3s_update(cfg):
-    """HabDQN.train and SB3's DQN.train, from the same weights, buffer and random draws, end at the
-    same weights (the same optimiser: SB3's default Adam on both sides)."""
+def small_model(cfg, **dqn: object) -> HabDQN:
+    """A small HabDQN with SB3's default Adam (and `dqn` over the config's train.dqn), after 400 env steps."""
     dqn = {**cfg.train.dqn, "learning_starts": 50, "net_arch": [32, 32], "batch_size": 32,
-           "policy_kwargs": {"optimizer_kwargs": {}}, "replay_buffer_class": ReplayBuffer}
+           "policy_kwargs": {"optimizer_kwargs": {}}, **dqn}
     kwargs = dqn_kwargs(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn)))
     model = HabDQN("MlpPolicy", LayerVecEnv(n_envs=4, length=20, seed=0), seed=3, device="cpu", **kwargs)
     model.learn(400)
+    return model
+
+
+def assert_lean_update_is_sb3s(model: HabDQN, gradient_steps: int) -> None:
+    """HabDQN.train and SB3's DQN.train, from the same weights, buffer and random draws, end at the
+    same weights, and the lean update moved them."""
     twin = copy.deepcopy(model)
     before = [p.detach().clone() for p in model.policy.parameters()]
     np.random.seed(11)
-    model.train(gradient_steps=3, batch_size=32)
+    model.train(gradient_steps=gradient_steps, batch_size=32)
     np.random.seed(11)
-    DQN.train(twin, gradient_steps=3, batch_size=32)
+    DQN.train(twin, gradient_steps=gradient_steps, batch_size=32)
     for p, q in zip(model.policy.q_net.parameters(), twin.policy.q_net.parameters(), strict=True):
         torch.testing.assert_close(p, q, rtol=1e-6, atol=1e-7)
     assert any(not torch.equal(p, p0) for p, p0 in zip(model.policy.parameters(), before, strict=True))
     assert model._n_updates == twin._n_updates
+
+
+def test_the_lean_update_is_sb3s_update(cfg):
+    assert_lean_update_is_sb3s(small_model(cfg, replay_buffer_class=ReplayBuffer), gradient_steps=3)
 
 
 def test_the_default_learner_uses_the_lean_parts(cfg):
@@ -71,13 +80,11 @@ def test_the_default_learner_uses_the_lean_parts(cfg):
 def test_n_step_returns_get_sb3s_n_step_buffer_and_the_lean_update_bootstraps_with_its_discounts(cfg):
     from stable_baselines3.common.buffers import NStepReplayBuffer
 
-    dqn = {**cfg.train.dqn, "learning_starts": 50, "net_arch": [32, 32], "batch_size": 32, "n_steps": 3,
-           "policy_kwargs": {"optimizer_kwargs": {}}}
-    kwargs = dqn_kwargs(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn)))
-    assert "replay_buffer_class" not in kwargs
-    model = HabDQN("MlpPolicy", LayerVecEnv(n_envs=4, length=20, seed=0), seed=3, device="cpu", **kwargs)
+    n_step = {**cfg.train.dqn, "n_steps": 3}
+    assert "replay_buffer_class" not in dqn_kwargs(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train,
+                                                                                                     dqn=n_step)))
+    model = small_model(cfg, n_steps=3)
     assert isinstance(model.replay_buffer, NStepReplayBuffer) and model.replay_buffer.n_steps == 3
-    model.learn(400)
     np.random.seed(5)
     batch = model.replay_buffer.sample(64)
     gamma = model.gamma
@@ -85,10 +92,4 @@ def test_n_step_returns_get_sb3s_n_step_buffer_and_the_lean_update_bootstraps_wi
     d = batch.discounts.numpy().ravel().astype(np.float64)
     assert np.isclose(d[:, None], gamma ** np.arange(1, 4)[None, :], rtol=1e-6).any(axis=1).all(), d
     assert float(batch.discounts.min()) < gamma  # most bootstrap three steps ahead
-    twin = copy.deepcopy(model)
-    np.random.seed(11)
-    model.train(gradient_steps=2, batch_size=32)
-    np.random.seed(11)
-    DQN.train(twin, gradient_steps=2, batch_size=32)
-    for p, q in zip(model.policy.q_net.parameters(), twin.policy.q_net.parameters(), strict=True):
-        torch.testing.assert_close(p, q, rtol=1e-6, atol=1e-7)
+    assert_lean_update_is_sb3s(model, gradient_steps=2)
