@@ -94,8 +94,9 @@ TOGGLES: tuple[Toggle, ...] = (
     Toggle("net_authors", {"train": {"dqn": {"net_arch": [75, 275, 500, 500, 425, 500, 125, 250]}}}, "train",
            "the authors' 8-layer network",
            cost="its gradient steps take about 10x the default network's on CPU (docs/training.md, the paper "
-                "profile's throughput), so one seed of the four months is about 40 CPU-minutes more than the "
-                "other training toggles; a machine with a GPU or more cores"),
+                "profile's throughput), and the learner is about two thirds of a training, so one seed of the "
+                "four months would take some 40 CPU-minutes more than the other training toggles (an estimate, "
+                "not a run); a machine with a GPU or more cores"),
     Toggle("threshold_authors", {"train": {"score_threshold": 0.8, "curriculum_final_threshold": 0.01,
                                            "curriculum_fraction": 1.0}}, "train",
            "training threshold falling 0.8 -> 0.01 over training"),
