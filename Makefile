@@ -17,6 +17,7 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -c constraints.txt -e '.[test]'
+	$(PY) -m hab.sim.compile   # build the numba kernels into their cache (~20 s), not in the first jobs of a run
 	touch $@
 
 # Prints its own wall time (install excluded) and the job time per stage at the end, and records

@@ -12,7 +12,7 @@ from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from test_callbacks import LayerVecEnv
 
-from hab.agents.learners import FlatReplayBuffer, HabDQN, dqn_kwargs
+from hab.agents.learners import FlatReplayBuffer, HabDQN, clip_grad_norm, dqn_kwargs, plain_layers, q_values
 
 
 def filled(cls: type, n_envs: int = 4, rows: int = 50) -> ReplayBuffer:
@@ -93,3 +93,31 @@ def test_n_step_returns_get_sb3s_n_step_buffer_and_the_lean_update_bootstraps_wi
     assert np.isclose(d[:, None], gamma ** np.arange(1, 4)[None, :], rtol=1e-6).any(axis=1).all(), d
     assert float(batch.discounts.min()) < gamma  # most bootstrap three steps ahead
     assert_lean_update_is_sb3s(model, gradient_steps=2)
+
+
+def test_q_values_are_the_modules_numbers_and_other_networks_run_through_their_modules(cfg):
+    model = small_model(cfg)
+    obs = torch.randn(17, model.observation_space.shape[0])
+    layers = plain_layers(model.q_net)
+    assert layers is not None and [relu for _, _, relu in layers] == [True, True, False]
+    with torch.no_grad():
+        torch.testing.assert_close(q_values(model.q_net, obs), model.q_net(obs), rtol=0, atol=0)
+    tanh = small_model(cfg, policy_kwargs={"optimizer_kwargs": {}, "activation_fn": torch.nn.Tanh})
+    assert plain_layers(tanh.q_net) is None
+    with torch.no_grad():
+        torch.testing.assert_close(q_values(tanh.q_net, obs), tanh.q_net(obs), rtol=0, atol=0)
+
+
+def test_clip_grad_norm_is_torchs(cfg):
+    rng = torch.Generator().manual_seed(0)
+    for scale in (10.0, 1e-3):  # clipped, and left as is
+        grads = [scale * torch.randn(s, generator=rng) for s in ((32, 6), (32,), (3, 32), (3,))]
+        ours = [g.clone() for g in grads]
+        theirs = [torch.nn.Parameter(torch.zeros_like(g)) for g in grads]
+        for p, g in zip(theirs, grads, strict=True):
+            p.grad = g.clone()
+        clip_grad_norm(ours, 10.0)
+        torch.nn.utils.clip_grad_norm_(theirs, 10.0, foreach=True)
+        for a, p in zip(ours, theirs, strict=True):
+            torch.testing.assert_close(a, p.grad, rtol=0, atol=0)
+    assert torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in ours])) <= 10.0 + 1e-4

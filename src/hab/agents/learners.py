@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium import spaces
 from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
@@ -118,7 +119,53 @@ def action_values(model: DQN | QRDQN, obs: torch.Tensor) -> torch.Tensor:
     """(N, n_actions) action values of a DQN (its Q-network) or a QR-DQN (the mean of its quantiles)."""
     if isinstance(model, QRDQN):
         return model.quantile_net(obs).mean(dim=1)
-    return model.q_net(obs)
+    return q_values(model.q_net, obs)
+
+
+Layers = list[tuple[torch.Tensor, torch.Tensor, bool]]
+
+
+def plain_layers(q_net: torch.nn.Module) -> Layers | None:
+    """The (weight, bias, ReLU after it) of each layer of an SB3 `QNetwork` that is a plain ReLU MLP
+    on flat observations (SB3's default `MlpPolicy`), or None for anything else (another activation,
+    features extractor or layer), which then runs through its modules."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    mlp = getattr(q_net, "q_net", None)
+    if not isinstance(getattr(q_net, "features_extractor", None), FlattenExtractor) or not isinstance(
+            mlp, torch.nn.Sequential) or not isinstance(getattr(q_net, "observation_space", None), spaces.Box):
+        return None
+    mods = list(mlp)
+    layers: Layers = []
+    for i, m in enumerate(mods):
+        if isinstance(m, torch.nn.Linear) and m.bias is not None:
+            layers.append((m.weight, m.bias, i + 1 < len(mods) and isinstance(mods[i + 1], torch.nn.ReLU)))
+        elif not (isinstance(m, torch.nn.ReLU) and i > 0 and isinstance(mods[i - 1], torch.nn.Linear)):
+            return None
+    return layers if len(q_net.observation_space.shape) == 1 else None
+
+
+def q_values(q_net: torch.nn.Module, obs: torch.Tensor, layers: Layers | None = None) -> torch.Tensor:
+    """`q_net(obs)`, computed with the same kernels in the same order (`F.linear`, `F.relu`) but
+    without the modules' call overhead when it is a plain MLP (`plain_layers`); else its modules."""
+    layers = plain_layers(q_net) if layers is None else layers
+    if layers is None or obs.dim() != 2:
+        return q_net(obs)
+    x = obs.float()  # SB3's preprocessing of a Box observation; the flatten of (N, D) is a no-op
+    for weight, bias, relu in layers:
+        x = F.linear(x, weight, bias)
+        if relu:
+            x = F.relu(x)
+    return x
+
+
+def clip_grad_norm(grads: list[torch.Tensor], max_norm: float) -> None:
+    """Scale `grads` in place to a total 2-norm of at most `max_norm`: torch's
+    `clip_grad_norm_(foreach=True)` on CPU tensors of one dtype, op for op (the same numbers),
+    without its per-call grouping and checks."""
+    norms = torch._foreach_norm(grads, 2.0)
+    total = torch.linalg.vector_norm(torch.stack(norms), 2.0)
+    torch._foreach_mul_(grads, torch.clamp(max_norm / (total + 1e-6), max=1.0))
 
 
 class FlatReplayBuffer(ReplayBuffer):
@@ -148,27 +195,36 @@ class HabDQN(_BatchedActions, DQN):
 
     `train` is SB3's DQN update (Huber loss on the 1-step TD target of the target network, gradient
     norm clipped to `max_grad_norm`, the optimiser's step), with less work per gradient step: no
-    `set_training_mode` walk over the modules (no dropout or batch norm), the gradient clipped
-    with torch's foreach kernels, and the losses summed on the tensor side (no `item()` per step).
+    `set_training_mode` walk over the modules (no dropout or batch norm), the networks evaluated
+    layer by layer without the modules' call overhead (`q_values`), the gradient clipped with
+    torch's foreach kernels called directly (`clip_grad_norm`), and the losses summed on the
+    tensor side (no `item()` per step). The same kernels run in the same order as in SB3's update,
+    so the weights are the same numbers.
     """
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """`gradient_steps` DQN updates on replay batches of `batch_size` transitions."""
         optimizer = self.policy.optimizer
         self._update_learning_rate(optimizer)
-        params = list(self.policy.parameters())
+        # the trained parameters, in the policy's order (the target network's have no gradient)
+        params = list(self.q_net.parameters())
+        online, target_net = plain_layers(self.q_net), plain_layers(self.q_net_target)
+        max_norm = float(self.max_grad_norm)
         loss_sum = torch.zeros((), device=self.device)
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
             discounts = data.discounts if data.discounts is not None else self.gamma
             with torch.no_grad():
-                next_q = self.q_net_target(data.next_observations).max(dim=1)[0].reshape(-1, 1)
+                next_q = q_values(self.q_net_target, data.next_observations, target_net).max(dim=1)[0].reshape(-1, 1)
                 target = data.rewards + (1 - data.dones) * discounts * next_q
-            current = torch.gather(self.q_net(data.observations), dim=1, index=data.actions.long())
+            current = torch.gather(q_values(self.q_net, data.observations, online), dim=1,
+                                   index=data.actions.long())
             loss = F.smooth_l1_loss(current, target)
-            optimizer.zero_grad()
+            for p in params:
+                p.grad = None  # optimizer.zero_grad()
             loss.backward()
-            torch.nn.utils.clip_grad_norm_(params, self.max_grad_norm, foreach=True)
+            with torch.no_grad():
+                clip_grad_norm([p.grad for p in params if p.grad is not None], max_norm)
             optimizer.step()
             loss_sum += loss.detach()
         self._n_updates += gradient_steps
