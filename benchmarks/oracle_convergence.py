@@ -5,9 +5,9 @@
 
 The oracle (`hab.agents.oracle`) flies each month's first `--episodes` counted **validation**
 episodes (Table 5's protocol, drawn from `hab.core.rng.VALIDATION_STREAM`, so the study chooses
-nothing on the test episodes) under the default planner and under each variant, an overlay of
-`eval.oracle` keys: by default each knob doubled alone (candidates, horizon, replanning twice as
-often, two plan segments, a finer look-ahead step). Per variant and
+nothing on the test episodes) under the config's planner (`--config` overlays change it) and under
+each variant, an overlay of its `eval.oracle` keys: by default each knob doubled alone (candidates,
+horizon, replanning twice as often, plan segments, the beam, a finer look-ahead step). Per variant and
 month: the mean TWR50 with its 95 % t interval over episodes, the paired change from the default
 (same episodes, same noise) with its interval, and the CPU seconds of the flights. The search has
 converged where doubling it changes TWR50 by less than 0.01.
@@ -36,6 +36,8 @@ DOUBLINGS = {
     "horizon x2": {"horizon_steps": 240},
     "replan x2": {"replan_steps": 15},
     "two segments": {"segments": 2},
+    "four segments": {"segments": 4},
+    "four segments, beam x2": {"segments": 4, "beam": 8},
     "look-ahead step / 2": {"plan_dt_s": 150.0},
 }
 

@@ -226,6 +226,9 @@ eval:
   # speeds, replanned every `replan_steps`; it picks the highest horizon reward minus
   # terminal_weight_per_km * final distance (km). tolerance_m: hold band of its altitude controller.
   # plan_dt_s: time step of the look-ahead rollouts (a multiple of sim.dt_s; coarser = cheaper).
+  # segments: targets per plan (1: one for the whole horizon; S: one per S-th of it, by beam search
+  # keeping the `beam` best plans per balloon; the one-target plans compete too). docs/evaluation.md
+  # has what each costs and how far from converged it is.
   oracle:
     candidates: 9
     horizon_steps: 120
@@ -233,6 +236,8 @@ eval:
     terminal_weight_per_km: 0.02
     tolerance_m: 150.0
     plan_dt_s: 300.0
+    segments: 1
+    beam: 4
   # Figures: DQN trajectories drawn per month (highest TWR50), heatmap bins per axis and the
   # fewest episodes a heatmap bin needs to be shown.
   trajectories: 4

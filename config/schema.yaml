@@ -260,7 +260,8 @@ properties:
           terminal_weight_per_km: {type: number, minimum: 0}
           tolerance_m: {type: number, exclusiveMinimum: 0}
           plan_dt_s: {type: number, exclusiveMinimum: 0}
-          segments: {enum: [1, 2], description: "altitude segments of a plan (2: a target for the first half of the horizon, another after)"}
+          segments: {type: integer, minimum: 1, maximum: 12, description: "altitude segments of a plan (S > 1: a target for each of S equal parts of the horizon, by beam search)"}
+          beam: {type: integer, minimum: 1, description: "plans kept per balloon between segments of the beam search (>= candidates + 1 keeps every plan)"}
       trajectories: {type: integer, minimum: 1}
       heatmap_bins: {type: integer, minimum: 2}
       heatmap_min_count: {type: integer, minimum: 1}

@@ -108,41 +108,73 @@ def test_oracle_plan_switches_toward_home(two_layer_month, cfg):
     assert target[0] > 20000.0 and target[1] < 20000.0
 
 
-def test_two_segment_plans_are_every_ordered_pair():
-    from hab.agents.oracle import plan_targets
-
-    cand = np.array([[17000.0, 15000.0, 25000.0], [21000.0, 15000.0, 25000.0]])
-    first, second = plan_targets(cand, 1)
-    np.testing.assert_array_equal(first, cand)
-    np.testing.assert_array_equal(second, cand)
-    first, second = plan_targets(cand, 2)
-    assert first.shape == second.shape == (2, 9)
-    # plan j * 3 + k: candidate j, then candidate k
-    np.testing.assert_array_equal(first[0], [17000] * 3 + [15000] * 3 + [25000] * 3)
-    np.testing.assert_array_equal(second[1], [21000, 15000, 25000] * 3)
-    with pytest.raises(ValueError, match="segments"):
-        plan_targets(cand, 3)
-
-
-def test_the_two_segment_oracle_is_never_below_the_one_segment_one(two_layer_month, cfg):
-    """Its plans include the one-target plans, so at the same state its best plan scores at least as
-    high for every balloon (and higher for some); flown on the same episodes its mean TWR50 is not lower."""
-    from hab.evaluation.episodes import evaluate_policy
+def _scattered_sim(d, c, n: int = 6, seed: int = 3):
     from hab.sim import BatchSimulator, Episodes
 
-    c1 = small_cfg(cfg)
-    c2 = dataclasses.replace(c1, eval=dataclasses.replace(c1.eval, oracle=dataclasses.replace(c1.eval.oracle,
-                                                                                              segments=2)))
-    d = two_layer_month
-    rng = np.random.default_rng(3)
-    n = 12
+    rng = np.random.default_rng(seed)
     ep = Episodes(np.full(n, 36.0), np.full(n, -109.5), np.full(n, 3600.0), rng.uniform(15500.0, 24500.0, n))
-    sim = BatchSimulator(d.synthetic, d.forecast, c1.sim, n, np.random.default_rng(0))
+    sim = BatchSimulator(d.synthetic, d.forecast, c.sim, n, np.random.default_rng(0))
     sim.reset(episodes=ep)
     sim.X[1] += rng.uniform(-0.6, 0.6, n)  # scattered around the target
-    _, s1 = OraclePolicy(d.synthetic, d.forecast, c1.sim, c1.eval.oracle).plan_scored(sim)
-    _, s2 = OraclePolicy(d.synthetic, d.forecast, c2.sim, c2.eval.oracle).plan_scored(sim)
-    assert (s2 >= s1 - 1e-9).all() and (s2 > s1 + 1e-6).any()
+    return sim
+
+
+def _oracle(d, c, **keys):
+    return OraclePolicy(d.synthetic, d.forecast, c.sim, dataclasses.replace(c.eval.oracle, **keys))
+
+
+def test_a_beam_that_keeps_every_plan_finds_the_best_pair_of_targets(two_layer_month, cfg):
+    """With `beam` >= K + 1 and two segments the search keeps every plan, so its best score is
+    the best of all (K + 1)^2 (first target, second target) plans, each flown here on its own in a
+    fresh look-ahead simulator (the second target's candidates are the altitude at the switch and
+    the K levels); a narrow beam can only find less."""
+    from hab.agents.policies import altitude_actions
+    from hab.sim import BatchSimulator
+
+    c = small_cfg(cfg)
+    d = two_layer_month
+    sim = _scattered_sim(d, c)
+    full = _oracle(d, c, segments=2, beam=36)
+    first, score = full._beam(sim.get_state(), horizon=12, segments=2)
+    k, tol = c.eval.oracle.candidates, full.plan_tolerance_m
+    lo, hi = c.sim.altitude_min_m, c.sim.altitude_max_m
+    look = BatchSimulator(d.synthetic, d.forecast, full.plan_cfg, sim.n, np.random.default_rng(0), deterministic=True)
+    best = np.full(sim.n, -np.inf)
+    best_first = np.zeros(sim.n)
+    for j in range(k + 1):
+        for m in range(k + 1):
+            look.set_state(sim.get_state(), restore_rng=False)
+            t1 = candidate_altitudes(look.alt, k, lo, hi)[:, j]
+            total = np.zeros(sim.n)
+            for step in range(12):
+                if step == 6:
+                    t2 = candidate_altitudes(look.alt, k, lo, hi)[:, m]
+                _, r, _, _ = look.step(altitude_actions(look.alt, t1 if step < 6 else t2, tol))
+                total += r * full.plan_ratio
+            sc = plan_scores(total, look.X[15], c.eval.oracle.terminal_weight_per_km)  # row 15: distance (km)
+            better = sc > best + 1e-12
+            best, best_first = np.where(better, sc, best), np.where(better, t1, best_first)
+    np.testing.assert_allclose(score, best, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(first, best_first)
+    _, narrow = _oracle(d, c, segments=2, beam=1)._beam(sim.get_state(), horizon=12, segments=2)
+    assert (narrow <= score + 1e-9).all()
+
+
+def test_more_segments_never_plan_worse_than_one(two_layer_month, cfg):
+    """The one-target plans compete with the beam's, so at the same state the best plan of 2 or 4
+    segments scores at least as high for every balloon (and higher for some); flown on the same
+    episodes the mean TWR50 is not lower."""
+    from hab.evaluation.episodes import evaluate_policy
+
+    c1 = small_cfg(cfg)
+    d = two_layer_month
+    sim = _scattered_sim(d, c1, n=12)
+    _, s1 = _oracle(d, c1).plan_scored(sim)
     one = evaluate_policy("oracle", d, c1)["twr50"].to_numpy()
-    two = evaluate_policy("oracle", d, c2)["twr50"].to_numpy()
-    assert two.mean() >= one.mean() - 1e-9
+    for segments in (2, 4):
+        c2 = dataclasses.replace(c1, eval=dataclasses.replace(c1.eval, oracle=dataclasses.replace(
+            c1.eval.oracle, segments=segments)))
+        _, s2 = _oracle(d, c2).plan_scored(sim)
+        assert (s2 >= s1 - 1e-9).all() and (s2 > s1 + 1e-6).any(), segments
+        more = evaluate_policy("oracle", d, c2)["twr50"].to_numpy()
+        assert more.mean() >= one.mean() - 1e-9, segments

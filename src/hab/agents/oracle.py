@@ -1,26 +1,31 @@
 """The oracle planner: it knows the synthetic winds (the truth) and plans ahead with them.
 
 An upper bound on what a policy can reach from the same starts (none of the published systems
-report one). Receding horizon over altitude targets:
+report one). Receding horizon over altitude plans:
 
 - every `replan_steps` (R) steps, for every balloon, the candidates are its current altitude
   (hold) and `candidates` (K) altitudes evenly spread over [altitude_min_m, altitude_max_m];
-- each candidate is flown `horizon_steps` (H) simulator steps ahead (or to the end of the
-  episode) by the go-to-altitude controller (`hab.agents.policies.altitude_actions`) in the
-  batched simulator with the synthetic winds and *mean* vertical speeds (`deterministic=True`):
-  all balloons x candidates in ONE batched rollout, branched from the real simulator's state
-  (`get_state`). The rollout steps `plan_dt_s` (default 300 s, five simulator steps) at a time,
-  with a hold band wide enough (half the largest vertical move of a planner step) that the
-  controller does not overshoot;
-- with `segments: 2` a plan is a pair of those targets, the first flown for the first half of the
-  horizon and the second after it ((K + 1)^2 plans, the one-target plans among them): a plan can
-  climb into one layer and then drop into another;
+- a plan is flown `horizon_steps` (H) simulator steps ahead (or to the end of the episode) by the
+  go-to-altitude controller (`hab.agents.policies.altitude_actions`) in the batched simulator with
+  the synthetic winds and *mean* vertical speeds (`deterministic=True`): all balloons x plans in
+  one batched rollout, branched from the real simulator's state (`get_state`). The rollout steps
+  `plan_dt_s` (default 300 s, five simulator steps) at a time, with a hold band wide enough (half
+  the largest vertical move of a planner step) that the controller does not overshoot;
+- with `segments: 1` a plan is one target held for the whole horizon (K + 1 plans);
+- with `segments: S` > 1 the horizon is cut into S equal segments and a plan is a target per
+  segment, searched by beam search: every plan kept so far (at first the start) is extended by
+  every candidate of its balloon at the segment's start (its altitude there, and the K levels),
+  flown to the segment's end, and the `beam` (B) best per balloon are kept. `beam` >= K + 1 keeps
+  every plan (two segments: all (K + 1)^2 ordered pairs). The one-target plans are scored too and
+  compete with the beam's, so the best plan never scores below the one-segment search's;
 - the plan with the highest horizon reward minus `terminal_weight_per_km` times its final
   distance (km) wins, and the controller flies toward its first target in the real (noisy)
   simulator until the next replan.
 
-Cost: about (K + 1)^segments * H / (R * plan_dt_s / dt_s) times the episode's own balloon-steps
-(default, one segment: 10 * 120 / (30 * 5) = 8).
+Cost in planner balloon-steps per replan and balloon, with C = K + 1 and P = H / (plan_dt_s /
+dt_s) planner steps: C * P for one segment; with S segments of P / S steps, C * P / S for the
+first, min(B, C^s) * C * P / S for segment s + 1, and C * P for the one-target plans (the default,
+one segment: 10 * 24 = 240 per 30 replanned steps, i.e. 8 times the episode's own balloon-steps).
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from hab.agents.policies import altitude_actions
 from hab.core.config import OracleConfig, SimConfig
+from hab.sim.dynamics import ALT, DIST
 
 
 def planner_sim_config(cfg: SimConfig, plan_dt_s: float) -> tuple[SimConfig, int]:
@@ -48,19 +54,6 @@ def candidate_altitudes(alt_m: ArrayLike, k: int, alt_min_m: float, alt_max_m: f
     alt = np.asarray(alt_m, dtype=np.float64).reshape(-1)
     grid = np.linspace(alt_min_m, alt_max_m, k)
     return np.concatenate([alt[:, None], np.broadcast_to(grid, (alt.size, k))], axis=1)
-
-
-def plan_targets(cand: ArrayLike, segments: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The plans' (first, second) target altitudes (N, P) from the candidates (N, C): one segment,
-    P = C and the same target twice; two segments, P = C * C, every ordered pair (plan j * C + k:
-    candidate j, then k), so the one-target plans (j == k, and j == 0 holding first) are among them."""
-    cand = np.asarray(cand, dtype=np.float64)
-    if segments == 1:
-        return cand, cand
-    if segments != 2:
-        raise ValueError(f"eval.oracle.segments must be 1 or 2, got {segments}")
-    n, c = cand.shape
-    return np.repeat(cand, c, axis=1), np.tile(cand, (1, c))
 
 
 def plan_scores(
@@ -117,27 +110,67 @@ class OraclePolicy:
     def plan_scored(self, sim: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """`plan`'s targets (m) and each balloon's best plan score (horizon reward, less the
         weighted final distance)."""
-        n = sim.n
-        cand = candidate_altitudes(sim.alt, self.cfg.candidates, self.sim_cfg.altitude_min_m, self.sim_cfg.altitude_max_m)
-        first, second = plan_targets(cand, self.cfg.segments)
-        c = first.shape[1]
-        planner = self._planner_for(n * c)
-        planner.set_state(branch_state(sim.get_state(), c), restore_rng=False)
         remaining = int(self.sim_cfg.steps - np.max(sim.steps))
         horizon = max(1, -(-min(self.cfg.horizon_steps, remaining) // self.plan_ratio))  # planner steps
-        switch = horizon if self.cfg.segments == 1 else -(-horizon // 2)  # the second target's first step
-        total = np.zeros(n * c)
-        dist = np.zeros(n * c)
-        for k in range(horizon):
-            targets = (first if k < switch else second).reshape(-1)  # balloon-major: row i * c + j
+        state = sim.get_state()
+        first, score = self._one_target(state, horizon)
+        segments = min(self.cfg.segments, horizon)
+        if segments > 1:
+            beam_first, beam_score = self._beam(state, horizon, segments)
+            better = beam_score > score  # ties keep the one-target plan
+            first, score = np.where(better, beam_first, first), np.where(better, beam_score, score)
+        return first, score
+
+    def _candidates(self, alt_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        return candidate_altitudes(alt_m, self.cfg.candidates, self.sim_cfg.altitude_min_m, self.sim_cfg.altitude_max_m)
+
+    def _fly(self, state: Any, targets: NDArray[np.float64], steps: int) -> tuple[Any, NDArray[np.float64]]:
+        """Fly the balloons of `state` toward `targets` (m, one per balloon) for `steps` planner steps;
+        the planner (its state at the end) and each balloon's reward (in simulator-step units)."""
+        planner = self._planner_for(state.n)
+        planner.set_state(state, restore_rng=False)
+        total = np.zeros(state.n)
+        for _ in range(steps):
             actions = altitude_actions(planner.alt, targets, self.plan_tolerance_m)
-            _, reward, _, info = planner.step(actions)
-            total += reward * self.plan_ratio  # in simulator-step units
-            dist = info["distance_km"]
-        scores = plan_scores(total.reshape(n, c), np.asarray(dist).reshape(n, c), self.cfg.terminal_weight_per_km)
-        best = best_candidate(scores)
+            _, reward, _, _ = planner.step(actions, with_obs=False)  # the rollout needs no observation
+            total += reward * self.plan_ratio
+        return planner, total
+
+    def _one_target(self, state: Any, horizon: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Best one-target plan per balloon: its target (m) and score."""
+        n = state.n
+        cand = self._candidates(state.X[ALT])
+        c = cand.shape[1]
+        planner, total = self._fly(branch_state(state, c), cand.reshape(-1), horizon)  # row i * c + j
+        scores = plan_scores(total.reshape(n, c), planner.X[DIST].reshape(n, c), self.cfg.terminal_weight_per_km)
         rows = np.arange(n)
-        return first[rows, best], scores[rows, best]
+        best = best_candidate(scores)
+        return cand[rows, best], scores[rows, best]
+
+    def _beam(self, state: Any, horizon: int, segments: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Best plan per balloon of the beam search over `segments` targets (see the module doc):
+        its first target (m) and score."""
+        n = state.n
+        bounds = np.linspace(0, horizon, segments + 1).round().astype(int)
+        first = np.zeros((n, 1))  # the first target of each kept plan (n, b)
+        reward = np.zeros((n, 1))
+        for s in range(segments):
+            b = reward.shape[1]
+            cand = self._candidates(state.X[ALT])  # (n * b, c): the kept plans' own altitudes, and the levels
+            c = cand.shape[1]
+            planner, total = self._fly(branch_state(state, c), cand.reshape(-1), int(bounds[s + 1] - bounds[s]))
+            reward = np.repeat(reward, c, axis=1) + total.reshape(n, b * c)  # plan (j, k) at j * c + k
+            first = cand.reshape(n, b * c) if s == 0 else np.repeat(first, c, axis=1)
+            scores = plan_scores(reward, planner.X[DIST].reshape(n, b * c), self.cfg.terminal_weight_per_km)
+            if s == segments - 1:
+                rows = np.arange(n)
+                best = best_candidate(scores)
+                return first[rows, best], scores[rows, best]
+            keep = np.sort(np.argsort(-scores, axis=1, kind="stable")[:, : min(self.cfg.beam, b * c)], axis=1)
+            rows = np.arange(n)[:, None]
+            first, reward = first[rows, keep], reward[rows, keep]
+            state = select_state(planner.get_state(), (rows * (b * c) + keep).reshape(-1))
+        raise AssertionError("unreachable")
 
     def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
         """Actions (N,) of the altitude controller toward the planned target, replanning every
@@ -158,4 +191,15 @@ def branch_state(state: Any, copies: int) -> Any:
         obs=np.repeat(state.obs, copies, axis=0),
         started=np.repeat(state.started, copies, axis=0),
         history=None if state.history is None else np.repeat(state.history, copies, axis=1),
+    )
+
+
+def select_state(state: Any, idx: NDArray[np.int64]) -> Any:
+    """The simulator state of the balloons `idx` of `state`, in that order (generator state kept)."""
+    return dataclasses.replace(
+        state,
+        X=state.X[:, idx],
+        obs=state.obs[idx],
+        started=state.started[idx],
+        history=None if state.history is None else state.history[:, idx],
     )

@@ -219,9 +219,11 @@ class OracleConfig:
     terminal_weight_per_km: float = 0.02
     tolerance_m: float = 150.0
     plan_dt_s: float = 300.0
-    # altitude segments of a plan: 1 = one target for the whole horizon; 2 = one target for its
-    # first half and another for the rest ((K + 1)^2 plans, the one-target ones among them)
+    # altitude segments of a plan: 1 = one target for the whole horizon; S > 1 = a target for each
+    # of S equal parts of it, searched by beam search keeping the `beam` best plans per balloon
+    # (the one-target plans compete too, so more segments never plan worse)
     segments: int = 1
+    beam: int = 4
 
 
 @dataclass(frozen=True)
