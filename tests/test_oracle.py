@@ -135,12 +135,12 @@ def test_a_beam_that_keeps_every_plan_finds_the_best_pair_of_targets(two_layer_m
     d = two_layer_month
     sim = _scattered_sim(d, c)
     full = _oracle(d, c, segments=2, beam=36)
-    first, score = full._beam(sim.get_state(), horizon=12, segments=2)
+    plans, score = full._beam(sim.get_state(), np.array([0, 6, 12]))
     k, tol = c.eval.oracle.candidates, full.plan_tolerance_m
     lo, hi = c.sim.altitude_min_m, c.sim.altitude_max_m
     look = BatchSimulator(d.synthetic, d.forecast, full.plan_cfg, sim.n, np.random.default_rng(0), deterministic=True)
     best = np.full(sim.n, -np.inf)
-    best_first = np.zeros(sim.n)
+    best_plan = np.zeros((sim.n, 2))
     for j in range(k + 1):
         for m in range(k + 1):
             look.set_state(sim.get_state(), restore_rng=False)
@@ -153,10 +153,11 @@ def test_a_beam_that_keeps_every_plan_finds_the_best_pair_of_targets(two_layer_m
                 total += r * full.plan_ratio
             sc = plan_scores(total, look.X[15], c.eval.oracle.terminal_weight_per_km)  # row 15: distance (km)
             better = sc > best + 1e-12
-            best, best_first = np.where(better, sc, best), np.where(better, t1, best_first)
+            best = np.where(better, sc, best)
+            best_plan = np.where(better[:, None], np.stack([t1, t2], axis=1), best_plan)
     np.testing.assert_allclose(score, best, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(first, best_first)
-    _, narrow = _oracle(d, c, segments=2, beam=1)._beam(sim.get_state(), horizon=12, segments=2)
+    np.testing.assert_allclose(plans, best_plan)
+    _, narrow = _oracle(d, c, segments=2, beam=1)._beam(sim.get_state(), np.array([0, 6, 12]))
     assert (narrow <= score + 1e-9).all()
 
 
@@ -178,3 +179,26 @@ def test_more_segments_never_plan_worse_than_one(two_layer_month, cfg):
         assert (s2 >= s1 - 1e-9).all() and (s2 > s1 + 1e-6).any(), segments
         more = evaluate_policy("oracle", d, c2)["twr50"].to_numpy()
         assert more.mean() >= one.mean() - 1e-9, segments
+
+
+def test_the_oracle_flies_its_plan_segment_by_segment(two_layer_month, cfg):
+    """With segments shorter than the replanning interval the controller switches to the next
+    target at the step its segment starts, not at the next replan."""
+    c = small_cfg(cfg)
+    c = dataclasses.replace(c, eval=dataclasses.replace(c.eval, oracle=dataclasses.replace(
+        c.eval.oracle, segments=4, replan_steps=40, horizon_steps=60)))
+    d = two_layer_month
+    sim = _scattered_sim(d, c, n=12)
+    oracle = _oracle(d, c)
+    targets, starts, _ = oracle.plan_full(sim)
+    assert targets.shape == (12, 4) and starts[0] == 0 and np.all(np.diff(starts) > 0)
+    np.testing.assert_array_equal(starts, np.linspace(0, 60 // oracle.plan_ratio, 5).round()[:-1] * oracle.plan_ratio)
+    from hab.agents.policies import altitude_actions
+
+    oracle.reset(sim)
+    for step in range(40):
+        actions = oracle.act(None, sim)
+        segment = int(np.searchsorted(starts, step, side="right")) - 1
+        np.testing.assert_array_equal(actions, altitude_actions(sim.alt, targets[:, segment], c.eval.oracle.tolerance_m))
+        sim.step(actions)
+    assert (targets[:, 1] != targets[:, 0]).any()  # some plans do switch

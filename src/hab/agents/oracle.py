@@ -19,8 +19,9 @@ report one). Receding horizon over altitude plans:
   every plan (two segments: all (K + 1)^2 ordered pairs). The one-target plans are scored too and
   compete with the beam's, so the best plan never scores below the one-segment search's;
 - the plan with the highest horizon reward minus `terminal_weight_per_km` times its final
-  distance (km) wins, and the controller flies toward its first target in the real (noisy)
-  simulator until the next replan.
+  distance (km) wins, and the controller flies it in the real (noisy) simulator until the next
+  replan: toward its first target, and toward the next one from the step its segment starts
+  (when segments are shorter than the replanning interval).
 
 Cost in planner balloon-steps per replan and balloon, with C = K + 1 and P = H / (plan_dt_s /
 dt_s) planner steps: C * P for one segment; with S segments of P / S steps, C * P / S for the
@@ -84,24 +85,26 @@ class OraclePolicy:
         self.plan_cfg, self.plan_ratio = planner_sim_config(sim_cfg, cfg.plan_dt_s)
         max_move_m = max(sim_cfg.ascend_ms.mean, sim_cfg.descend_ms.mean) * self.plan_cfg.dt_s
         self.plan_tolerance_m = max(cfg.tolerance_m, 0.5 * max_move_m)
-        self.target_m: NDArray[np.float64] | None = None
-        self._planner: Any = None
+        self.targets_m: NDArray[np.float64] | None = None  # (N, S): the plan's target per segment
+        self.switch_steps: NDArray[np.int64] = np.zeros(1, dtype=np.int64)  # segment starts (simulator steps)
+        self._planners: dict[int, Any] = {}
         self._steps_taken = 0
 
     def reset(self, sim: Any) -> None:
         """New batch: plan afresh at the first step."""
-        self.target_m = None
+        self.targets_m = None
         self._steps_taken = 0
 
     def _planner_for(self, n: int) -> Any:
+        """The look-ahead simulator of `n` balloons (one per size the search uses, kept)."""
         from hab.sim import BatchSimulator
 
-        if self._planner is None or self._planner.n != n:
+        if n not in self._planners:
             # deterministic: mean vertical speeds, no draws (the generator is never used)
-            self._planner = BatchSimulator(
+            self._planners[n] = BatchSimulator(
                 self.synthetic, self.forecast, self.plan_cfg, n, np.random.default_rng(0), deterministic=True
             )
-        return self._planner
+        return self._planners[n]
 
     def plan(self, sim: Any) -> NDArray[np.float64]:
         """Best (first) target altitude (m) of every balloon of `sim` over the coming horizon."""
@@ -110,16 +113,24 @@ class OraclePolicy:
     def plan_scored(self, sim: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """`plan`'s targets (m) and each balloon's best plan score (horizon reward, less the
         weighted final distance)."""
+        targets, _, score = self.plan_full(sim)
+        return targets[:, 0], score
+
+    def plan_full(self, sim: Any) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+        """Each balloon's best plan: its target per segment (N, S) (m), the simulator step (from
+        now) at which each segment starts (S,), and its score."""
         remaining = int(self.sim_cfg.steps - np.max(sim.steps))
         horizon = max(1, -(-min(self.cfg.horizon_steps, remaining) // self.plan_ratio))  # planner steps
         state = sim.get_state()
         first, score = self._one_target(state, horizon)
         segments = min(self.cfg.segments, horizon)
-        if segments > 1:
-            beam_first, beam_score = self._beam(state, horizon, segments)
-            better = beam_score > score  # ties keep the one-target plan
-            first, score = np.where(better, beam_first, first), np.where(better, beam_score, score)
-        return first, score
+        if segments == 1:
+            return first[:, None], np.zeros(1, dtype=np.int64), score
+        bounds = np.linspace(0, horizon, segments + 1).round().astype(np.int64)
+        plans, beam_score = self._beam(state, bounds)
+        better = beam_score > score  # ties keep the one-target plan
+        targets = np.where(better[:, None], plans, first[:, None])
+        return targets, bounds[:-1] * self.plan_ratio, np.where(better, beam_score, score)
 
     def _candidates(self, alt_m: NDArray[np.float64]) -> NDArray[np.float64]:
         return candidate_altitudes(alt_m, self.cfg.candidates, self.sim_cfg.altitude_min_m, self.sim_cfg.altitude_max_m)
@@ -147,12 +158,11 @@ class OraclePolicy:
         best = best_candidate(scores)
         return cand[rows, best], scores[rows, best]
 
-    def _beam(self, state: Any, horizon: int, segments: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Best plan per balloon of the beam search over `segments` targets (see the module doc):
-        its first target (m) and score."""
-        n = state.n
-        bounds = np.linspace(0, horizon, segments + 1).round().astype(int)
-        first = np.zeros((n, 1))  # the first target of each kept plan (n, b)
+    def _beam(self, state: Any, bounds: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Best plan per balloon of the beam search over the segments [bounds[s], bounds[s + 1])
+        (planner steps; see the module doc): its targets (N, S) (m) and score."""
+        n, segments = state.n, bounds.size - 1
+        plans = np.zeros((n, 1, 0))  # the targets of each kept plan so far (n, b, s)
         reward = np.zeros((n, 1))
         for s in range(segments):
             b = reward.shape[1]
@@ -160,25 +170,27 @@ class OraclePolicy:
             c = cand.shape[1]
             planner, total = self._fly(branch_state(state, c), cand.reshape(-1), int(bounds[s + 1] - bounds[s]))
             reward = np.repeat(reward, c, axis=1) + total.reshape(n, b * c)  # plan (j, k) at j * c + k
-            first = cand.reshape(n, b * c) if s == 0 else np.repeat(first, c, axis=1)
+            plans = np.concatenate([np.repeat(plans, c, axis=1), cand.reshape(n, b * c, 1)], axis=2)
             scores = plan_scores(reward, planner.X[DIST].reshape(n, b * c), self.cfg.terminal_weight_per_km)
             if s == segments - 1:
                 rows = np.arange(n)
                 best = best_candidate(scores)
-                return first[rows, best], scores[rows, best]
+                return plans[rows, best], scores[rows, best]
             keep = np.sort(np.argsort(-scores, axis=1, kind="stable")[:, : min(self.cfg.beam, b * c)], axis=1)
             rows = np.arange(n)[:, None]
-            first, reward = first[rows, keep], reward[rows, keep]
+            plans, reward = plans[rows, keep], reward[rows, keep]
             state = select_state(planner.get_state(), (rows * (b * c) + keep).reshape(-1))
         raise AssertionError("unreachable")
 
     def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
-        """Actions (N,) of the altitude controller toward the planned target, replanning every
-        `replan_steps` steps."""
-        if self.target_m is None or self._steps_taken % self.cfg.replan_steps == 0:
-            self.target_m = self.plan(sim)
+        """Actions (N,) of the altitude controller toward the target of the plan's current segment,
+        replanning every `replan_steps` steps."""
+        since = self._steps_taken % self.cfg.replan_steps
+        if self.targets_m is None or since == 0:
+            self.targets_m, self.switch_steps, _ = self.plan_full(sim)
+        segment = int(np.searchsorted(self.switch_steps, since, side="right")) - 1
         self._steps_taken += 1
-        return altitude_actions(sim.alt, self.target_m, self.cfg.tolerance_m)
+        return altitude_actions(sim.alt, self.targets_m[:, segment], self.cfg.tolerance_m)
 
 
 def branch_state(state: Any, copies: int) -> Any:
