@@ -79,3 +79,12 @@ def test_authors_profile_holds_only_departures_from_paper_yaml():
         return found
 
     assert not same(authors, paper), "authors.yaml repeats paper.yaml's value"
+
+
+def test_the_converged_oracle_overlay_changes_the_oracle_and_nothing_else():
+    base = load_config(DEFAULT_CONFIG).to_dict()
+    bound = load_config(DEFAULT_CONFIG, CONFIG / "oracle_converged.yaml").to_dict()
+    assert bound["eval"].pop("oracle") != base["eval"].pop("oracle")
+    assert bound == base
+    oracle = load_config(DEFAULT_CONFIG, CONFIG / "oracle_converged.yaml").eval.oracle
+    assert oracle.segments > 1 and oracle.candidates > load_config(DEFAULT_CONFIG).eval.oracle.candidates
