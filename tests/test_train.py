@@ -342,6 +342,24 @@ def test_curriculum_threshold(cfg):
     assert lowest_threshold(cur) == 0.2
 
 
+def test_a_curriculum_chooses_its_models_on_the_episodes_it_ends_on(cfg):
+    """The validation episodes of best-model selection are those above the curriculum's final
+    threshold, not its (higher) starting one, so that they are the episodes training ends on."""
+    from hab.agents.validation import validation_episodes
+    from hab.sim.episodes import Episodes
+
+    n = 6
+    pool = EpisodePool(Episodes(np.full(n, 36.0), np.full(n, -109.0), np.arange(n) * 3600.0, np.full(n, 20000.0)),
+                       np.array([0.0, 0.1, 0.3, 0.05, 0.4, 0.0]), name="toy")
+    plain = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, score_threshold=0.2))
+    np.testing.assert_array_equal(validation_episodes(plain, pool, 2).t0_s, [7200.0, 14400.0])
+    cur = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, score_threshold=0.2,
+                                                               curriculum_final_threshold=0.0))
+    np.testing.assert_array_equal(validation_episodes(cur, pool, 4).t0_s, [3600.0, 7200.0, 10800.0, 14400.0])
+    with pytest.raises(ValueError, match="toy: only 2 of 6 candidates score above 0.2, 3 validation"):
+        validation_episodes(plain, pool, 3)
+
+
 def test_pool_rejects_mismatched_scores(cfg, toy_results):
     data = load_month(MONTH, toy_results)
     pool = build_pool(short_sim(cfg), MONTH, (data.synthetic, data.forecast), data.forecast_ds, n=5)

@@ -11,7 +11,7 @@ import numpy as np
 from stable_baselines3 import DQN
 
 from hab.agents.policies import DQNPolicy
-from hab.agents.pool import EpisodePool, build_pool
+from hab.agents.pool import EpisodePool, build_pool, lowest_threshold
 from hab.agents.rollout import run_batch
 from hab.core.config import Config
 from hab.core.rng import generator
@@ -21,12 +21,15 @@ from hab.winds.month import MonthData
 
 
 def validation_episodes(cfg: Config, pool: EpisodePool, n: int | None = None) -> Episodes:
-    """The first `n` (default `tune.validation_episodes`) episodes of `pool` above `train.score_threshold`."""
-    keep = np.flatnonzero(pool.mask(cfg.train.score_threshold))
+    """The first `n` (default `tune.validation_episodes`) episodes of `pool` above the lowest score
+    threshold training uses (`hab.agents.pool.lowest_threshold`: `train.score_threshold`, or a
+    curriculum's final one), so that a curriculum's models are chosen on the episodes they end on."""
+    threshold = lowest_threshold(cfg.train)
+    keep = np.flatnonzero(pool.mask(threshold))
     n = cfg.tune.validation_episodes if n is None else int(n)
     if keep.size < n:
         raise ValueError(f"{pool.name}: only {keep.size} of {len(pool)} candidates score above "
-                         f"{cfg.train.score_threshold}, {n} validation episodes asked for")
+                         f"{threshold}, {n} validation episodes asked for")
     return pool.episodes.take(keep[:n])
 
 
@@ -43,7 +46,7 @@ def mean_twr50(model: DQN, make_sim: Callable[[int], Any], episodes: Episodes, i
 def validation_objective(cfg: Config, month: str, data: MonthData, n: int, stream: str) -> Callable[[DQN], float]:
     """`model -> mean TWR50` (0-1) of its greedy policy on `n` fixed validation episodes of `month`.
 
-    The episodes are the first `n` above `train.score_threshold` of a pool of 4 n candidates (or, when
+    The episodes are the first `n` above the lowest training threshold of a pool of 4 n candidates (or, when
     fewer than n of those qualify, `train.pool_candidates`, as many as training's pool) drawn from
     `hab.core.rng.generator(cfg.seed, "pool", "validation", month)` (a stream of its own, apart from
     training's pool and hab.evaluation.episodes's evaluation episodes); the BatchSimulator of each evaluation is
@@ -52,7 +55,7 @@ def validation_objective(cfg: Config, month: str, data: MonthData, n: int, strea
     """
     winds = (data.synthetic, data.forecast)
     candidates = build_pool(cfg, month, winds, data.forecast_ds, n=4 * n, key="validation")
-    if int(candidates.mask(cfg.train.score_threshold).sum()) < n and cfg.train.pool_candidates > 4 * n:
+    if int(candidates.mask(lowest_threshold(cfg.train)).sum()) < n and cfg.train.pool_candidates > 4 * n:
         candidates = build_pool(cfg, month, winds, data.forecast_ds, key="validation")
     episodes = validation_episodes(cfg, candidates, n)
 
