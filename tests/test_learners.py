@@ -99,7 +99,8 @@ def test_q_values_are_the_modules_numbers_and_other_networks_run_through_their_m
     model = small_model(cfg)
     obs = torch.randn(17, model.observation_space.shape[0])
     layers = plain_layers(model.q_net)
-    assert layers is not None and [relu for _, _, relu in layers] == [True, True, False]
+    assert layers is not None and [relu for _, relu in layers] == [True, True, False]
+    assert plain_layers(model.q_net) is layers  # worked out once per network
     with torch.no_grad():
         torch.testing.assert_close(q_values(model.q_net, obs), model.q_net(obs), rtol=0, atol=0)
     tanh = small_model(cfg, policy_kwargs={"optimizer_kwargs": {}, "activation_fn": torch.nn.Tanh})

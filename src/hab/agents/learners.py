@@ -6,6 +6,7 @@ and the device check."""
 from __future__ import annotations
 
 import inspect
+import weakref
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from gymnasium import spaces
 from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
@@ -122,38 +124,47 @@ def action_values(model: DQN | QRDQN, obs: torch.Tensor) -> torch.Tensor:
     return q_values(model.q_net, obs)
 
 
-Layers = list[tuple[torch.Tensor, torch.Tensor, bool]]
+# The layers (Linear, ReLU after it) of each plain-MLP Q-network seen so far, or None for another
+# network: worked out once per network (about 20 us, three times per vec step of training otherwise).
+Layers = tuple[tuple[torch.nn.Linear, bool], ...]
+_PLAIN_LAYERS: weakref.WeakKeyDictionary[torch.nn.Module, Layers | None] = weakref.WeakKeyDictionary()
 
 
 def plain_layers(q_net: torch.nn.Module) -> Layers | None:
-    """The (weight, bias, ReLU after it) of each layer of an SB3 `QNetwork` that is a plain ReLU MLP
-    on flat observations (SB3's default `MlpPolicy`), or None for anything else (another activation,
-    features extractor or layer), which then runs through its modules."""
-    from stable_baselines3.common.torch_layers import FlattenExtractor
+    """The layers (each Linear, and whether a ReLU follows it) of an SB3 `QNetwork` that is a plain
+    ReLU MLP on flat observations (SB3's default `MlpPolicy`), or None for anything else (another
+    activation, features extractor or layer), which then runs through its modules. Remembered per
+    network (its modules are not rearranged after it is built; their weights are read at each call)."""
+    if q_net not in _PLAIN_LAYERS:
+        _PLAIN_LAYERS[q_net] = _find_plain_layers(q_net)
+    return _PLAIN_LAYERS[q_net]
 
+
+def _find_plain_layers(q_net: torch.nn.Module) -> Layers | None:
     mlp = getattr(q_net, "q_net", None)
-    if not isinstance(getattr(q_net, "features_extractor", None), FlattenExtractor) or not isinstance(
-            mlp, torch.nn.Sequential) or not isinstance(getattr(q_net, "observation_space", None), spaces.Box):
+    space = getattr(q_net, "observation_space", None)
+    if not (isinstance(getattr(q_net, "features_extractor", None), FlattenExtractor)
+            and isinstance(mlp, torch.nn.Sequential) and isinstance(space, spaces.Box) and len(space.shape) == 1):
         return None
     mods = list(mlp)
-    layers: Layers = []
+    layers = []
     for i, m in enumerate(mods):
         if isinstance(m, torch.nn.Linear) and m.bias is not None:
-            layers.append((m.weight, m.bias, i + 1 < len(mods) and isinstance(mods[i + 1], torch.nn.ReLU)))
+            layers.append((m, i + 1 < len(mods) and isinstance(mods[i + 1], torch.nn.ReLU)))
         elif not (isinstance(m, torch.nn.ReLU) and i > 0 and isinstance(mods[i - 1], torch.nn.Linear)):
             return None
-    return layers if len(q_net.observation_space.shape) == 1 else None
+    return tuple(layers)
 
 
-def q_values(q_net: torch.nn.Module, obs: torch.Tensor, layers: Layers | None = None) -> torch.Tensor:
+def q_values(q_net: torch.nn.Module, obs: torch.Tensor) -> torch.Tensor:
     """`q_net(obs)`, computed with the same kernels in the same order (`F.linear`, `F.relu`) but
     without the modules' call overhead when it is a plain MLP (`plain_layers`); else its modules."""
-    layers = plain_layers(q_net) if layers is None else layers
+    layers = plain_layers(q_net)
     if layers is None or obs.dim() != 2:
         return q_net(obs)
     x = obs.float()  # SB3's preprocessing of a Box observation; the flatten of (N, D) is a no-op
-    for weight, bias, relu in layers:
-        x = F.linear(x, weight, bias)
+    for linear, relu in layers:
+        x = F.linear(x, linear.weight, linear.bias)
         if relu:
             x = F.relu(x)
     return x
@@ -208,17 +219,15 @@ class HabDQN(_BatchedActions, DQN):
         self._update_learning_rate(optimizer)
         # the trained parameters, in the policy's order (the target network's have no gradient)
         params = list(self.q_net.parameters())
-        online, target_net = plain_layers(self.q_net), plain_layers(self.q_net_target)
         max_norm = float(self.max_grad_norm)
         loss_sum = torch.zeros((), device=self.device)
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
             discounts = data.discounts if data.discounts is not None else self.gamma
             with torch.no_grad():
-                next_q = q_values(self.q_net_target, data.next_observations, target_net).max(dim=1)[0].reshape(-1, 1)
+                next_q = q_values(self.q_net_target, data.next_observations).max(dim=1)[0].reshape(-1, 1)
                 target = data.rewards + (1 - data.dones) * discounts * next_q
-            current = torch.gather(q_values(self.q_net, data.observations, online), dim=1,
-                                   index=data.actions.long())
+            current = torch.gather(q_values(self.q_net, data.observations), dim=1, index=data.actions.long())
             loss = F.smooth_l1_loss(current, target)
             for p in params:
                 p.grad = None  # optimizer.zero_grad()
