@@ -170,12 +170,12 @@ def test_more_segments_never_plan_worse_than_one(two_layer_month, cfg):
     c1 = small_cfg(cfg)
     d = two_layer_month
     sim = _scattered_sim(d, c1, n=12)
-    _, s1 = _oracle(d, c1).plan_scored(sim)
+    s1 = _oracle(d, c1).plan_full(sim)[2]
     one = evaluate_policy("oracle", d, c1)["twr50"].to_numpy()
     for segments in (2, 4):
         c2 = dataclasses.replace(c1, eval=dataclasses.replace(c1.eval, oracle=dataclasses.replace(
             c1.eval.oracle, segments=segments)))
-        _, s2 = _oracle(d, c2).plan_scored(sim)
+        s2 = _oracle(d, c2).plan_full(sim)[2]
         assert (s2 >= s1 - 1e-9).all() and (s2 > s1 + 1e-6).any(), segments
         more = evaluate_policy("oracle", d, c2)["twr50"].to_numpy()
         assert more.mean() >= one.mean() - 1e-9, segments

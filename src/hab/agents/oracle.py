@@ -108,28 +108,23 @@ class OraclePolicy:
 
     def plan(self, sim: Any) -> NDArray[np.float64]:
         """Best (first) target altitude (m) of every balloon of `sim` over the coming horizon."""
-        return self.plan_scored(sim)[0]
-
-    def plan_scored(self, sim: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """`plan`'s targets (m) and each balloon's best plan score (horizon reward, less the
-        weighted final distance)."""
-        targets, _, score = self.plan_full(sim)
-        return targets[:, 0], score
+        return self.plan_full(sim)[0][:, 0]
 
     def plan_full(self, sim: Any) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
         """Each balloon's best plan: its target per segment (N, S) (m), the simulator step (from
-        now) at which each segment starts (S,), and its score."""
+        now) at which each segment starts (S,), and its score (horizon reward, less the weighted
+        final distance)."""
         remaining = int(self.sim_cfg.steps - np.max(sim.steps))
         horizon = max(1, -(-min(self.cfg.horizon_steps, remaining) // self.plan_ratio))  # planner steps
         state = sim.get_state()
-        first, score = self._one_target(state, horizon)
+        first, score = self._beam(state, np.array([0, horizon]))  # the one-target plans
         segments = min(self.cfg.segments, horizon)
         if segments == 1:
-            return first[:, None], np.zeros(1, dtype=np.int64), score
+            return first, np.zeros(1, dtype=np.int64), score
         bounds = np.linspace(0, horizon, segments + 1).round().astype(np.int64)
         plans, beam_score = self._beam(state, bounds)
         better = beam_score > score  # ties keep the one-target plan
-        targets = np.where(better[:, None], plans, first[:, None])
+        targets = np.where(better[:, None], plans, first)
         return targets, bounds[:-1] * self.plan_ratio, np.where(better, beam_score, score)
 
     def _candidates(self, alt_m: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -147,24 +142,19 @@ class OraclePolicy:
             total += reward * self.plan_ratio
         return planner, total
 
-    def _one_target(self, state: Any, horizon: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Best one-target plan per balloon: its target (m) and score."""
-        n = state.n
-        cand = self._candidates(state.X[ALT])
-        c = cand.shape[1]
-        planner, total = self._fly(branch_state(state, c), cand.reshape(-1), horizon)  # row i * c + j
-        scores = plan_scores(total.reshape(n, c), planner.X[DIST].reshape(n, c), self.cfg.terminal_weight_per_km)
-        rows = np.arange(n)
-        best = best_candidate(scores)
-        return cand[rows, best], scores[rows, best]
-
     def _beam(self, state: Any, bounds: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Best plan per balloon of the beam search over the segments [bounds[s], bounds[s + 1])
-        (planner steps; see the module doc): its targets (N, S) (m) and score."""
+        (planner steps; see the module doc): its targets (N, S) (m) and score. One segment is the
+        one-target search."""
         n, segments = state.n, bounds.size - 1
         plans = np.zeros((n, 1, 0))  # the targets of each kept plan so far (n, b, s)
         reward = np.zeros((n, 1))
         for s in range(segments):
+            if s > 0:  # keep the `beam` best plans so far, and branch from where each ended
+                keep = np.sort(np.argsort(-scores, axis=1, kind="stable")[:, : self.cfg.beam], axis=1)
+                rows = np.arange(n)[:, None]
+                plans, reward = plans[rows, keep], reward[rows, keep]
+                state = select_state(planner.get_state(), (rows * scores.shape[1] + keep).reshape(-1))
             b = reward.shape[1]
             cand = self._candidates(state.X[ALT])  # (n * b, c): the kept plans' own altitudes, and the levels
             c = cand.shape[1]
@@ -172,15 +162,9 @@ class OraclePolicy:
             reward = np.repeat(reward, c, axis=1) + total.reshape(n, b * c)  # plan (j, k) at j * c + k
             plans = np.concatenate([np.repeat(plans, c, axis=1), cand.reshape(n, b * c, 1)], axis=2)
             scores = plan_scores(reward, planner.X[DIST].reshape(n, b * c), self.cfg.terminal_weight_per_km)
-            if s == segments - 1:
-                rows = np.arange(n)
-                best = best_candidate(scores)
-                return plans[rows, best], scores[rows, best]
-            keep = np.sort(np.argsort(-scores, axis=1, kind="stable")[:, : min(self.cfg.beam, b * c)], axis=1)
-            rows = np.arange(n)[:, None]
-            plans, reward = plans[rows, keep], reward[rows, keep]
-            state = select_state(planner.get_state(), (rows * (b * c) + keep).reshape(-1))
-        raise AssertionError("unreachable")
+        rows = np.arange(n)
+        best = best_candidate(scores)
+        return plans[rows, best], scores[rows, best]
 
     def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
         """Actions (N,) of the altitude controller toward the target of the plan's current segment,
@@ -197,13 +181,7 @@ def branch_state(state: Any, copies: int) -> Any:
     """The simulator state (`hab.sim.core.SimState`) of N balloons repeated `copies` times each
     (balloon-major: copy j of balloon i at i * copies + j), for one batched rollout of all
     candidates. The generator state is kept as is (the planner is deterministic)."""
-    return dataclasses.replace(
-        state,
-        X=np.repeat(state.X, copies, axis=1),
-        obs=np.repeat(state.obs, copies, axis=0),
-        started=np.repeat(state.started, copies, axis=0),
-        history=None if state.history is None else np.repeat(state.history, copies, axis=1),
-    )
+    return select_state(state, np.repeat(np.arange(state.n), copies))
 
 
 def select_state(state: Any, idx: NDArray[np.int64]) -> Any:
