@@ -29,8 +29,8 @@ rule train:
     benchmark:
         "results/benchmarks/rules/train/{month}/seed{seed}.tsv"
     threads: CFG.train.torch_threads
-    # the longest jobs first (each is ~85 % of a demo's CPU divided by 12): the short evaluations and
-    # figures then fill the cores beside the last trainings instead of one training running alone at the end
+    # the longest jobs first (the 12 trainings are ~75 % of the demo's job time): the short evaluations
+    # and figures then fill the cores beside the last trainings instead of one training running alone at the end
     priority: 10
     resources:
         mem_mb=4000,
