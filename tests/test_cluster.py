@@ -144,7 +144,10 @@ def test_two_workers_fill_one_postgres_study_exactly(cfg, tmp_path):
     n = 6
     results = tmp_path / "results"
     write_toy_cubes(results)
-    data = deep_merge(small_tune_cfg(cfg).to_dict(), {"tune": {"startup_trials": n, "storage": PG_URL},
+    # trials of 2 400 env steps (a few seconds each): long enough that the poll below sees worker 0
+    # in its second trial before it finishes all of them (at the toy config's 480 a trial took 0.3-0.7 s)
+    data = deep_merge(small_tune_cfg(cfg).to_dict(), {"tune": {"startup_trials": n, "storage": PG_URL,
+                                                               "timesteps_per_trial": 2400},
                                                       "experiments": {"tuning_trials": n}})
     conf = tmp_path / "tune.yaml"
     conf.write_text(yaml.safe_dump(data))
