@@ -12,7 +12,17 @@ from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from test_callbacks import LayerVecEnv
 
-from hab.agents.learners import FlatReplayBuffer, HabDQN, clip_grad_norm, dqn_kwargs, plain_layers, q_values
+from hab.agents.learners import (
+    FlatReplayBuffer,
+    HabDQN,
+    _direct_adam,
+    adam_step,
+    clip_grad_norm,
+    dqn_kwargs,
+    load_q_network,
+    plain_layers,
+    q_values,
+)
 
 
 def filled(cls: type, n_envs: int = 4, rows: int = 50) -> ReplayBuffer:
@@ -71,6 +81,33 @@ def test_the_lean_update_is_sb3s_update(cfg):
     assert_lean_update_is_sb3s(small_model(cfg, replay_buffer_class=ReplayBuffer), gradient_steps=3)
 
 
+def test_the_lean_update_with_fused_adam_is_sb3s_update_exactly(cfg):
+    model = small_model(cfg, policy_kwargs={"optimizer_kwargs": {"fused": True}})
+    assert _direct_adam(model.policy.optimizer)  # learn() took steps: the fused kernel is called directly
+    twin = copy.deepcopy(model)
+    np.random.seed(11)
+    model.train(gradient_steps=3, batch_size=32)
+    np.random.seed(11)
+    DQN.train(twin, gradient_steps=3, batch_size=32)
+    for p, q in zip(model.policy.parameters(), twin.policy.parameters(), strict=True):
+        torch.testing.assert_close(p, q, rtol=0, atol=0)
+
+
+def test_load_q_network_is_the_saved_models_network(cfg, tmp_path):
+    model = small_model(cfg)
+    model.save(tmp_path / "dqn.zip")
+    net = load_q_network(tmp_path / "dqn.zip")
+    assert net is not None and net.observation_space == model.observation_space and net.action_space.n == 3
+    obs = torch.randn(50, model.observation_space.shape[0])
+    with torch.no_grad():
+        torch.testing.assert_close(q_values(net.q_net, obs), model.q_net(obs), rtol=0, atol=0)
+    # any other policy than SB3's default MLP (here a features extractor's kwargs) is not rebuilt
+    odd = DQN("MlpPolicy", LayerVecEnv(n_envs=1, length=5, seed=0), seed=0,
+              policy_kwargs={"features_extractor_kwargs": {}, "net_arch": [8]})
+    odd.save(tmp_path / "odd.zip")
+    assert load_q_network(tmp_path / "odd.zip") is None
+
+
 def test_the_default_learner_uses_the_lean_parts(cfg):
     kwargs = dqn_kwargs(cfg)
     assert kwargs["replay_buffer_class"] is FlatReplayBuffer
@@ -122,3 +159,46 @@ def test_clip_grad_norm_is_torchs(cfg):
         for a, p in zip(ours, theirs, strict=True):
             torch.testing.assert_close(a, p.grad, rtol=0, atol=0)
     assert torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in ours])) <= 10.0 + 1e-4
+
+
+def _adam_pair(**kwargs):
+    """Two equal MLPs, each with its own Adam(**kwargs)."""
+    torch.manual_seed(0)
+    net = torch.nn.Sequential(torch.nn.Linear(6, 16), torch.nn.ReLU(), torch.nn.Linear(16, 3))
+    twin = copy.deepcopy(net)
+    return (net, torch.optim.Adam(net.parameters(), lr=1e-3, **kwargs)), (twin, torch.optim.Adam(twin.parameters(), lr=1e-3, **kwargs))
+
+
+def _train_steps(net, opt, step, n=5):
+    rng = torch.Generator().manual_seed(1)
+    for _ in range(n):
+        x = torch.randn(32, 6, generator=rng)
+        for p in net.parameters():
+            p.grad = None
+        net(x).square().mean().backward()
+        step(opt)
+
+
+def test_adam_step_is_adams_step():
+    for kwargs, direct in (({"fused": True}, True), ({"fused": True, "weight_decay": 0.01}, True),
+                           ({"foreach": True}, False), ({"fused": True, "amsgrad": True}, False)):
+        (a, opt_a), (b, opt_b) = _adam_pair(**kwargs)
+        assert not _direct_adam(opt_b)  # no state before the first step: Adam's own step creates it
+        _train_steps(a, opt_a, lambda o: o.step())
+        _train_steps(b, opt_b, adam_step)
+        assert _direct_adam(opt_b) is direct, kwargs
+        for p, q in zip(a.parameters(), b.parameters(), strict=True):
+            torch.testing.assert_close(p, q, rtol=0, atol=0)
+            for key in ("step", "exp_avg", "exp_avg_sq"):
+                torch.testing.assert_close(opt_a.state[p][key], opt_b.state[q][key], rtol=0, atol=0)
+
+
+def test_adam_step_keeps_step_hooks():
+    (net, opt), _ = _adam_pair(fused=True)
+    _train_steps(net, opt, adam_step, n=1)
+    assert _direct_adam(opt)
+    calls = []
+    opt.register_step_post_hook(lambda *_: calls.append(1))
+    assert not _direct_adam(opt)
+    _train_steps(net, opt, adam_step, n=2)
+    assert calls == [1, 1]

@@ -5,6 +5,7 @@ and the device check."""
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import weakref
 from pathlib import Path
@@ -13,6 +14,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
+import torch.optim.optimizer as _optim
 from gymnasium import spaces
 from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
@@ -20,6 +22,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+from stable_baselines3.dqn.policies import QNetwork
 
 from hab.core.config import Config, ConfigError
 from hab.core.rng import generator
@@ -179,6 +182,96 @@ def clip_grad_norm(grads: list[torch.Tensor], max_norm: float) -> None:
     torch._foreach_mul_(grads, torch.clamp(max_norm / (total + 1e-6), max=1.0))
 
 
+@dataclasses.dataclass(frozen=True)
+class TrainedQNetwork:
+    """A trained DQN's online Q-network alone, to fly it: what `action_values` and
+    `hab.agents.policies.DQNPolicy` read of a model (no optimiser, target network or replay buffer)."""
+
+    q_net: QNetwork
+    observation_space: spaces.Space
+    action_space: spaces.Discrete
+
+    @property
+    def device(self) -> torch.device:
+        """Where the network lives: the CPU (`load_q_network` loads it there)."""
+        return torch.device("cpu")
+
+
+# SB3 DQNPolicy arguments that `load_q_network` rebuilds; a model saved with any other (a features
+# extractor, its kwargs) is loaded whole.
+_Q_NETWORK_KWARGS = {"net_arch", "activation_fn", "normalize_images", "optimizer_class", "optimizer_kwargs"}
+
+
+def load_q_network(path: str | Path) -> TrainedQNetwork | None:
+    """The online Q-network of an SB3 DQN zip (`DQN.save`) on the CPU, with its saved weights, built
+    without the learner (whose optimiser costs about 2 s of imports at the first one in a process).
+    None if the zip is not SB3's default MLP policy on flat observations (then load the whole model)."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+    from stable_baselines3.dqn.policies import DQNPolicy
+
+    data, params, _ = load_from_zip_file(path, device="cpu")
+    kwargs = dict(data.get("policy_kwargs") or {})
+    obs_space, act_space = data.get("observation_space"), data.get("action_space")
+    if (data.get("policy_class") is not DQNPolicy or set(kwargs) - _Q_NETWORK_KWARGS
+            or not isinstance(obs_space, spaces.Box) or len(obs_space.shape) != 1
+            or not isinstance(act_space, spaces.Discrete) or "policy" not in params):
+        return None
+    extractor = FlattenExtractor(obs_space)
+    q_net = QNetwork(obs_space, act_space, extractor, extractor.features_dim, net_arch=kwargs.get("net_arch", [64, 64]),
+                     activation_fn=kwargs.get("activation_fn", torch.nn.ReLU),
+                     normalize_images=kwargs.get("normalize_images", True))
+    prefix = "q_net."
+    q_net.load_state_dict({k[len(prefix):]: v for k, v in params["policy"].items() if k.startswith(prefix)})
+    q_net.set_training_mode(False)
+    return TrainedQNetwork(q_net, obs_space, act_space)
+
+
+def adam_step(optimizer: torch.optim.Optimizer) -> None:
+    """`optimizer.step()`. For torch's fused Adam on CPU float32 tensors whose state exists (every
+    step after the first), the same two kernel calls with the same arguments as `Adam.step`
+    (`torch._foreach_add_` of the step counts, then `torch._fused_adam_`, so the same numbers),
+    without its per-call Python (hooks, grouping, checks: about 0.1 ms of a 1.5 ms gradient step).
+    Anything else, and an optimizer with step hooks, goes through `optimizer.step()`."""
+    if not _direct_adam(optimizer):
+        optimizer.step()
+        return
+    for group in optimizer.param_groups:
+        params = group["params"]
+        states = [optimizer.state[p] for p in params]
+        steps = [s["step"] for s in states]
+        torch._foreach_add_(steps, 1)
+        beta1, beta2 = group["betas"]
+        torch._fused_adam_(
+            params, [p.grad for p in params], [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
+            [], steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2,
+            weight_decay=group["weight_decay"], eps=group["eps"], maximize=False, grad_scale=None, found_inf=None,
+        )
+
+
+def _direct_adam(optimizer: torch.optim.Optimizer) -> bool:
+    """Whether `adam_step` may call the fused kernel itself: a plain fused Adam (no amsgrad,
+    maximize, decoupled weight decay, capture or differentiation; hyperparameters that are numbers,
+    not tensors), no step hooks or gradient scaling, and every parameter a CPU float32 tensor with a
+    gradient and a state."""
+    if (type(optimizer) is not torch.optim.Adam or optimizer._optimizer_step_pre_hooks
+            or optimizer._optimizer_step_post_hooks or _optim._global_optimizer_pre_hooks
+            or _optim._global_optimizer_post_hooks
+            or getattr(optimizer, "grad_scale", None) is not None or getattr(optimizer, "found_inf", None) is not None):
+        return False
+    for group in optimizer.param_groups:
+        if not (group["fused"] and not group["amsgrad"] and not group["maximize"] and not group["capturable"]
+                and not group["differentiable"] and not group["decoupled_weight_decay"]
+                and not any(isinstance(v, torch.Tensor) for v in (group["lr"], group["eps"], group["weight_decay"],
+                                                                    *group["betas"]))):
+            return False
+        for p in group["params"]:
+            state = optimizer.state.get(p)
+            if (p.grad is None or p.device.type != "cpu" or p.dtype != torch.float32 or p.grad.dtype != torch.float32
+                    or not state or not isinstance(state.get("step"), torch.Tensor)):
+                return False
+    return True
+
+
 class FlatReplayBuffer(ReplayBuffer):
     """SB3's replay buffer with a cheaper `sample`: the same random draws (the same transitions for
     the same seed) gathered by one `np.take` per array along the flattened (position, env) axis
@@ -234,7 +327,7 @@ class HabDQN(_BatchedActions, DQN):
             loss.backward()
             with torch.no_grad():
                 clip_grad_norm([p.grad for p in params if p.grad is not None], max_norm)
-            optimizer.step()
+            adam_step(optimizer)
             loss_sum += loss.detach()
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

@@ -223,12 +223,17 @@ class DQNPolicy:
         from sb3_contrib import QRDQN
         from stable_baselines3 import DQN
 
+        from hab.agents.learners import load_q_network
+
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"DQN model {path} does not exist (train it first: results/models/<month>/seed<k>/dqn.zip)")
         torch.set_num_threads(max(1, int(torch_threads)))
         try:
-            model = (QRDQN if algorithm == "qrdqn" else DQN).load(path, device="cpu")
+            # a DQN's Q-network alone (what flying reads); QR-DQN and unusual policies load whole
+            model = None if algorithm == "qrdqn" else load_q_network(path)
+            if model is None:
+                model = (QRDQN if algorithm == "qrdqn" else DQN).load(path, device="cpu")
         except Exception as exc:  # noqa: BLE001 - name the file whatever SB3 raised
             raise ValueError(f"cannot load DQN model {path}: {exc}") from exc
         return cls(model, source=str(path))
