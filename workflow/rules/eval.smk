@@ -1,7 +1,8 @@
 # Evaluation (the paper's section 4.2): every policy on each month's seeded evaluation set, the
 # paper's Table 5 (twr50.csv), the per-policy table, Fig. 6 (TWR50 vs forecast score), Fig. 7
 # (trajectories) and Fig. 1 (simulator snapshot). Learned policies have one model and one
-# evaluation file per training seed; only their jobs wait for training.
+# evaluation file per training seed, all seeds flown in one job per month; only their jobs wait
+# for training.
 
 # The learned controller's own sim keys (its observation and decision interval): not the baselines'.
 LEARNED_SIM_KEYS = ("observation", "history_steps", "control_interval_steps")
@@ -46,23 +47,23 @@ rule evaluate_baseline:
 
 
 rule evaluate_learned:
-    """Fly one month's trained model of one training seed on the month's evaluation set (dqn; dqn_tuned:
-    the model trained with the month's study's best parameters)."""
+    """Fly each training seed's model of one month (dqn; dqn_tuned: the models trained with the
+    month's study's best parameters) on the month's evaluation set, one file per seed, in one job
+    (the cubes and torch load once)."""
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
-        model=lambda wc: str(LAYOUT.model(wc.month, wc.seed, tuned=wc.policy == "dqn_tuned")),
+        models=lambda wc: [str(LAYOUT.model(wc.month, k, tuned=wc.policy == "dqn_tuned")) for k in SEEDS],
     output:
-        str(LAYOUT.evaluation("{month}", "{policy}", "{seed}", learned=True)),
+        [str(LAYOUT.evaluation("{month}", "{policy}", k, learned=True)) for k in SEEDS],
     wildcard_constraints:
         policy="|".join(LEARNED),
-        seed=r"\d+",
     params:
         config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
     log:
-        "logs/eval/{month}/{policy}_seed{seed}.log",
+        "logs/eval/{month}/{policy}.log",
     benchmark:
-        "results/benchmarks/rules/eval/{month}/{policy}_seed{seed}.tsv"
+        "results/benchmarks/rules/eval/{month}/{policy}.tsv"
     threads: 1
     resources:
         mem_mb=3000,

@@ -256,10 +256,30 @@ def run_evaluate(
 ) -> pd.DataFrame:
     """Evaluate `policy` on `month`'s episodes of `stream` and write `out_path` (the pipeline:
     `results/eval/{month}/{policy}.csv`, the test stream)."""
+    return run_evaluate_each(month, policy, cfg, synthetic_path, forecast_path, [(model_path, out_path)],
+                             progress, stream)[0]
+
+
+def run_evaluate_each(
+    month: str,
+    policy: str,
+    cfg: Config,
+    synthetic_path: str | Path,
+    forecast_path: str | Path,
+    runs: Sequence[tuple[ModelPaths, str | Path]],
+    progress: bool = True,
+    stream: str = TEST_STREAM,
+) -> list[pd.DataFrame]:
+    """`run_evaluate` for each (model, output file) of `runs` in turn, with the month's cubes loaded
+    once (the pipeline flies a learned policy's training seeds in one job); each file is written as
+    soon as its flights end."""
     data = MonthData.load(month, synthetic_path, forecast_path, cfg.winds.time_interpolation)
-    df = evaluate_policy(policy, data, cfg, model_path, progress=progress, stream=stream)
-    write_eval(df, out_path)
-    return df
+    frames = []
+    for model_path, out_path in runs:
+        df = evaluate_policy(policy, data, cfg, model_path, progress=progress, stream=stream)
+        write_eval(df, out_path)
+        frames.append(df)
+    return frames
 
 
 def record_flights(
