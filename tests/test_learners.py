@@ -20,6 +20,7 @@ from hab.agents.learners import (
     clip_grad_norm,
     dqn_kwargs,
     load_q_network,
+    new_model,
     plain_layers,
     q_values,
 )
@@ -202,3 +203,13 @@ def test_adam_step_keeps_step_hooks():
     assert not _direct_adam(opt)
     _train_steps(net, opt, adam_step, n=2)
     assert calls == [1, 1]
+
+
+def test_a_model_without_tensorboard_writes_no_log_folder(cfg, tmp_path, monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3 would make its SB3-<time> folder
+    model = new_model(cfg, LayerVecEnv(n_envs=2, length=5, seed=0), seed=0, tb_dir=None)
+    model.learn(20)
+    assert list(tmp_path.iterdir()) == []
+    assert model.logger.dir is None

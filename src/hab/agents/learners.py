@@ -19,6 +19,7 @@ from gymnasium import spaces
 from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
@@ -349,7 +350,7 @@ def learner_class(cfg: Config) -> type:
 
 def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) -> DQN:
     """A fresh learner (`train.algorithm`) with the configured hyperparameters on `env`."""
-    return learner_class(cfg)(
+    model = learner_class(cfg)(
         "MlpPolicy",
         env,
         seed=seed,
@@ -358,3 +359,13 @@ def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) ->
         verbose=0,
         **dqn_kwargs(cfg),
     )
+    return quiet_logger(model, tb_dir)
+
+
+def quiet_logger(model: DQN, tb_dir: str | Path | None) -> DQN:
+    """`model` with a logger that keeps its values in memory and writes nothing, when there is no
+    TensorBoard folder `tb_dir`: SB3's `learn` otherwise makes an empty SB3-<time> folder in the
+    system's temporary directory at every call. With a folder, SB3's own logger (TensorBoard)."""
+    if tb_dir is None:
+        model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
