@@ -416,12 +416,23 @@ def region_config_dict(data: dict[str, Any], name: str) -> dict[str, Any]:
     return out
 
 
+# The packaged schema and defaults are parsed with libyaml's safe loader where PyYAML has it (the
+# same documents, about ten times faster than the pure-Python one: every pipeline job builds a
+# config); a user's files keep the pure-Python loader, whose errors name the line and column.
+_FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+@functools.cache
+def _schema() -> dict[str, Any]:
+    """config/schema.yaml, parsed once per process (read only: never modify the result)."""
+    return yaml.load(SCHEMA.read_text(), Loader=_FAST_LOADER)
+
+
 def validate_dict(data: dict[str, Any]) -> None:
     """Validate plain config data against config/schema.yaml (ConfigError naming the key)."""
     import jsonschema
 
-    schema = yaml.safe_load(SCHEMA.read_text())
-    validator = jsonschema.Draft202012Validator(schema)
+    validator = jsonschema.Draft202012Validator(_schema())
     errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
     if errors:
         err = errors[0]
@@ -436,8 +447,8 @@ def _packaged_optional() -> str:
 
     Nor its `regions`: the other regions are a config's own choice (a config without the key has none,
     and a region's own config, which has none, does not get them back)."""
-    required = {*yaml.safe_load(SCHEMA.read_text()).get("required", []), "regions"}
-    data = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    required = {*_schema().get("required", []), "regions"}
+    data = yaml.load(DEFAULT_CONFIG.read_text(), Loader=_FAST_LOADER)
     return json.dumps({k: v for k, v in data.items() if k not in required})
 
 
@@ -515,7 +526,7 @@ def load_config(*paths: str | Path, overrides: dict[str, Any] | None = None) -> 
         data = deep_merge(data, read_yaml(p))
     if overrides:
         data = deep_merge(data, overrides)
-    required = yaml.safe_load(SCHEMA.read_text()).get("required", [])
+    required = _schema().get("required", [])
     absent = [k for k in required if k not in data]
     if absent and files[0].resolve() != DEFAULT_CONFIG.resolve():
         names = ", ".join(str(p) for p in files)
