@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
-import torch.optim.optimizer as _optim
 from gymnasium import spaces
 from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
@@ -25,6 +24,7 @@ from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from stable_baselines3.dqn.policies import QNetwork
 
+from hab.agents.optim import adam_step, clip_grad_norm
 from hab.core.config import Config, ConfigError
 from hab.core.rng import generator
 
@@ -174,15 +174,6 @@ def q_values(q_net: torch.nn.Module, obs: torch.Tensor) -> torch.Tensor:
     return x
 
 
-def clip_grad_norm(grads: list[torch.Tensor], max_norm: float) -> None:
-    """Scale `grads` in place to a total 2-norm of at most `max_norm`: torch's
-    `clip_grad_norm_(foreach=True)` on CPU tensors of one dtype, op for op (the same numbers),
-    without its per-call grouping and checks."""
-    norms = torch._foreach_norm(grads, 2.0)
-    total = torch.linalg.vector_norm(torch.stack(norms), 2.0)
-    torch._foreach_mul_(grads, torch.clamp(max_norm / (total + 1e-6), max=1.0))
-
-
 @dataclasses.dataclass(frozen=True)
 class TrainedQNetwork:
     """A trained DQN's online Q-network alone, to fly it: what `action_values` and
@@ -225,52 +216,6 @@ def load_q_network(path: str | Path) -> TrainedQNetwork | None:
     q_net.load_state_dict({k[len(prefix):]: v for k, v in params["policy"].items() if k.startswith(prefix)})
     q_net.set_training_mode(False)
     return TrainedQNetwork(q_net, obs_space, act_space)
-
-
-def adam_step(optimizer: torch.optim.Optimizer) -> None:
-    """`optimizer.step()`. For torch's fused Adam on CPU float32 tensors whose state exists (every
-    step after the first), the same two kernel calls with the same arguments as `Adam.step`
-    (`torch._foreach_add_` of the step counts, then `torch._fused_adam_`, so the same numbers),
-    without its per-call Python (hooks, grouping, checks: about 0.1 ms of a 1.5 ms gradient step).
-    Anything else, and an optimizer with step hooks, goes through `optimizer.step()`."""
-    if not _direct_adam(optimizer):
-        optimizer.step()
-        return
-    for group in optimizer.param_groups:
-        params = group["params"]
-        states = [optimizer.state[p] for p in params]
-        steps = [s["step"] for s in states]
-        torch._foreach_add_(steps, 1)
-        beta1, beta2 = group["betas"]
-        torch._fused_adam_(
-            params, [p.grad for p in params], [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
-            [], steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2,
-            weight_decay=group["weight_decay"], eps=group["eps"], maximize=False, grad_scale=None, found_inf=None,
-        )
-
-
-def _direct_adam(optimizer: torch.optim.Optimizer) -> bool:
-    """Whether `adam_step` may call the fused kernel itself: a plain fused Adam (no amsgrad,
-    maximize, decoupled weight decay, capture or differentiation; hyperparameters that are numbers,
-    not tensors), no step hooks or gradient scaling, and every parameter a CPU float32 tensor with a
-    gradient and a state."""
-    if (type(optimizer) is not torch.optim.Adam or optimizer._optimizer_step_pre_hooks
-            or optimizer._optimizer_step_post_hooks or _optim._global_optimizer_pre_hooks
-            or _optim._global_optimizer_post_hooks
-            or getattr(optimizer, "grad_scale", None) is not None or getattr(optimizer, "found_inf", None) is not None):
-        return False
-    for group in optimizer.param_groups:
-        if not (group["fused"] and not group["amsgrad"] and not group["maximize"] and not group["capturable"]
-                and not group["differentiable"] and not group["decoupled_weight_decay"]
-                and not any(isinstance(v, torch.Tensor) for v in (group["lr"], group["eps"], group["weight_decay"],
-                                                                    *group["betas"]))):
-            return False
-        for p in group["params"]:
-            state = optimizer.state.get(p)
-            if (p.grad is None or p.device.type != "cpu" or p.dtype != torch.float32 or p.grad.dtype != torch.float32
-                    or not state or not isinstance(state.get("step"), torch.Tensor)):
-                return False
-    return True
 
 
 class FlatReplayBuffer(ReplayBuffer):
