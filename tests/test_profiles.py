@@ -84,7 +84,15 @@ def test_authors_profile_holds_only_departures_from_paper_yaml():
 def test_the_converged_oracle_overlay_changes_the_oracle_and_nothing_else():
     base = load_config(DEFAULT_CONFIG).to_dict()
     bound = load_config(DEFAULT_CONFIG, CONFIG / "oracle_converged.yaml").to_dict()
+    base_oracle = base["eval"]["oracle"]
     assert bound["eval"].pop("oracle") != base["eval"].pop("oracle")
     assert bound == base
     oracle = load_config(DEFAULT_CONFIG, CONFIG / "oracle_converged.yaml").eval.oracle
     assert oracle.segments > 1 and oracle.candidates > load_config(DEFAULT_CONFIG).eval.oracle.candidates
+    # the paper-scale command of the README puts it after config/paper.yaml, which sets no oracle
+    paper = load_config(DEFAULT_CONFIG, CONFIG / "paper.yaml").to_dict()
+    both = load_config(DEFAULT_CONFIG, CONFIG / "paper.yaml", CONFIG / "oracle_converged.yaml")
+    assert paper["eval"].pop("oracle") == base_oracle and both.eval.oracle == oracle
+    both_dict = both.to_dict()
+    both_dict["eval"].pop("oracle")
+    assert both_dict == paper
