@@ -100,6 +100,14 @@ def test_load_q_network_is_the_saved_models_network(cfg, tmp_path):
     obs = torch.randn(50, model.observation_space.shape[0])
     with torch.no_grad():
         torch.testing.assert_close(q_values(net.q_net, obs), model.q_net(obs), rtol=0, atol=0)
+    # a model saved with SB3's defaults (no policy_kwargs) gets them back: a [64, 64] ReLU MLP
+    default = DQN("MlpPolicy", LayerVecEnv(n_envs=1, length=5, seed=0), seed=0)
+    default.save(tmp_path / "default.zip")
+    net = load_q_network(tmp_path / "default.zip")
+    assert net is not None and [m.out_features for m in net.q_net.q_net if isinstance(m, torch.nn.Linear)] == [64, 64, 3]
+    obs = torch.randn(50, default.observation_space.shape[0])
+    with torch.no_grad():
+        torch.testing.assert_close(q_values(net.q_net, obs), default.q_net(obs), rtol=0, atol=0)
     # any other policy than SB3's default MLP (here a features extractor's kwargs) is not rebuilt
     odd = DQN("MlpPolicy", LayerVecEnv(n_envs=1, length=5, seed=0), seed=0,
               policy_kwargs={"features_extractor_kwargs": {}, "net_arch": [8]})

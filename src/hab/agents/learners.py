@@ -209,9 +209,9 @@ def load_q_network(path: str | Path) -> TrainedQNetwork | None:
             or not isinstance(act_space, spaces.Discrete) or "policy" not in params):
         return None
     extractor = FlattenExtractor(obs_space)
-    q_net = QNetwork(obs_space, act_space, extractor, extractor.features_dim, net_arch=kwargs.get("net_arch", [64, 64]),
-                     activation_fn=kwargs.get("activation_fn", torch.nn.ReLU),
-                     normalize_images=kwargs.get("normalize_images", True))
+    # the saved network arguments; any not saved take QNetwork's defaults, as DQNPolicy's did
+    net_kwargs = {k: kwargs[k] for k in ("net_arch", "activation_fn", "normalize_images") if k in kwargs}
+    q_net = QNetwork(obs_space, act_space, extractor, extractor.features_dim, **net_kwargs)
     prefix = "q_net."
     q_net.load_state_dict({k[len(prefix):]: v for k, v in params["policy"].items() if k.startswith(prefix)})
     q_net.set_training_mode(False)
