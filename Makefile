@@ -18,6 +18,7 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -c constraints.txt -e '.[test]'
 	$(PY) -m hab.sim.compile   # build the numba kernels into their cache (~20 s), not in the first jobs of a run
+	$(PY) -m hab.agents.update_kernel   # and the learner's gradient-step kernel (~7 s)
 	touch $@
 
 # Prints its own wall time (install excluded) and the job time per stage at the end, and records
@@ -41,10 +42,12 @@ golden: install
 
 test: install
 	$(PY) -m hab.sim.compile   # numba kernels compiled once, so both test workers load them from cache
+	$(PY) -m hab.agents.update_kernel
 	$(PY) -m pytest -n 2 --durations=15
 
 test-fast: install
 	$(PY) -m hab.sim.compile
+	$(PY) -m hab.agents.update_kernel
 	$(PY) -m pytest -n 2 -m 'not slow'
 
 # Mutation testing of the algorithm modules with cosmic-ray (mutation/modules.toml, docs/testing.md):

@@ -192,6 +192,7 @@ properties:
       checkpoint_every_steps: {type: integer, minimum: 1}
       device: {type: string, pattern: "^(cpu|cuda|auto|cuda:[0-9]+)$", description: "cpu, cuda, auto or cuda:N"}
       torch_threads: {type: integer, minimum: 1}
+      update: {type: string, enum: [kernel, torch], description: "the DQN gradient step: kernel (numba) or torch"}
       curve_every_steps: {type: integer, minimum: 1}
       curve_window_episodes: {type: integer, minimum: 1}
       pool_candidates: {type: integer, minimum: 1}

@@ -3,7 +3,7 @@ meant to alter speed only cannot move a number unseen.
 
 `tests/test_workflow.py` builds the `.test` config end to end and calls `assert_golden` on its
 results folder. The comparison is exact (every value, every column) when the machine computes as
-the one that wrote the expected values: the same torch, numpy and numba versions, torch's CPU
+the one that wrote the expected values: the same torch, numpy, numba and scipy versions, torch's CPU
 kernel level and LLVM's host CPU (`platform_fingerprint`; training is deterministic on one such
 machine, but floating-point kernels differ between CPU generations). Elsewhere it holds the stated
 tolerances of `TOLERANCES` and says why it is not exact.
@@ -39,10 +39,13 @@ def platform_fingerprint() -> dict[str, str]:
     """What decides the last bits of a result: library versions, torch's CPU kernels, LLVM's target."""
     import llvmlite.binding as llvm
     import numba
+    import scipy
     import torch
 
+    # scipy's OpenBLAS does the matrix products of the learner's update kernel (hab.agents.update_kernel)
     return {"torch": torch.__version__, "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
-            "numpy": np.__version__, "numba": numba.__version__, "llvm_host_cpu": llvm.get_host_cpu_name()}
+            "numpy": np.__version__, "numba": numba.__version__, "scipy": scipy.__version__,
+            "llvm_host_cpu": llvm.get_host_cpu_name()}
 
 
 def _tolerance(table: str, frame: pd.DataFrame, exact: bool) -> np.ndarray:

@@ -51,12 +51,14 @@ def test_flat_sampling_draws_the_same_transitions_as_sb3():
     assert float(b.dones.sum()) < float(torch.as_tensor(sb3.dones).sum())
 
 
-def small_model(cfg, **dqn: object) -> HabDQN:
-    """A small HabDQN with SB3's default Adam (and `dqn` over the config's train.dqn), after 400 env steps."""
+def small_model(cfg, kernel: bool = False, **dqn: object) -> HabDQN:
+    """A small HabDQN with SB3's default Adam (and `dqn` over the config's train.dqn), after 400 env
+    steps; its gradient step on torch's kernels unless `kernel` (`hab.agents.update_kernel`)."""
     dqn = {**cfg.train.dqn, "learning_starts": 50, "net_arch": [32, 32], "batch_size": 32,
            "policy_kwargs": {"optimizer_kwargs": {}}, **dqn}
     kwargs = dqn_kwargs(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn)))
     model = HabDQN("MlpPolicy", LayerVecEnv(n_envs=4, length=20, seed=0), seed=3, device="cpu", **kwargs)
+    model.use_kernel = kernel
     model.learn(400)
     return model
 

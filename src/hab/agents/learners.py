@@ -25,6 +25,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from stable_baselines3.dqn.policies import QNetwork
 
 from hab.agents.optim import adam_step, clip_grad_norm
+from hab.agents.update_kernel import KernelStep
 from hab.core.config import Config, ConfigError
 from hab.core.rng import generator
 
@@ -88,7 +89,7 @@ class _BatchedActions:
         self._eps_rng = generator(0 if seed is None else seed, "explore")
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_eps_rng"]  # type: ignore[misc]
+        return [*super()._excluded_save_params(), "_eps_rng", "use_kernel", "_kernel"]  # type: ignore[misc]
 
     def predict(
         self,
@@ -249,8 +250,25 @@ class HabDQN(_BatchedActions, DQN):
     layer by layer without the modules' call overhead (`q_values`), the gradient clipped with
     torch's foreach kernels called directly (`clip_grad_norm`), and the losses summed on the
     tensor side (no `item()` per step). The same kernels run in the same order as in SB3's update,
-    so the weights are the same numbers.
+    so the weights are the same numbers. Where it applies (a plain ReLU MLP, a plain Adam, the CPU,
+    1-step returns; `use_kernel`), each gradient step is instead one numba kernel
+    (`hab.agents.update_kernel`): SB3's update to float rounding, about a third less time.
     """
+
+    # the gradient step as one numba kernel (`hab.agents.update_kernel`) where it applies;
+    # `train.update: torch` (`new_model`) sets False: torch's kernels, SB3's arithmetic exactly
+    use_kernel: bool = True
+
+    _kernel: tuple[tuple[int, ...], KernelStep | None] | None = None
+
+    def _kernel_step(self, optimizer: torch.optim.Optimizer) -> KernelStep | None:
+        """The update kernel bound to this learner's tensors, or None where it does not apply;
+        bound again when a tensor it reads was replaced (a loaded checkpoint's Adam state)."""
+        online, target = plain_layers(self.q_net), plain_layers(self.q_net_target)
+        key = KernelStep.key(online, target, optimizer)
+        if self._kernel is None or self._kernel[0] != key:
+            self._kernel = (key, KernelStep.bind(online, target, optimizer))
+        return self._kernel[1]
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """`gradient_steps` DQN updates on replay batches of `batch_size` transitions."""
@@ -260,8 +278,13 @@ class HabDQN(_BatchedActions, DQN):
         params = list(self.q_net.parameters())
         max_norm = float(self.max_grad_norm)
         loss_sum = torch.zeros((), device=self.device)
+        kernel = self._kernel_step(optimizer) if self.use_kernel and self._vec_normalize_env is None else None
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            if kernel is not None and data.discounts is None and data.observations.dim() == 2:
+                loss_sum += kernel(data.observations, data.next_observations, data.actions, data.rewards,
+                                   data.dones, self.gamma, max_norm)
+                continue
             discounts = data.discounts if data.discounts is not None else self.gamma
             with torch.no_grad():
                 next_q = q_values(self.q_net_target, data.next_observations).max(dim=1)[0].reshape(-1, 1)
@@ -304,7 +327,14 @@ def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) ->
         verbose=0,
         **dqn_kwargs(cfg),
     )
-    return quiet_logger(model, tb_dir)
+    return quiet_logger(with_update(model, cfg), tb_dir)
+
+
+def with_update(model: DQN, cfg: Config) -> DQN:
+    """`model` set to `cfg.train.update`'s gradient step (a new or a loaded learner: the choice is
+    not saved in its zip)."""
+    model.use_kernel = cfg.train.update == "kernel"
+    return model
 
 
 def quiet_logger(model: DQN, tb_dir: str | Path | None) -> DQN:

@@ -47,7 +47,7 @@ from hab.agents.callbacks import (
     TqdmCallback,
 )
 from hab.agents.checkpoints import Best, CheckpointStore, run_json_path, run_record, training_fingerprint
-from hab.agents.learners import learner_class, new_model, quiet_logger, require_device
+from hab.agents.learners import learner_class, new_model, quiet_logger, require_device, with_update
 from hab.agents.validation import validation_objective
 from hab.core.config import Config
 from hab.core.io import atomic_path, write_text_atomic
@@ -115,8 +115,8 @@ def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_m
         start = ckpt.steps
         log.info("resuming %s from the checkpoint at %d steps", run_key, start)
         env = make_env(run_seed(cfg, run_key, "env", start))
-        model = quiet_logger(learner_class(cfg).load(ckpt.model, env=env, device=tc.device,
-                                                     tensorboard_log=None if tb_dir is None else str(tb_dir)), tb_dir)
+        model = quiet_logger(with_update(learner_class(cfg).load(
+            ckpt.model, env=env, device=tc.device, tensorboard_log=None if tb_dir is None else str(tb_dir)), cfg), tb_dir)
         model.load_replay_buffer(ckpt.replay_buffer)
         model.set_random_seed(run_seed(cfg, run_key, "model", start))
         curve = LearningCurve.read_csv(ckpt.curve)

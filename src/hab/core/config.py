@@ -187,6 +187,8 @@ class TrainConfig:
     checkpoint_every_steps: int = 250_000
     device: str = "cpu"
     torch_threads: int = 1
+    # the DQN gradient step: one compiled kernel (numba, BLAS) or torch's kernels (SB3's arithmetic)
+    update: Literal["kernel", "torch"] = "kernel"
     curve_every_steps: int = 25_000
     curve_window_episodes: int = 256
     pool_candidates: int = 4096
