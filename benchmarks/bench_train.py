@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/bench_train.py --month 2023-07 [--results results] [--config FILE]
                      [--profiles demo,paper] [--steps 200000] [--threads 1] [--device cpu]
+                     [--update kernel,torch]
 
 Needs the month's cubes (results/winds/{synthetic,forecast}/MONTH.zarr). For each profile:
 
@@ -122,27 +123,40 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200_000, help="env steps timed end to end per profile")
     ap.add_argument("--threads", type=int, default=1, help="torch threads")
     ap.add_argument("--device", default="cpu")
+    ap.add_argument("--update", default=None, help="the gradient step for every profile: kernel,torch "
+                    "(both, in turn, in one run) or one of them (default: each profile's train.update)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     cfg = load_config(DEFAULT_CONFIG, *(args.config or []))
     data = load_month(args.month, args.results)
     out = {}
+    updates = args.update.split(",") if args.update else [None]
     for name in args.profiles.split(","):
-        r = bench_profile(profile_config(cfg, name), args.month, data, args.steps, args.device)
-        out[name] = r
-        total = sum(r["ms_per_vec_step"].values())
-        print(f"\n{name}: {r['n_envs']} envs, net {r['net_arch']}, batch {r['batch_size']}, "
-              f"{r['gradient_steps']} gradient step(s) per {r['train_freq']} vec step(s), torch threads {args.threads}, "
-              f"device {args.device}")
-        print(f"  end to end: {r['env_steps_per_s']:,.0f} env steps/s ({r['env_steps']:,} steps in {r['wall_s']:.1f} s); "
-              f"{PAPER_STEPS / r['env_steps_per_s'] / 3600:,.1f} h for the paper's 150 M steps")
-        print(f"  one gradient step: {r['ms_per_gradient_step']:.2f} ms")
-        for k, v in r["ms_per_vec_step"].items():
-            print(f"  {k:24s} {v:8.3f} ms per vec step  {100 * v / total:5.1f} %")
+        for update in updates:
+            pcfg = profile_config(cfg, name)
+            if update is not None:
+                pcfg = dataclasses.replace(pcfg, train=dataclasses.replace(pcfg.train, update=update))
+            key = name if update is None else f"{name}:{update}"
+            r = bench_profile(pcfg, args.month, data, args.steps, args.device)
+            out[key] = r
+            _print(key, r, pcfg.train.update, args)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=1)
+
+
+def _print(name: str, r: dict[str, Any], update: str, args: argparse.Namespace) -> None:
+    """One profile's figures, as the benchmark prints them."""
+    total = sum(r["ms_per_vec_step"].values())
+    print(f"\n{name}: {r['n_envs']} envs, net {r['net_arch']}, batch {r['batch_size']}, "
+          f"{r['gradient_steps']} gradient step(s) per {r['train_freq']} vec step(s), torch threads {args.threads}, "
+          f"device {args.device}, gradient step: {update}")
+    print(f"  end to end: {r['env_steps_per_s']:,.0f} env steps/s ({r['env_steps']:,} steps in {r['wall_s']:.1f} s); "
+          f"{PAPER_STEPS / r['env_steps_per_s'] / 3600:,.1f} h for the paper's 150 M steps")
+    print(f"  one gradient step: {r['ms_per_gradient_step']:.2f} ms")
+    for k, v in r["ms_per_vec_step"].items():
+        print(f"  {k:24s} {v:8.3f} ms per vec step  {100 * v / total:5.1f} %")
 
 
 if __name__ == "__main__":

@@ -169,10 +169,6 @@ train:
   # the same arithmetic to float rounding, about a third less time per step on CPU) or `torch` (SB3's
   # update on torch's kernels; always used on a GPU, for QR-DQN and for networks the kernel cannot run)
   update: kernel
-  # the DQN gradient step: `kernel` (one numba kernel with BLAS products, hab.agents.update_kernel:
-  # the same arithmetic to float rounding, about a third less time per step on CPU) or `torch` (SB3's
-  # update on torch's kernels; always used on a GPU, for QR-DQN and for networks the kernel cannot run)
-  update: kernel
   # learning curve: a row every curve_every_steps env steps over the last curve_window_episodes episodes
   curve_every_steps: 25000
   curve_window_episodes: 256
