@@ -155,11 +155,11 @@ train:
   seeds: 3
   # dqn (stable-baselines3) or qrdqn (sb3-contrib's quantile-regression DQN)
   algorithm: dqn
-  # Demo profile: 1 M decisions (learner steps) per month and seed, i.e. 10 M simulator steps at
-  # sim.control_interval_steps 10, two gradient steps of 256 per vec step of 64 balloons
-  # (docs/training.md, "Control quality on Table 5's protocol", has what was measured);
+  # Demo profile: 1.25 M decisions (learner steps) per month and seed, i.e. 12.5 M simulator steps
+  # at sim.control_interval_steps 10, two gradient steps of 256 per vec step of 64 balloons; chosen
+  # over 1 M on validation episodes (docs/training.md, "Design comparisons on validation episodes");
   # config/paper.yaml has the paper's scale. Step counts below are decisions.
-  total_timesteps: 1000000
+  total_timesteps: 1250000
   n_envs: 64
   score_threshold: 0.0
   checkpoint_every_steps: 250000

@@ -9,13 +9,13 @@ in place). The matrix products go to BLAS (`np.dot`: OpenBLAS, through scipy), t
 loops; the number of layers is the length of the weight tuples (one compiled version per depth).
 
 It is the same arithmetic as torch's, not the same kernels: sums run in another order, so the
-weights differ from torch's by float rounding (about 1e-7 after hundreds of steps,
-`tests/test_update_kernel.py`), and over a whole training that difference grows by chaos as any
-rounding change does. Adam's scalars (bias corrections, step size) are worked out in float64 and
+weights differ from torch's by float rounding (`tests/test_update_kernel.py` holds them to SB3's
+update at rtol 1e-5 over a few steps), and over a whole training that difference grows by chaos as
+any rounding change does. Adam's scalars (bias corrections, step size) are worked out in float64 and
 the element-wise update in float32, as in torch's fused CPU kernel.
 
-BLAS threads: Snakemake sets OPENBLAS_NUM_THREADS to a job's threads; run by hand, OpenBLAS may use
-every core for the larger products (the same numbers: the products split rows, not sums).
+BLAS threads: Snakemake sets OPENBLAS_NUM_THREADS to a job's threads (1 for a training); run by
+hand, OpenBLAS may use every core for the larger products.
 """
 
 from __future__ import annotations

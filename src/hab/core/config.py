@@ -181,7 +181,7 @@ class TrainConfig:
     seeds: int = 3
     # the learner: stable-baselines3's DQN or sb3-contrib's QR-DQN (distributional)
     algorithm: Literal["dqn", "qrdqn"] = "dqn"
-    total_timesteps: int = 1_000_000
+    total_timesteps: int = 1_250_000
     n_envs: int = 64
     score_threshold: float = 0.0
     checkpoint_every_steps: int = 250_000
