@@ -11,6 +11,11 @@ tolerances of `TOLERANCES` and says why it is not exact.
 A change that alters results on purpose regenerates them in the same commit and says why there:
 
     make golden        # = python tests/golden.py --update (runs the .test config in a temporary folder)
+
+`meta.json` lists every platform on which the values were found exact (`platforms`, the writer's
+first). Another machine joins the list by rerunning the config and matching every value exactly:
+
+    python tests/golden.py --verify    # exit 1, listing the differences, when a value differs
 """
 
 from __future__ import annotations
@@ -81,42 +86,93 @@ def compare_table(table: str, got: pd.DataFrame, want: pd.DataFrame, exact: bool
     return out
 
 
-def assert_golden(run_dir: Path, golden: Path = GOLDEN) -> None:
-    """Fail, listing every difference, when the tables under `run_dir`/results/tables differ from the
-    expected ones (exact on the expected values' platform, within TOLERANCES elsewhere)."""
-    meta = json.loads((golden / "meta.json").read_text())
-    here = platform_fingerprint()
-    exact = meta["platform"] == here
+def read_meta(golden: Path = GOLDEN) -> dict:
+    """`golden`/meta.json: the commit the values were written at and the platforms they are exact on."""
+    return json.loads((golden / "meta.json").read_text())
+
+
+def _write_meta(meta: dict, golden: Path) -> None:
+    tmp = golden / "meta.json.tmp"
+    tmp.write_text(json.dumps(meta, indent=2) + "\n")
+    tmp.replace(golden / "meta.json")
+
+
+def differences(run_dir: Path, exact: bool, golden: Path = GOLDEN) -> list[str]:
+    """Every difference of the tables under `run_dir`/results/tables from the expected ones."""
     problems = []
     for table in TABLES:
         got = pd.read_csv(run_dir / "results" / "tables" / table)
         want = pd.read_csv(golden / table)
         problems += compare_table(table, got, want, exact)
+    return problems
+
+
+def assert_golden(run_dir: Path, golden: Path = GOLDEN) -> None:
+    """Fail, listing every difference, when the tables under `run_dir`/results/tables differ from the
+    expected ones (exact on a platform of meta.json's `platforms`, within TOLERANCES elsewhere)."""
+    platforms = read_meta(golden)["platforms"]
+    here = platform_fingerprint()
+    exact = here in platforms
+    problems = differences(run_dir, exact, golden)
     if problems:
-        how = "exactly" if exact else f"within tolerances (platform {here} != expected {meta['platform']})"
+        how = "exactly" if exact else f"within tolerances (platform {here} is none of {platforms})"
         raise AssertionError(
             f"the .test tables differ from tests/golden/ (compared {how}); if the change is meant to alter "
             "results, run `make golden` and say why in the commit:\n" + "\n".join(problems[:40]))
 
 
+def _run_test_config(tmp: str) -> None:
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "--directory", tmp,
+           "--configfile", str(REPO / ".test" / "config.yaml"), "-c2", *TARGETS]
+    subprocess.run(cmd, check=True)
+
+
 def update(golden: Path = GOLDEN) -> None:
     """Run the .test config in a temporary folder and write its tables and the platform to `golden`."""
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "--directory", tmp,
-               "--configfile", str(REPO / ".test" / "config.yaml"), "-c2", *TARGETS]
-        subprocess.run(cmd, check=True)
+        _run_test_config(tmp)
         golden.mkdir(parents=True, exist_ok=True)
         for table in TABLES:
             (golden / table).write_bytes((Path(tmp) / "results" / "tables" / table).read_bytes())
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=REPO).stdout.strip()
-    meta = {"written_at_commit": commit, "config": ".test/config.yaml", "platform": platform_fingerprint()}
-    (golden / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
-    print(f"golden: wrote {len(TABLES)} tables to {golden.relative_to(REPO)} (platform {meta['platform']})")
+    meta = {"written_at_commit": commit, "config": ".test/config.yaml", "platforms": [platform_fingerprint()]}
+    _write_meta(meta, golden)
+    print(f"golden: wrote {len(TABLES)} tables to {golden.relative_to(REPO)} (platform {meta['platforms'][0]})")
+
+
+def add_platform(run_dir: Path, golden: Path = GOLDEN) -> list[str]:
+    """Add this platform to meta.json's `platforms` when every table under `run_dir` equals the
+    expected one exactly; the differences otherwise (and meta.json untouched)."""
+    problems = differences(run_dir, True, golden)
+    meta = read_meta(golden)
+    here = platform_fingerprint()
+    if not problems and here not in meta["platforms"]:
+        meta["platforms"].append(here)
+        _write_meta(meta, golden)
+    return problems
+
+
+def verify(golden: Path = GOLDEN) -> int:
+    """Rerun the .test config; on an exact match add this platform to `golden`/meta.json (exit 0)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        _run_test_config(tmp)
+        problems = add_platform(Path(tmp), golden)
+    if problems:
+        print("golden: not exact on this platform:\n" + "\n".join(problems[:40]), file=sys.stderr)
+        return 1
+    print(f"golden: exact on {platform_fingerprint()}; {len(read_meta(golden)['platforms'])} platform(s) listed")
+    return 0
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--update", action="store_true", help="rerun the .test config and rewrite tests/golden/")
-    if ap.parse_args().update:
+    how = ap.add_mutually_exclusive_group(required=True)
+    how.add_argument("--update", action="store_true", help="rerun the .test config and rewrite tests/golden/")
+    how.add_argument("--verify", action="store_true",
+                     help="rerun the .test config; when exact here, list this platform in tests/golden/meta.json")
+    args = ap.parse_args()
+    if args.update:
         update()
+    else:
+        raise SystemExit(verify())

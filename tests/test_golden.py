@@ -4,9 +4,12 @@ tables it compares with are complete. The end-to-end run that feeds it is in tes
 from __future__ import annotations
 
 import json
+import shutil
+from pathlib import Path
 
 import pandas as pd
-from golden import GOLDEN, TABLES, compare_table, platform_fingerprint
+import pytest
+from golden import GOLDEN, TABLES, add_platform, assert_golden, compare_table, platform_fingerprint, read_meta
 
 
 def _policies() -> pd.DataFrame:
@@ -43,12 +46,47 @@ def test_a_changed_shape_or_label_is_reported() -> None:
     assert "row 2 policy" in compare_table("policies.csv", got, _policies(), exact=False)[0]
 
 
-def test_the_expected_tables_are_committed_with_their_platform() -> None:
+def test_the_expected_tables_are_committed_with_their_platforms() -> None:
     meta = json.loads((GOLDEN / "meta.json").read_text())
-    assert set(meta["platform"]) == set(platform_fingerprint())
+    assert meta["platforms"] and all(set(p) == set(platform_fingerprint()) for p in meta["platforms"])
     for table in TABLES:
         frame = pd.read_csv(GOLDEN / table)
         assert len(frame) > 0, table
     twr = pd.read_csv(GOLDEN / "twr50.csv")
     assert twr["month"].tolist() == ["2023-07"]
 
+
+
+def _copy_golden(tmp_path: Path, platforms: list[dict]) -> tuple[Path, Path]:
+    """A golden folder with the committed tables and `platforms`, and a run folder holding the same."""
+    golden = tmp_path / "golden"
+    run = tmp_path / "run" / "results" / "tables"
+    golden.mkdir()
+    run.mkdir(parents=True)
+    for table in TABLES:
+        shutil.copy(GOLDEN / table, golden / table)
+        shutil.copy(GOLDEN / table, run / table)
+    (golden / "meta.json").write_text(json.dumps({"written_at_commit": "x", "platforms": platforms}))
+    return golden, tmp_path / "run"
+
+
+def test_an_exact_match_adds_this_platform_and_makes_the_comparison_exact(tmp_path: Path) -> None:
+    other = {k: "elsewhere" for k in platform_fingerprint()}
+    golden, run = _copy_golden(tmp_path, [other])
+    policies = run / "results" / "tables" / "policies.csv"
+    frame = pd.read_csv(policies)
+    learned = frame.index[frame["policy"] == "dqn"][0]
+    col = "counted_twr50_mean"
+    frame.loc[learned, col] += 0.01  # within the learned policy's tolerance
+    frame.to_csv(policies, index=False)
+    assert_golden(run, golden)  # another platform: compared within tolerances, passes
+    assert add_platform(run, golden) != []  # not exact: this platform is not added
+    assert read_meta(golden)["platforms"] == [other]
+    shutil.copy(GOLDEN / "policies.csv", policies)
+    assert add_platform(run, golden) == []
+    assert read_meta(golden)["platforms"] == [other, platform_fingerprint()]
+    add_platform(run, golden)  # listed once
+    assert len(read_meta(golden)["platforms"]) == 2
+    frame.to_csv(policies, index=False)
+    with pytest.raises(AssertionError, match="compared exactly"):
+        assert_golden(run, golden)  # now exact here: the same 0.01 fails

@@ -27,6 +27,9 @@ import numpy as np
 import torch
 
 from hab.agents.optim import plain_adam
+from hab.core.jit import keyed_cache
+
+keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 # (Linear, whether a ReLU follows it) per layer: `hab.agents.learners.plain_layers` of a Q-network
 Layers = tuple[tuple[torch.nn.Linear, bool], ...]

@@ -1,6 +1,7 @@
 """Compile (or load from numba's cache) every JIT kernel of the simulator and the wind readers.
 
-The kernels are compiled on first use and cached beside their modules (`cache=True`). Running
+The kernels are compiled on first use and cached (`cache=True`, keyed by their sources:
+`hab.core.jit`). Running
 this once before a parallel test run (`make test` does) means the test workers load the cache
 instead of each compiling the same kernels at the same time:
 

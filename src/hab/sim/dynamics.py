@@ -25,11 +25,14 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from hab.core.jit import keyed_cache
 from hab.sim.actions import N_ACTIONS
 from hab.sim.geometry import move, range_home
 from hab.sim.observation import N_HEAD, remember, write_history, write_obs
 from hab.sim.reward import reward_at
 from hab.winds.lookup import forecast_column_at, synthetic_uv_at
+
+keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 # Rows of the state matrix X.
 LAT, LON, ALT, T, WU, WV, TLAT, TLON, T0, ALT0, STEPS, N25, N50, N75, TOTAL, DIST = range(16)

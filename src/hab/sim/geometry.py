@@ -14,7 +14,10 @@ import math
 import numba
 
 from hab.core.geo import EARTH_RADIUS_KM
+from hab.core.jit import keyed_cache
 from hab.winds.lookup import FASTMATH
+
+keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 R_M = EARTH_RADIUS_KM * 1000.0
 DEG = 180.0 / math.pi

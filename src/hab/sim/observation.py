@@ -24,9 +24,12 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from hab.core.jit import keyed_cache
 from hab.sim.actions import N_ACTIONS, Action
 from hab.sim.geometry import angle_to_deg
 from hab.winds.lookup import FASTMATH
+
+keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 SPEED_SCALE_MS = 30.0
 DISTANCE_CLIP = 4.0

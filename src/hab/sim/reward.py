@@ -17,6 +17,10 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hab.core.jit import keyed_cache
+
+keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
+
 REWARDS = ("piecewise", "google", "euclidean")
 PIECEWISE, GOOGLE, EUCLIDEAN = 0, 1, 2
 

@@ -11,12 +11,12 @@ are numba functions (`cache=True`); the simulator's fused step kernel calls the 
 arithmetic, any other ascending axis by binary search. A position that is NaN is clamped to
 the axis' first value rather than read out of bounds.
 
-Note on numba's cache: a cached function that calls these kernels is not recompiled when only
-this file changes; after editing a kernel here, delete the `__pycache__` folders of `hab.sim`.
+numba's cache is keyed by the sources of each kernel module and of what it imports
+(`hab.core.jit`), so the simulator's kernels that inline these are recompiled when this file changes.
 
 Why one module of ~420 lines: the numba kernels that the simulator inlines, and the two reader
 classes that own their parameter arrays, must agree on one packed layout (`prm`); keeping them in
-one file keeps that layout in one place (and numba's cache invalidation to one file).
+one file keeps that layout in one place (and the cache keys that depend on it to one file).
 """
 
 from __future__ import annotations
@@ -27,6 +27,10 @@ import numba
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
+
+from hab.core.jit import keyed_cache
+
+keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 __all__ = [
     "ForecastWinds",
