@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 from hab.agents.learners import dqn_kwargs, new_model
 from hab.agents.train import load_month, month_env_factory
@@ -121,13 +122,15 @@ def main() -> None:
     ap.add_argument("--config", action="append", default=None)
     ap.add_argument("--profiles", default="demo,paper")
     ap.add_argument("--steps", type=int, default=200_000, help="env steps timed end to end per profile")
-    ap.add_argument("--threads", type=int, default=1, help="torch threads")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="torch threads, and as many BLAS threads for the update kernel (as in training)")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--update", default=None, help="the gradient step for every profile: kernel,torch "
                     "(both, in turn, in one run) or one of them (default: each profile's train.update)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
+    threadpool_limits(limits=args.threads, user_api="blas")  # as hab.agents.train.train does
     cfg = load_config(DEFAULT_CONFIG, *(args.config or []))
     data = load_month(args.month, args.results)
     out = {}

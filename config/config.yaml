@@ -164,6 +164,7 @@ train:
   score_threshold: 0.0
   checkpoint_every_steps: 250000
   device: cpu
+  # torch's CPU threads per training, and as many BLAS threads for the update kernel's products
   torch_threads: 1
   # the DQN gradient step: `kernel` (one numba kernel with BLAS products, hab.agents.update_kernel:
   # the same arithmetic to float rounding, about a third less time per step on CPU) or `torch` (SB3's

@@ -191,7 +191,7 @@ properties:
       score_threshold: {type: number, minimum: 0, maximum: 1}
       checkpoint_every_steps: {type: integer, minimum: 1}
       device: {type: string, pattern: "^(cpu|cuda|auto|cuda:[0-9]+)$", description: "cpu, cuda, auto or cuda:N"}
-      torch_threads: {type: integer, minimum: 1}
+      torch_threads: {type: integer, minimum: 1, description: "CPU threads per training: torch's and the update kernel's BLAS"}
       update: {type: string, enum: [kernel, torch], description: "the DQN gradient step: kernel (numba) or torch"}
       curve_every_steps: {type: integer, minimum: 1}
       curve_window_episodes: {type: integer, minimum: 1}

@@ -15,6 +15,7 @@ import xarray as xr
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from test_callbacks import LayerVecEnv
+from threadpoolctl import threadpool_info
 
 from hab.agents.checkpoints import CheckpointStore, TrainingLocked, run_json_path, training_fingerprint
 from hab.agents.learners import dqn_kwargs
@@ -253,6 +254,31 @@ def test_resume_keeps_exploration_schedule_mid_decay(cfg, tmp_path):
     # previous vec step (8 env steps)
     for steps, eps in rec.eps[1:100]:
         assert eps == pytest.approx(max(0.5 - 0.4 * (steps - 8) / 1980, 0.1), abs=1e-6)
+
+
+class BlasThreads(BaseCallback):
+    """The BLAS libraries' thread counts seen during training."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen: set[int] = set()
+
+    def _on_step(self) -> bool:
+        self.seen |= {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+        return True
+
+
+def test_training_holds_blas_to_the_torch_threads_and_restores_them(cfg, tmp_path):
+    """The update kernel's products run in OpenBLAS, which starts a thread per core: a training
+    limits them to `train.torch_threads` and gives the old limits back at the end."""
+    before = {i["filepath"]: i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+    assert before, "no BLAS library loaded"
+    cfg = tiny(cfg, total_timesteps=600, checkpoint_every_steps=600, select_best=False, torch_threads=1)
+    rec = BlasThreads()
+    train(cfg, lambda seed: LayerVecEnv(n_envs=8, length=40, seed=seed), tmp_path / "dqn.zip",
+          tmp_path / "curve.csv", tmp_path / "ck", run_key="toy", callbacks=[rec], progress=False)
+    assert rec.seen == {1}
+    assert {i["filepath"]: i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == before
 
 
 def test_checkpoint_of_another_config_is_ignored(cfg, tmp_path):

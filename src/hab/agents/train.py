@@ -39,6 +39,7 @@ import torch
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
+from threadpoolctl import threadpool_limits
 
 from hab.agents.callbacks import (
     LearningCurve,
@@ -91,8 +92,12 @@ def train(
     store = CheckpointStore(checkpoint_dir, training_fingerprint(cfg, run_key))
     store.lock()
     try:
-        return _train_locked(cfg, tc, make_env, out_model, curve_csv, store, run_key=run_key, tb_dir=tb_dir,
-                             callbacks=callbacks, progress=progress, validate=validate)
+        # torch's threads, and as many for the BLAS of the update kernel's products (numpy's and
+        # scipy's OpenBLAS start one per core unless limited): trainings side by side outside
+        # Snakemake, which sets OPENBLAS_NUM_THREADS per job, would otherwise contend for the cores
+        with threadpool_limits(limits=tc.torch_threads, user_api="blas"):
+            return _train_locked(cfg, tc, make_env, out_model, curve_csv, store, run_key=run_key, tb_dir=tb_dir,
+                                 callbacks=callbacks, progress=progress, validate=validate)
     finally:
         store.unlock()
 

@@ -24,6 +24,10 @@ import dataclasses
 
 import numba
 import numpy as np
+
+# numba's np.dot calls scipy's OpenBLAS: loaded with this module, so that the thread limit a
+# training sets (hab.agents.train) applies to it too
+import scipy.linalg  # noqa: F401
 import torch
 
 from hab.agents.optim import plain_adam
