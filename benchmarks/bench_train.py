@@ -30,11 +30,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
-from threadpoolctl import threadpool_limits
 
 from hab.agents.learners import dqn_kwargs, new_model
 from hab.agents.train import load_month, month_env_factory
+from hab.agents.update_kernel import learner_threads
 from hab.core.config import DEFAULT_CONFIG, Config, load_config
 
 PAPER_YAML = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
@@ -129,21 +128,20 @@ def main() -> None:
                     "(both, in turn, in one run) or one of them (default: each profile's train.update)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     args = ap.parse_args()
-    torch.set_num_threads(args.threads)
-    threadpool_limits(limits=args.threads, user_api="blas")  # as hab.agents.train.train does
-    cfg = load_config(DEFAULT_CONFIG, *(args.config or []))
-    data = load_month(args.month, args.results)
-    out = {}
-    updates = args.update.split(",") if args.update else [None]
-    for name in args.profiles.split(","):
-        for update in updates:
-            pcfg = profile_config(cfg, name)
-            if update is not None:
-                pcfg = dataclasses.replace(pcfg, train=dataclasses.replace(pcfg.train, update=update))
-            key = name if update is None else f"{name}:{update}"
-            r = bench_profile(pcfg, args.month, data, args.steps, args.device)
-            out[key] = r
-            _print(key, r, pcfg.train.update, args)
+    with learner_threads(args.threads):  # as a training's (hab.agents.train.train)
+        cfg = load_config(DEFAULT_CONFIG, *(args.config or []))
+        data = load_month(args.month, args.results)
+        out = {}
+        updates = args.update.split(",") if args.update else [None]
+        for name in args.profiles.split(","):
+            for update in updates:
+                pcfg = profile_config(cfg, name)
+                if update is not None:
+                    pcfg = dataclasses.replace(pcfg, train=dataclasses.replace(pcfg.train, update=update))
+                key = name if update is None else f"{name}:{update}"
+                r = bench_profile(pcfg, args.month, data, args.steps, args.device)
+                out[key] = r
+                _print(key, r, pcfg.train.update, args)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=1)

@@ -124,3 +124,18 @@ def test_the_config_chooses_the_update(cfg):
     assert cfg.train.update == "kernel" and new_model(cfg, env, seed=0, tb_dir=None).use_kernel
     torch_cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, update="torch"))
     assert not new_model(torch_cfg, env, seed=0, tb_dir=None).use_kernel
+
+
+def test_learner_threads_hold_torch_and_blas_to_n_and_restore_blas() -> None:
+    from threadpoolctl import threadpool_info
+
+    from hab.agents.update_kernel import learner_threads
+
+    def blas() -> dict[str, int]:
+        return {i["filepath"]: i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+
+    before = blas()
+    assert len(before) >= 2  # numpy's OpenBLAS and scipy's, which the kernel's products use
+    with learner_threads(1):
+        assert set(blas().values()) == {1} and torch.get_num_threads() == 1
+    assert blas() == before

@@ -35,11 +35,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
-from threadpoolctl import threadpool_limits
 
 from hab.agents.callbacks import (
     LearningCurve,
@@ -49,6 +47,7 @@ from hab.agents.callbacks import (
 )
 from hab.agents.checkpoints import Best, CheckpointStore, run_json_path, run_record, training_fingerprint
 from hab.agents.learners import learner_class, new_model, quiet_logger, require_device, with_update
+from hab.agents.update_kernel import learner_threads
 from hab.agents.validation import validation_objective
 from hab.core.config import Config
 from hab.core.io import atomic_path, write_text_atomic
@@ -92,10 +91,7 @@ def train(
     store = CheckpointStore(checkpoint_dir, training_fingerprint(cfg, run_key))
     store.lock()
     try:
-        # torch's threads, and as many for the BLAS of the update kernel's products (numpy's and
-        # scipy's OpenBLAS start one per core unless limited): trainings side by side outside
-        # Snakemake, which sets OPENBLAS_NUM_THREADS per job, would otherwise contend for the cores
-        with threadpool_limits(limits=tc.torch_threads, user_api="blas"):
+        with learner_threads(tc.torch_threads):
             return _train_locked(cfg, tc, make_env, out_model, curve_csv, store, run_key=run_key, tb_dir=tb_dir,
                                  callbacks=callbacks, progress=progress, validate=validate)
     finally:
@@ -106,7 +102,6 @@ def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_m
                   store: CheckpointStore, *, run_key: str, tb_dir: str | Path | None,
                   callbacks: Sequence[BaseCallback], progress: bool, validate: Callable[[DQN], float] | None) -> Path:
     """`train` once the store's lock is held."""
-    torch.set_num_threads(tc.torch_threads)
     ckpt = store.latest()
     select = tc.select_best and validate is not None
     best: Best | None = None

@@ -246,9 +246,8 @@ def optimize(
     """Run trials until the study holds exactly `n_trials` finished (complete or pruned) ones, beside
     any other workers on the same storage. While the others' running trials would fill it, wait
     (`poll_s` seconds between looks) in case their worker dies (its trial is stale after `grace_s` s)."""
-    import torch
+    from hab.agents.update_kernel import learner_threads
 
-    torch.set_num_threads(cfg.train.torch_threads)
     worker = f"{socket.gethostname()}:{os.getpid()}"
 
     def run(trial: optuna.Trial) -> float:
@@ -276,7 +275,8 @@ def optimize(
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            study.optimize(run, n_trials=1, catch=(StudyFull,))
+            with learner_threads(cfg.train.torch_threads):
+                study.optimize(run, n_trials=1, catch=(StudyFull,))
 
 
 def best_train_section(study: optuna.Study) -> dict[str, Any]:

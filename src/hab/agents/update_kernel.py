@@ -21,6 +21,8 @@ hand, OpenBLAS may use every core for the larger products.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numba
 import numpy as np
@@ -29,11 +31,23 @@ import numpy as np
 # training sets (hab.agents.train) applies to it too
 import scipy.linalg  # noqa: F401
 import torch
+from threadpoolctl import threadpool_limits
 
 from hab.agents.optim import plain_adam
 from hab.core.jit import keyed_cache
 
 keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
+
+@contextmanager
+def learner_threads(n: int) -> Iterator[None]:
+    """Run the learner on `n` CPU threads: torch's, and as many for the BLAS of this kernel's
+    products, whose OpenBLAS (numpy's and scipy's) starts one thread per core unless limited:
+    learners side by side outside Snakemake (which sets OPENBLAS_NUM_THREADS per job) would
+    otherwise contend for the cores. The BLAS limits are restored on exit; torch's count stays."""
+    torch.set_num_threads(n)
+    with threadpool_limits(limits=n, user_api="blas"):
+        yield
+
 
 # (Linear, whether a ReLU follows it) per layer: `hab.agents.learners.plain_layers` of a Q-network
 Layers = tuple[tuple[torch.nn.Linear, bool], ...]
