@@ -9,12 +9,13 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import types
 from pathlib import Path
 
 import numba
 import pytest
 
-from hab.core.jit import PACKAGE_ROOT, kernel_sources, keyed_cache, source_digest
+from hab.core.jit import PACKAGE_ROOT, cache_dir, defining_module, kernel_sources, source_digest
 
 KERNEL_MODULES = ("hab.winds.lookup", "hab.sim.geometry", "hab.sim.observation", "hab.sim.reward",
                   "hab.sim.dynamics", "hab.agents.update_kernel")
@@ -24,18 +25,20 @@ def _package(root: Path) -> Path:
     pkg = root / "pkg"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
-    (pkg / "a.py").write_text("from pkg.b import X\nfrom pkg import sub\n\n\ndef f():\n    from pkg.c import Y\n")
+    (pkg / "a.py").write_text("from pkg.b import X\nfrom pkg import sub\ntry:\n    import pkg.e\nexcept ImportError:\n"
+                              "    pass\n\n\ndef f():\n    from pkg.c import Y\n")
     (pkg / "b.py").write_text("X = 1\n")
     (pkg / "c.py").write_text("Y = 2\n")
     (pkg / "sub.py").write_text("import pkg.d\n")
     (pkg / "d.py").write_text("Z = 3\n")
+    (pkg / "e.py").write_text("W = 4\n")
     return pkg
 
 
 def test_the_digest_follows_top_level_imports_transitively(tmp_path: Path) -> None:
     pkg = _package(tmp_path)
     names = [p.name for p in kernel_sources("pkg.a", tmp_path)]
-    assert names == ["a.py", "b.py", "d.py", "sub.py"]  # c.py: imported inside a function only
+    assert names == ["a.py", "b.py", "d.py", "e.py", "sub.py"]  # c.py: imported inside a function only
     before = source_digest("pkg.a", tmp_path)
     (pkg / "c.py").write_text("Y = 20\n")
     assert source_digest("pkg.a", tmp_path) == before
@@ -50,13 +53,29 @@ def test_the_step_kernel_is_keyed_by_the_reward_it_inlines() -> None:
     assert "hab/core/config.py" not in files  # not imported by the kernels: editing it compiles nothing
 
 
+def test_a_module_run_as_main_is_keyed_by_its_own_name_and_a_stray_one_is_refused(monkeypatch) -> None:
+    main = types.ModuleType("__main__")
+    main.__spec__ = types.SimpleNamespace(name="hab.agents.update_kernel")  # `python -m hab.agents.update_kernel`
+    monkeypatch.setitem(sys.modules, "__main__", main)
+
+    def kernel() -> None: ...
+
+    kernel.__module__ = "__main__"
+    assert defining_module(kernel) == "hab.agents.update_kernel"
+    with pytest.raises(ValueError, match="'not_hab.kernels' is not a module under"):
+        cache_dir("not_hab.kernels")
+
+
 @pytest.mark.parametrize("name", KERNEL_MODULES)
 def test_every_cached_kernel_of_a_module_is_in_that_modules_keyed_directory(name: str) -> None:
+    from numba.core import config
+
+    assert config.CACHE_DIR == os.environ.get("NUMBA_CACHE_DIR", "")  # numba's setting left as it was
     module = importlib.import_module(name)
     kernels = [v for v in vars(module).values()
                if isinstance(v, numba.core.registry.CPUDispatcher) and v.__module__ == name and v._cache._enabled]
     assert kernels, f"{name} defines no cached kernel"
-    here = keyed_cache(name)
+    here = cache_dir(name)
     for k in kernels:
         assert Path(k._cache._cache_path).parent == here, (name, k.__name__)
 

@@ -24,7 +24,6 @@ import dataclasses
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-import numba
 import numpy as np
 
 # numba's np.dot calls scipy's OpenBLAS: loaded with this module, so that the thread limit a
@@ -34,9 +33,8 @@ import torch
 from threadpoolctl import threadpool_limits
 
 from hab.agents.optim import plain_adam
-from hab.core.jit import keyed_cache
+from hab.core.jit import cached_njit
 
-keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 @contextmanager
 def learner_threads(n: int) -> Iterator[None]:
@@ -53,7 +51,7 @@ def learner_threads(n: int) -> Iterator[None]:
 Layers = tuple[tuple[torch.nn.Linear, bool], ...]
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def _forward(weights, biases, x, acts):  # type: ignore[no-untyped-def]
     """Each layer's output (after its ReLU, none after the last) into `acts`; returns the last."""
     n = len(weights)
@@ -74,7 +72,7 @@ def _forward(weights, biases, x, acts):  # type: ignore[no-untyped-def]
     return x
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def _adam(param, grad, exp_avg, exp_avg_sq, coef, step, lr, beta1, beta2, eps):  # type: ignore[no-untyped-def]
     """Adam's update of one flat float32 parameter at `step` (torch's fused CPU Adam, no weight decay
     or amsgrad: the scalars worked out in float64, then the element-wise update in float32), its
@@ -94,7 +92,7 @@ def _adam(param, grad, exp_avg, exp_avg_sq, coef, step, lr, beta1, beta2, eps): 
         param[j] = param[j] - step_size * m / (np.sqrt(v) / bc2_sqrt + e)
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def dqn_update(weights, biases, target_weights, target_biases, grad_w, grad_b, avg_w, avg_sq_w, avg_b, avg_sq_b,
                steps, obs, next_obs, actions, rewards, dones, gamma, lr, beta1, beta2, eps, max_norm):  # type: ignore[no-untyped-def]
     """One DQN gradient step in place; returns the batch's mean Huber loss.

@@ -25,14 +25,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from hab.core.jit import keyed_cache
+from hab.core.jit import cached_njit
 from hab.sim.actions import N_ACTIONS
 from hab.sim.geometry import move, range_home
 from hab.sim.observation import N_HEAD, remember, write_history, write_obs
 from hab.sim.reward import reward_at
 from hab.winds.lookup import forecast_column_at, synthetic_uv_at
-
-keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 # Rows of the state matrix X.
 LAT, LON, ALT, T, WU, WV, TLAT, TLON, T0, ALT0, STEPS, N25, N50, N75, TOTAL, DIST = range(16)
@@ -48,7 +46,7 @@ OBSERVE_FORECAST, OBSERVE_SYNTHETIC = 0, 1
 TWR_RADII_KM = (25.0, 50.0, 75.0)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past, k, interval):  # noqa: ANN001, ANN202
     lat = X[LAT, i]
     lon = X[LON, i]
@@ -66,7 +64,7 @@ def _observe_one(i, par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past, k,
                       par[P_ALT_HALF], N_HEAD + 3 * col.shape[2])
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def observe_kernel(ids, par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past, k, interval):  # noqa: ANN001, ANN201
     """Observation (N, D) (and distance row) of balloons `ids` from the current state: the paper's
     entries from the column `col`, then the last `k` decisions of the history memory `past`
@@ -75,7 +73,7 @@ def observe_kernel(ids, par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past
         _observe_one(ids[j], par, X, uv, sax, sprm, packed, fax, fprm, obs, col, past, k, interval)
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def reset_kernel(idx, tlat, tlon, t0, alt0, X, uv, sax, sprm):  # noqa: ANN001, ANN201
     """Start balloons `idx` on their targets at time t0 (s) and altitude alt0 (m); zero the counters."""
     for j in range(idx.shape[0]):
@@ -161,7 +159,7 @@ def _step(actions, noise, speeds, par, X, uv, sax, sprm, packed, fax, fprm, out,
 
 # One source, two compilations: serial (prange is range; cached) and multi-threaded over the
 # balloons (compiled on first use and not cached: numba's cache index would not tell the two apart).
-step_kernel = numba.njit(cache=True)(_step)
+step_kernel = cached_njit()(_step)
 _PARALLEL: list = []
 
 

@@ -11,20 +11,16 @@ from __future__ import annotations
 
 import math
 
-import numba
-
 from hab.core.geo import EARTH_RADIUS_KM
-from hab.core.jit import keyed_cache
+from hab.core.jit import cached_njit
 from hab.winds.lookup import FASTMATH
-
-keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 R_M = EARTH_RADIUS_KM * 1000.0
 DEG = 180.0 / math.pi
 RAD = math.pi / 180.0
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def range_home(lat1: float, lon1: float, lat2: float, lon2: float) -> tuple[float, float, float]:
     """Great-circle distance (km) from point 1 to point 2 (deg) and the unit vector (east, north)
     of the initial bearing toward point 2; (0, 0) when the points coincide."""
@@ -53,7 +49,7 @@ _ACOS = (1.5707963050, -0.2145988016, 0.0889789874, -0.0501743046, 0.0308918810,
          0.0066700901, -0.0012624911)
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def acos_deg(x: float) -> float:
     """arccos(x) in degrees for x in [-1, 1], to 1.2e-6 deg (a polynomial: no libm call)."""
     ax = abs(x)
@@ -66,7 +62,7 @@ def acos_deg(x: float) -> float:
     return r * DEG
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def angle_to_deg(u: float, v: float, east: float, north: float) -> float:
     """Angle (deg, 0-180) between the vector (u, v) and the unit vector (east, north); 90 if either is zero."""
     s = math.sqrt(u * u + v * v)
@@ -76,7 +72,7 @@ def angle_to_deg(u: float, v: float, east: float, north: float) -> float:
     return acos_deg(c)
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def move(lat: float, lon: float, u: float, v: float, dt: float) -> tuple[float, float]:
     """Position (deg) after moving `dt` seconds with velocity (u east, v north) in m/s."""
     dlat = v * dt / R_M * DEG

@@ -20,16 +20,13 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from hab.core.jit import keyed_cache
+from hab.core.jit import cached_njit
 from hab.sim.actions import N_ACTIONS, Action
 from hab.sim.geometry import angle_to_deg
 from hab.winds.lookup import FASTMATH
-
-keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
 
 SPEED_SCALE_MS = 30.0
 DISTANCE_CLIP = 4.0
@@ -53,12 +50,12 @@ def obs_bounds(n_levels: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]
     return np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _clip(x: float, lo: float, hi: float) -> float:
     return min(max(x, lo), hi)
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def write_obs(obs, i, alt, d_km, he, hn, wu, wv, col, alt_mid, alt_half, half_arena_km):  # noqa: ANN001, ANN201
     """Fill row `i` of `obs` from the balloon's state and its column `col[:, i]` (u, v m/s; altitude m).
 
@@ -101,7 +98,7 @@ def history_bounds(k: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     return np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def write_history(obs, i, past, k, interval, lat, lon, tlat, tlon, alt_mid, alt_half, first):  # noqa: ANN001, ANN201
     """Fill the history entries of row `i` of `obs` from column `first` on, for the last `k` decisions.
 
@@ -133,7 +130,7 @@ def write_history(obs, i, past, k, interval, lat, lon, tlat, tlon, alt_mid, alt_
             obs[i, o + N_ACTIONS + 2] = _clip((past[3, i, c] - alt_mid) / alt_half, -1.0, 1.0)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def remember(past, i, action, wu, wv, alt):  # noqa: ANN001, ANN201
     """Shift balloon `i`'s history memory one simulator step back and put this step first."""
     span = past.shape[2]

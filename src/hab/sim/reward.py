@@ -13,13 +13,10 @@ With rho the station radius (`radius_km`, 50 km), the cliff beyond it is
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hab.core.jit import keyed_cache
-
-keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
+from hab.core.jit import cached_njit
 
 REWARDS = ("piecewise", "google", "euclidean")
 PIECEWISE, GOOGLE, EUCLIDEAN = 0, 1, 2
@@ -33,7 +30,7 @@ def reward_code(name: str) -> int:
         raise ValueError(f"unknown reward {name!r}; choose one of {REWARDS}") from None
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def reward_at(d_km: float, kind: int, c_cliff: float, tau_km: float, inner_km: float, radius_km: float) -> float:
     """Reward of one step at distance `d_km` (km) from the target."""
     if kind == PIECEWISE:
@@ -50,7 +47,7 @@ def reward_at(d_km: float, kind: int, c_cliff: float, tau_km: float, inner_km: f
     return c_cliff * 2.0 ** (-(d_km - radius_km) / tau_km)
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def _reward_many(d, kind, c_cliff, tau_km, inner_km, radius_km, out):  # noqa: ANN001, ANN202
     for i in range(d.shape[0]):
         out[i] = reward_at(d[i], kind, c_cliff, tau_km, inner_km, radius_km)

@@ -23,14 +23,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numba
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from hab.core.jit import keyed_cache
-
-keyed_cache(__name__)  # numba's cache keyed by this module's sources and its imports'
+from hab.core.jit import cached_njit
 
 __all__ = [
     "ForecastWinds",
@@ -86,7 +83,7 @@ def axis_params(axes: list[NDArray[np.float64]]) -> tuple[NDArray[np.float64], N
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def _locate(x: float, ax: NDArray, prm: NDArray, k: int) -> tuple[int, float]:
     """Lower bracketing index i (the upper is i + 1) on axis k and the weight of the upper one,
     clamped at both ends. The axis has at least 2 points (the readers pad a single-point axis).
@@ -114,7 +111,7 @@ def _locate(x: float, ax: NDArray, prm: NDArray, k: int) -> tuple[int, float]:
     return i, f - i
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def synthetic_uv_at(uv, ax, prm, t, z, y, x):  # noqa: ANN001, ANN201
     """(u, v) in m/s at one position (s, m, deg, deg) of a synthetic cube, quadrilinear.
 
@@ -141,7 +138,7 @@ def synthetic_uv_at(uv, ax, prm, t, z, y, x):  # noqa: ANN001, ANN201
     return su, sv
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@cached_njit(inline="always", fastmath=FASTMATH)
 def forecast_column_at(packed, ax, prm, t, y, x, col, row):  # noqa: ANN001, ANN201
     """Write the wind column at one position (s, deg, deg) into `col[:, row]`, col being (3, N, L):
     u (m/s), v (m/s), altitude (m) of each level.
@@ -167,13 +164,13 @@ def forecast_column_at(packed, ax, prm, t, y, x, col, row):  # noqa: ANN001, ANN
                               + w100 * p100[k, j] + w101 * p101[k, j] + w110 * p110[k, j] + w111 * p111[k, j])
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def _synthetic_many(uv, ax, prm, t, z, y, x, out_u, out_v):  # noqa: ANN001, ANN202
     for i in range(t.shape[0]):
         out_u[i], out_v[i] = synthetic_uv_at(uv, ax, prm, t[i], z[i], y[i], x[i])
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def _column_many(packed, ax, prm, t, y, x, col):  # noqa: ANN001, ANN202
     for i in range(t.shape[0]):
         forecast_column_at(packed, ax, prm, t[i], y[i], x[i], col, i)
