@@ -56,7 +56,6 @@ def test_the_expected_tables_are_committed_with_their_platforms() -> None:
     assert twr["month"].tolist() == ["2023-07"]
 
 
-
 def _copy_golden(tmp_path: Path, platforms: list[dict]) -> tuple[Path, Path]:
     """A golden folder with the committed tables and `platforms`, and a run folder holding the same."""
     golden = tmp_path / "golden"
