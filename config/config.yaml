@@ -263,6 +263,14 @@ experiments:
   tuning_trials: 8
   tuning_timesteps: 100000
 
+# Real data shipped with hab or dropped in by a user (docs/real-data.md): folders read by the
+# real-data targets (`snakemake -c2 real_check`), never downloaded. Any UWyo TEXT:LIST month pages
+# (plain or .gz, any station, any months and years) and any RadioWinds direction tables
+# (STATION-YYYY-radiosonde.csv / STATION-YYYY-era5.csv) found there are used; no code change needed.
+real:
+  soundings_dir: resources/real/tucson
+  radiowinds_dir: resources/real/radiowinds
+
 # Other regions, for the paper's region-transfer claim (results/tables/region_transfer.csv, not part
 # of `all`): name -> overlay of the sections that differ (region, stations, offline, soundings, era5).
 # Each region's whole pipeline runs under regions/<name>/ (a Snakemake module) with this config

@@ -284,6 +284,13 @@ properties:
       tuning_trials: {type: integer, minimum: 2}
       tuning_timesteps: {type: integer, minimum: 1}
 
+  real:
+    type: object
+    additionalProperties: false
+    properties:
+      soundings_dir: {type: string, minLength: 1, description: "folder of UWyo TEXT:LIST month pages (plain or .gz) read by the real-data targets"}
+      radiowinds_dir: {type: string, minLength: 1, description: "folder of RadioWinds direction tables STATION-YYYY-{radiosonde,era5}.csv"}
+
   regions:
     type: object
     description: "other regions, name -> overlay of the sections that differ; each has its own pipeline in regions/<name>/"

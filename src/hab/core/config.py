@@ -265,6 +265,16 @@ class ExperimentsConfig:
 
 
 @dataclass(frozen=True)
+class RealConfig:
+    """Folders of real data that the real-data targets read (docs/real-data.md); never downloaded."""
+
+    # UWyo TEXT:LIST month pages, plain or gzipped, any station and months
+    soundings_dir: str = "resources/real/tucson"
+    # RadioWinds direction tables STATION-YYYY-radiosonde.csv and STATION-YYYY-era5.csv
+    radiowinds_dir: str = "resources/real/radiowinds"
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole pipeline configuration (see config/README.md)."""
 
@@ -283,6 +293,7 @@ class Config:
     tune: TuneConfig = TuneConfig()
     eval: EvalConfig = EvalConfig()
     experiments: ExperimentsConfig = ExperimentsConfig()
+    real: RealConfig = RealConfig()
     # other regions (name -> overlay of the sections that differ), each with its own pipeline
     regions: dict[str, dict[str, Any]] = field(default_factory=dict)
 
