@@ -220,18 +220,27 @@ def test_knots_are_converted_and_fractional_knots_refused():
         _frame("kmh")
 
 
-def test_impossible_winds_in_more_than_a_twentieth_of_the_levels_are_a_wrong_unit():
+def test_a_scaled_profile_is_a_wrong_unit_and_wild_levels_among_calm_ones_are_spikes():
     n = 40
     levels = {"pressure_hpa": np.linspace(1000.0, 10.0, n), "height_m": np.linspace(100.0, 30000.0, n),
               "direction_deg": np.full(n, 90.0), "speed": np.full(n, 10.0), "temperature_c": np.full(n, -20.0),
               "dewpoint_c": np.full(n, -30.0)}
     speed = levels["speed"].copy()
-    speed[[3, 7]] = 500.0  # 2 of 40 winds: 5 %, not more
+    speed[[3, 7, 9, 10, 11, 20]] = 500.0  # 6 of 40 (15 %) wild among 10 m/s neighbours: glitches, not a unit
     df = _frame(**{**levels, "speed": speed})
-    assert df["speed_ms"].isna().sum() == 2 and df.attrs["qc"].winds_blanked == 2
-    speed[[3, 7, 9]] = 500.0  # 3 of 40
-    with pytest.raises(SoundingError, match="hand.csv: 3 of 40 wind levels are faster than any upper-air wind"):
-        _frame(**{**levels, "speed": speed})
+    report = df.attrs["qc"]
+    assert df["speed_ms"].isna().sum() == 6 and (report.winds_blanked, report.wind_spikes) == (6, 6)
+    assert df["speed_ms"].notna().sum() == 34 and len(df) == n
+    jet = 60.0 + 60.0 * np.exp(-(((levels["height_m"] - 12000.0) / 3000.0) ** 2))  # 60-120 m/s: in bounds
+    assert len(_frame(**{**levels, "speed": jet})) == n
+    fast = jet.copy()
+    fast[[18, 19]] = 125.0  # 2 of 40 (5 %, not more) beyond the bound among fast neighbours: blanked
+    df = _frame(**{**levels, "speed": fast})
+    assert df["speed_ms"].isna().sum() == 2 and df.attrs["qc"].wind_spikes == 0
+    with pytest.raises(soundings.RejectedAscent, match=r"hand.csv: \d+ of 40 wind levels .* wrong unit") as err:
+        _frame(**{**levels, "speed": jet * 1.94})  # the whole profile scaled: rejected, an ascent, not an error
+    assert err.value.reason == "wrong_unit" and err.value.station == "TUS" and err.value.qc.unit_suspects > 2
+    assert not isinstance(err.value, SoundingError)
     one = levels["speed"][:5].copy()
     one[0] = 500.0  # one of five is a glitch, blanked
     assert _frame(speed=one)["speed_ms"].isna().tolist() == [True, False, False, False, False]
@@ -241,6 +250,14 @@ def test_impossible_winds_in_more_than_a_twentieth_of_the_levels_are_a_wrong_uni
     with pytest.raises(soundings.RejectedAscent, match=r"hand.csv: no usable level \(of 5\)") as err:
         _frame(height_m=[np.nan] * 5)
     assert err.value.reason == "no_levels"
+
+
+def test_a_numeric_zero_is_a_value_not_missing():
+    calm = [0, 0.0, 5, 10.0, 0]  # ints and floats, as a fetcher may hand them over in a list
+    df = _frame(speed=calm, direction_deg=[0, 90, 0.0, 180, 360], temperature_c=[0, 0.0, -1, -2, 0])
+    assert df["speed_ms"].tolist() == [0.0, 0.0, 5.0, 10.0, 0.0] and df["speed_ms"].notna().all()
+    assert df["direction_deg"].tolist() == [0.0, 90.0, 0.0, 180.0, 360.0] and df["temperature_c"].iloc[0] == 0.0
+    assert np.isnan(_frame(speed=["0", "", None, "5", "0"])["speed_ms"].to_numpy()[[1, 2]]).all()
 
 
 def test_numeric_fields_may_be_strings_blanks_or_none():

@@ -25,7 +25,7 @@ BRW = Station(id="BRW", wmo=70026, name="Utqiagvik, AK", lat=71.29, lon=-156.78,
 TUS = Station(id="TUS", wmo=72274, name="Tucson, AZ", lat=32.23, lon=-110.96, elevation_m=751)
 ITO = Station(id="ITO", wmo=91285, name="Hilo, HI", lat=19.72, lon=-155.05, elevation_m=10)
 LAYER = (15000.0, 26250.0)
-QC_COLS = ["levels_in", "levels_kept", *(f"dropped_{r}" for r in qc.LEVEL_RULES), "winds_blanked"]
+QC_COLS = ["levels_in", "levels_kept", *(f"dropped_{r}" for r in qc.LEVEL_RULES), "winds_blanked", "wind_spikes"]
 
 
 def _levels(**cols) -> dict[str, np.ndarray]:
@@ -79,6 +79,25 @@ def test_impossible_winds_are_blanked_and_counted_and_the_levels_stay():
     _, knots = qc.clean_levels(_levels(pressure_hpa=[200], height_m=[12000], direction_deg=[270], speed=[200]),
                                speed_factor=soundings.KNOT_MS)
     assert knots.winds_blanked == 0
+
+
+def test_a_wild_speed_within_the_bounds_among_calm_neighbours_is_a_spike():
+    n = 30
+    lv = _levels(pressure_hpa=np.linspace(950, 30, n), height_m=np.linspace(600, 24000, n),
+                 direction_deg=np.full(n, 250.0), speed=np.full(n, 12.0))
+    lv["speed"][[4, 5, 6, 7]] = [200.0, 250.0, 310.0, 230.0]  # knots: 103-159 m/s in a 6 m/s layer
+    kept, report = qc.clean_levels(lv, speed_factor=soundings.KNOT_MS)
+    assert np.isnan(kept["speed"][4:8]).all() and np.isnan(kept["direction_deg"][4:8]).all()
+    assert (report.winds_blanked, report.wind_spikes, report.unit_suspects, report.levels_kept) == (4, 4, 0, n)
+    assert qc.wrong_unit(report, n - 4) == ""
+    # a jet core of 60 m/s above 20 m/s winds is no spike: neither 3 times its neighbours nor 30 m/s above them
+    jet = np.full(n, 20.0)
+    jet[14:17] = [45.0, 60.0, 45.0]
+    assert not qc.wind_spikes(jet).any()
+    calm = np.full(n, 2.0)
+    calm[10] = 25.0  # a gust in a calm layer: 12 times its neighbours, but only 23 m/s above them
+    assert not qc.wind_spikes(calm).any()
+    assert qc.wind_spikes(np.array([np.nan, 5.0, 90.0, 5.0, np.nan])).tolist() == [False, False, True, False, False]
 
 
 def test_clean_levels_counts_every_dropped_level_by_rule():
@@ -208,7 +227,8 @@ def test_the_tucson_month_and_the_radiowinds_table_complete_their_months(cfg, fi
     assert len(tus) == 57 and tus["status"].value_counts().to_dict() == {"ok": 56, "rejected": 1}
     sums = tus[QC_COLS].sum().to_dict()
     assert sums == {"levels_in": 7892, "levels_kept": 7735, "dropped_sentinel": 0, "dropped_incomplete": 69,
-                    "dropped_duplicate": 6, "dropped_descent": 3, "dropped_not_rising": 79, "winds_blanked": 0}
+                    "dropped_duplicate": 6, "dropped_descent": 3, "dropped_not_rising": 79, "winds_blanked": 0,
+                    "wind_spikes": 0}
     odd = tus[tus["status"] == "rejected"].iloc[0]
     assert (odd["time"], odd["reason"]) == (pd.Timestamp("2019-09-23 00:00"), "top_below_layer")
     df = soundings.read_canonical(tus_path := tmp_path / "TUS_72274_2019-09" / "2019-09" / odd["file"])
@@ -531,11 +551,12 @@ def test_duplicates_descent_and_rising_on_short_and_edge_cases():
 
 def test_clean_levels_returns_speeds_unconverted_and_a_qc_row_in_order():
     lv = _levels(pressure_hpa=[900, 500, 300], height_m=[1000, 5500, 9000], direction_deg=[90, 90, 90],
-                 speed=[10.0, 240.0, 50.0])
+                 speed=[150.0, 240.0, 170.0])  # among fast neighbours: no spike
     kept, report = qc.clean_levels(lv, speed_factor=0.5)  # 240 units at 0.5 m/s each: 120 m/s, the bound itself
-    assert kept["speed"].tolist() == [10.0, 240.0, 50.0] and report.winds_blanked == 0
+    assert kept["speed"].tolist() == [150.0, 240.0, 170.0] and report.winds_blanked == 0
     kept, report = qc.clean_levels(lv, speed_factor=0.51)
-    assert np.isnan(kept["speed"][1]) and kept["speed"][[0, 2]].tolist() == [10.0, 50.0] and report.winds_blanked == 1
+    assert np.isnan(kept["speed"][1]) and kept["speed"][[0, 2]].tolist() == [150.0, 170.0] and report.winds_blanked == 1
+    assert report.wind_spikes == 0 and report.unit_suspects == 1
     assert lv["speed"][1] == 240.0  # the input is not changed
     # by default the speeds are m/s: a 100 m/s jet is no glitch
     _, default = qc.clean_levels(_levels(pressure_hpa=[200], height_m=[12000], direction_deg=[270], speed=[100.0]))
@@ -545,7 +566,8 @@ def test_clean_levels_returns_speeds_unconverted_and_a_qc_row_in_order():
     assert report.levels_kept == 3
     assert list(report.as_row().items()) == [("levels_in", 10), ("levels_kept", 3), ("dropped_sentinel", 1),
                                              ("dropped_incomplete", 2), ("dropped_duplicate", 0),
-                                             ("dropped_descent", 3), ("dropped_not_rising", 1), ("winds_blanked", 2)]
+                                             ("dropped_descent", 3), ("dropped_not_rising", 1), ("winds_blanked", 2),
+                                             ("wind_spikes", 0)]
     assert qc.LevelQc(levels_in=4).as_row()["levels_kept"] == 4 and qc.LevelQc(levels_in=4).winds_blanked == 0
 
 
@@ -568,12 +590,13 @@ def test_assess_at_the_layer_bounds_and_its_sentences():
 def test_station_table_of_a_hand_made_manifest():
     def row(station, status, levels_in, kept, top, reason="", **drops):
         return {"station": station, "status": status, "levels_in": levels_in, "levels_kept": kept, "top_height_m": top,
-                "reason": reason, "winds_blanked": drops.pop("winds", 0),
+                "reason": reason, "winds_blanked": drops.pop("winds", 0), "wind_spikes": drops.pop("spikes", 0),
                 **{f"dropped_{r}": drops.get(r, 0) for r in qc.LEVEL_RULES}}
 
     manifest = pd.DataFrame([
         row("TUS", "ok", 50, 50, 28000.0),
-        row("TUS", "ok", 50, 47, 30000.0, descent=2, not_rising=1, winds=1),
+        row("TUS", "ok", 50, 47, 30000.0, descent=2, not_rising=1, winds=1, spikes=1),
+        row("TUS", "rejected", 60, 60, np.nan, "wrong_unit", winds=9),
         row("TUS", "rejected", 40, 38, 14000.0, "top_below_layer", sentinel=2),
         row("TUS", "missing", 0, 0, np.nan),
         row("OUN", "rejected", 10, 10, np.nan, "no_wind", winds=3),
@@ -584,13 +607,14 @@ def test_station_table_of_a_hand_made_manifest():
     assert list(t.columns) == qc.TABLE_COLUMNS and t["station"].tolist() == ["TUS", "OUN"]  # the manifest's order
     tus, oun = t.iloc[0], t.iloc[1]
     assert (tus["month"], tus["ascents"], tus["ok"], tus["ok_with_drops"], tus["rejected"], tus["missing"]) == (
-        "2023-07", 4, 2, 1, 1, 1)
-    assert tus["usable_share"] == pytest.approx(0.5) and oun["usable_share"] == pytest.approx(1 / 3)
+        "2023-07", 5, 2, 1, 2, 1)
+    assert tus["usable_share"] == pytest.approx(0.4) and oun["usable_share"] == pytest.approx(1 / 3)
     assert oun["ok_with_drops"] == 1 and oun["ok"] == 1  # its one ok ascent lost a level
-    assert (tus["rejected_top_below_layer"], tus["rejected_no_wind"], tus["rejected_no_levels"]) == (1, 0, 0)
+    assert (tus["rejected_top_below_layer"], tus["rejected_no_wind"], tus["rejected_no_levels"],
+            tus["rejected_wrong_unit"]) == (1, 0, 0, 1)
     assert (oun["rejected_no_wind"], oun["rejected_no_levels"], oun["rejected_few_layer_levels"]) == (1, 1, 0)
     assert (tus["levels_in"], tus["levels_kept"], tus["dropped_sentinel"], tus["dropped_descent"],
-            tus["dropped_not_rising"], tus["winds_blanked"]) == (140, 135, 2, 2, 1, 1)
+            tus["dropped_not_rising"], tus["winds_blanked"], tus["wind_spikes"]) == (200, 195, 2, 2, 1, 10, 1)
     assert (oun["levels_in"], oun["levels_kept"], oun["dropped_duplicate"], oun["dropped_incomplete"],
             oun["winds_blanked"]) == (75, 69, 1, 5, 3)
     assert tus["median_top_m"] == 29000.0 and oun["median_top_m"] == 26000.0  # of the ok ascents only

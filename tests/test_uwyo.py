@@ -15,7 +15,7 @@ import vcr
 from hab.core.config import Station
 from hab.sources import uwyo
 from hab.sources.retry import DownloadError
-from hab.sources.soundings import KNOT_MS, NoSounding, SoundingError
+from hab.sources.soundings import KNOT_MS, NoSounding, RejectedAscent, SoundingError
 from hab.sources.stations import resolve_station
 
 OUN = Station(id="OUN", wmo=72357, name="Norman, OK", lat=35.18, lon=-97.44, elevation_m=345)
@@ -214,7 +214,7 @@ def test_m_per_s_values_labelled_knots_are_an_error(fixtures_dir):
         uwyo.parse_csv_text(text, OUN, None, source="mislabelled.csv")
 
 
-def test_one_impossible_wind_is_blanked_and_many_are_a_unit_error(fixtures_dir):
+def test_one_impossible_wind_is_blanked_and_a_scaled_profile_is_a_rejected_unit_error(fixtures_dir):
     rows = _body(fixtures_dir, "wyoming_high_alt_sounding.csv").splitlines()
     good = uwyo.parse_csv_text("\n".join(rows), BOI, None, source="boise.csv")
     f = rows[60].split(",")
@@ -231,8 +231,9 @@ def test_one_impossible_wind_is_blanked_and_many_are_a_unit_error(fixtures_dir):
         return ",".join([*rest, f"{float(speed) * 3.6:.1f}" if speed.strip() else speed])
 
     kmh = [rows[0], *(in_kmh(r) for r in rows[1:])]
-    with pytest.raises(SoundingError, match=r"boise.csv: \d+ of \d+ wind levels are faster .* wrong unit"):
+    with pytest.raises(RejectedAscent, match=r"boise.csv: \d+ of \d+ wind levels are faster .* wrong unit") as err:
         uwyo.parse_csv_text("\n".join(kmh), BOI, None, source="boise.csv")
+    assert err.value.reason == "wrong_unit" and err.value.station == BOI.id  # it costs the ascent, never the page
 
 
 # --------------------------------------------------------------------------- CSV bad input

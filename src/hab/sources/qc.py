@@ -20,17 +20,33 @@ State, IGRA2, RadioWinds, `hab soundings import`, the offline source) runs these
 5. ``not_rising``: a level whose height does not rise above the last accepted level, or whose
    pressure rises above the last accepted level's, is dropped (equal pressures are kept: at
    0.1 hPa resolution neighbouring high levels share a pressure);
-6. ``wind_bounds``: a speed below 0 or above `MAX_SPEED_MS`, or a direction outside [0, 360],
-   blanks that level's wind (the level stays, with its temperature). Two or more such winds
-   in over `WRONG_UNIT_SHARE` of the wind levels are no glitch but a wrong unit (knots or km/h
-   read as m/s): `canonical_frame` refuses the ascent.
+6. ``wind_spike``: a speed that stands out of its neighbours -- above `SPIKE_RATIO` times the
+   median speed of the `SPIKE_NEIGHBOURS` wind levels on each side and by more than
+   `SPIKE_EXCESS_MS` -- is a glitch, whatever its value: that level's wind is blanked (the level
+   stays). Blocks of a few wild levels are found too (the median of 2 x `SPIKE_NEIGHBOURS`
+   neighbours ignores them, and each pass leaves out the spikes already found);
+7. ``wind_bounds``: a speed below 0 or above `MAX_SPEED_MS`, or a direction outside [0, 360],
+   blanks that level's wind (the level stays, with its temperature).
 
-`LevelQc` counts the levels in, the drops by rule and the winds blanked. `assess` then decides
-whether a kept ascent can serve the flight layer.
+A unit error scales a whole profile: its impossible speeds sit among fast neighbours, inside a
+smooth profile that is uniformly too large, so they are no spikes. Two or more out-of-bounds
+winds that are not spikes, in over `WRONG_UNIT_SHARE` of the wind levels, are such a unit error
+(knots or km/h read as m/s): `canonical_frame` rejects the ascent (``wrong_unit``, a
+`RejectedAscent` like any other), never the page or the month. A few wild levels among normal
+ones (spikes) cost only those levels' winds.
+
+`LevelQc` counts the levels in, the drops by rule and the winds blanked (``wind_spikes`` of
+them by the spike rule). `assess` then decides whether a kept ascent can serve the flight layer.
+
+Errors: `RejectedAscent` (an ascent that is unusable: it costs that ascent) is deliberately not
+a `hab.sources.soundings.SoundingError` (content that is not an ascent at all), so an
+``except SoundingError`` never swallows a rejection by mistake; both are `ValueError`s, so the
+`hab` command prints either without a traceback.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -38,11 +54,16 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from hab.core.errors import DataError
+
 MAX_SPEED_MS = 120.0  # faster than any upper-air wind on record (jet cores reach ~110 m/s)
 PRESSURE_RANGE_HPA = (0.0, 1100.0)  # (exclusive, inclusive]
 HEIGHT_RANGE_M = (-500.0, 60000.0)  # below the Dead Sea shore, above any balloon burst
 MIN_FLIGHT_LEVELS = 3  # wind levels an ascent needs inside the flight layer to be used
-WRONG_UNIT_SHARE = 0.05  # more impossible winds than this share (and 2+) is a unit error, not a glitch
+WRONG_UNIT_SHARE = 0.05  # more impossible winds than this share (and 2+), no spikes, is a unit error
+SPIKE_NEIGHBOURS = 6  # wind levels on each side whose median speed a level is compared with
+SPIKE_RATIO = 3.0  # a spike is faster than this many times its neighbours' median ...
+SPIKE_EXCESS_MS = 30.0  # ... and faster than it by more than this (m/s): calm layers' gusts are no spikes
 
 # Sentinel values that mean "missing", per service (docs/soundings-qc.md says where each is from).
 # UWyo (CSV, TEXT:LIST, RadioWinds tables) leaves missing fields blank; Iowa State writes null
@@ -55,7 +76,7 @@ SENTINELS: dict[str, tuple[float, ...]] = {
 }
 
 LEVEL_RULES = ("sentinel", "incomplete", "duplicate", "descent", "not_rising")
-WIND_RULE = "wind_bounds"
+WIND_RULES = ("wind_spike", "wind_bounds")
 _MEASURED = ("temperature_c", "dewpoint_c", "direction_deg", "speed")
 _COLUMNS = ("pressure_hpa", "height_m", "temperature_c", "dewpoint_c", "direction_deg", "speed")
 
@@ -65,6 +86,8 @@ REJECT_REASONS = {
     "no_wind": "no wind",
     "top_below_layer": "top below the flight layer",
     "few_layer_levels": "too few levels in the flight layer",
+    "wrong_unit": "wrong wind unit",
+    "truncated": "cut short in its file",
     "invalid": "invalid ascent",
 }
 
@@ -73,11 +96,17 @@ Levels = dict[str, NDArray[np.float64]]
 
 @dataclass
 class LevelQc:
-    """What the level rules did to one ascent: levels in, levels dropped by rule, winds blanked."""
+    """What the level rules did to one ascent: levels in, levels dropped by rule, winds blanked
+    (all of them; `wind_spikes` of them by the spike rule).
+
+    `unit_suspects` (not a manifest field) counts the out-of-bounds winds that are no spikes:
+    what `wrong_unit` weighs."""
 
     levels_in: int
     dropped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(LEVEL_RULES, 0))
     winds_blanked: int = 0
+    wind_spikes: int = 0
+    unit_suspects: int = 0
 
     @property
     def levels_kept(self) -> int:
@@ -85,17 +114,19 @@ class LevelQc:
         return self.levels_in - sum(self.dropped.values())
 
     def as_row(self) -> dict[str, int]:
-        """The manifest's QC fields: levels_in, levels_kept, dropped_<rule>, winds_blanked."""
+        """The manifest's QC fields: levels_in, levels_kept, dropped_<rule>, winds_blanked, wind_spikes."""
         row = {"levels_in": self.levels_in, "levels_kept": self.levels_kept}
         row.update({f"dropped_{r}": self.dropped[r] for r in LEVEL_RULES})
         row["winds_blanked"] = self.winds_blanked
+        row["wind_spikes"] = self.wind_spikes
         return row
 
 
-class RejectedAscent(ValueError):
+class RejectedAscent(DataError):
     """An ascent that cannot be used; `reason` is a key of `REJECT_REASONS`, the message says why.
 
-    `station` and `time` (nominal, UTC) name the ascent when known."""
+    `station` and `time` (nominal, UTC) name the ascent when known. Not a `SoundingError` (see
+    the module docstring): every caller that catches one catches the other explicitly."""
 
     def __init__(self, reason: str, message: str, qc: LevelQc | None = None, station: str | None = None,
                  time: pd.Timestamp | None = None) -> None:
@@ -189,6 +220,47 @@ def wind_out_of_bounds(speed_ms: NDArray[np.float64], direction_deg: NDArray[np.
         return (speed_ms < 0) | (speed_ms > MAX_SPEED_MS) | (direction_deg < 0) | (direction_deg > 360)
 
 
+def wind_spikes(speed_ms: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Levels whose speed (m/s) stands out of its neighbours: above `SPIKE_RATIO` times the median
+    of the `SPIKE_NEIGHBOURS` valid speeds on each side (the level itself left out) and above it by
+    more than `SPIKE_EXCESS_MS`. Repeated, leaving the spikes found out of the medians, until no
+    new one is found. NaN speeds are no spikes and no neighbours."""
+    spikes = np.zeros(speed_ms.size, dtype=bool)
+    valid = np.flatnonzero(np.isfinite(speed_ms) & (speed_ms >= 0))
+    if valid.size < 2 or speed_ms[valid].max() <= SPIKE_EXCESS_MS:
+        return spikes
+    k = SPIKE_NEIGHBOURS
+    s = speed_ms[valid]
+    flagged = np.zeros(s.size, dtype=bool)
+    while True:
+        padded = np.concatenate([np.full(k, np.nan), np.where(flagged, np.nan, s), np.full(k, np.nan)])
+        windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * k + 1).copy()
+        windows[:, k] = np.nan  # the level itself is no neighbour of its own
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a level without any neighbour left
+            median = np.nanmedian(windows, axis=1)
+            new = ~flagged & (s > SPIKE_RATIO * median) & (s - median > SPIKE_EXCESS_MS)
+        if not new.any():
+            break
+        flagged |= new
+    spikes[valid[flagged]] = True
+    return spikes
+
+
+def wrong_unit(report: LevelQc, winds: int) -> str:
+    """Why the winds of an ascent look like a wrong unit, or "" when they do not.
+
+    `winds` is the number of levels left with a wind. Two or more out-of-bounds winds that are
+    no spikes (`LevelQc.unit_suspects`), in over `WRONG_UNIT_SHARE` of the levels that had a
+    wind, scale a whole profile (knots or km/h read as m/s)."""
+    n, total = report.unit_suspects, winds + report.unit_suspects
+    if n >= 2 and n > WRONG_UNIT_SHARE * total:
+        return (f"{n} of {total} wind levels are faster than any upper-air wind (> {MAX_SPEED_MS:g} m/s) or "
+                "point outside [0, 360] deg among neighbours as fast: the whole profile looks scaled, a wrong unit "
+                "(knots or km/h read as m/s)?")
+    return ""
+
+
 # --- all rules, in order ----------------------------------------------------------------------
 
 
@@ -213,12 +285,17 @@ def clean_levels(lv: Levels, sentinels: Sequence[float] = (), speed_factor: floa
         keep = mask(lv)
         qc.dropped[rule] = int((~keep).sum())
         lv = _select(lv, keep)
-    bad = wind_out_of_bounds(lv["speed"] * speed_factor, lv["direction_deg"])
+    speed_ms = lv["speed"] * speed_factor
+    spikes = wind_spikes(speed_ms)
+    bounds = wind_out_of_bounds(speed_ms, lv["direction_deg"])
+    bad = spikes | bounds
     if bad.any():
         lv = dict(lv)
         lv["speed"] = np.where(bad, np.nan, lv["speed"])
         lv["direction_deg"] = np.where(bad, np.nan, lv["direction_deg"])
     qc.winds_blanked = int(bad.sum())
+    qc.wind_spikes = int(spikes.sum())
+    qc.unit_suspects = int((bounds & ~spikes).sum())
     return lv, qc
 
 
@@ -252,7 +329,7 @@ def assess(frame: pd.DataFrame, layer_m: tuple[float, float]) -> tuple[str, str]
 TABLE_COLUMNS = [
     "month", "station", "ascents", "ok", "ok_with_drops", "rejected", "missing", "usable_share",
     *(f"rejected_{r}" for r in REJECT_REASONS), "levels_in", "levels_kept",
-    *(f"dropped_{r}" for r in LEVEL_RULES), "winds_blanked", "median_top_m",
+    *(f"dropped_{r}" for r in LEVEL_RULES), "winds_blanked", "wind_spikes", "median_top_m",
 ]
 
 
@@ -273,8 +350,8 @@ def station_table(manifest: pd.DataFrame, month: str) -> pd.DataFrame:
                "rejected": int(rejected.sum()), "missing": int((g["status"] == "missing").sum()),
                "usable_share": float(ok.mean()) if len(g) else float("nan")}
         row.update({f"rejected_{r}": int((rejected & (g["reason"] == r)).sum()) for r in REJECT_REASONS})
-        for col in ("levels_in", "levels_kept", *(f"dropped_{r}" for r in LEVEL_RULES), "winds_blanked"):
-            row[col] = int(g[col].sum())
+        for col in ("levels_in", "levels_kept", *(f"dropped_{r}" for r in LEVEL_RULES), "winds_blanked", "wind_spikes"):
+            row[col] = int(g[col].sum()) if col in g else 0  # wind_spikes: none in a manifest from before the rule
         row["median_top_m"] = float(g.loc[ok, "top_height_m"].median()) if ok.any() else float("nan")
         rows.append(row)
     return pd.DataFrame(rows, columns=TABLE_COLUMNS)

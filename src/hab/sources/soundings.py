@@ -4,11 +4,12 @@ Every source (UWyo download, Iowa State, IGRA2, the offline simulation, imported
 and RadioWinds tables) ends in `canonical_frame`, so one set of rules decides what a valid ascent is:
 
 - the level quality control of `hab.sources.qc` (docs/soundings-qc.md): sentinels, incomplete,
-  duplicate, descending and non-rising levels are dropped and counted by rule, impossible winds
-  blanked; the counts ride along as ``frame.attrs["qc"]`` (a `LevelQc`);
-- an ascent left without any level or without any wind is a `RejectedAscent` (recorded as
-  ``.rejected``), an ascent that is not one at all (a field that is not a number, knots that
-  are really m/s) a `SoundingError`; a body that is not the service's format at all is a
+  duplicate, descending and non-rising levels are dropped and counted by rule, wind spikes and
+  impossible winds blanked; the counts ride along as ``frame.attrs["qc"]`` (a `LevelQc`);
+- an ascent left without any level or without any wind, or whose whole profile is scaled by a
+  wrong unit, is a `RejectedAscent` (recorded as ``.rejected``); an ascent that is not one at
+  all (a field that is not a number, knots that are really m/s) a `SoundingError` (the two are
+  siblings: `hab.core.errors`); a body that is not the service's format at all is a
   `ServiceFormatError`, the one kind that stops a month;
 - winds are converted to m/s (1 knot = 0.514444 m/s); `u = -speed sin(dir)`,
   `v = -speed cos(dir)` (meteorological direction, the wind blows FROM `dir`);
@@ -35,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from hab.core.config import Station
+from hab.core.errors import DataError
 from hab.core.io import atomic_path, write_text_atomic
 from hab.sources import qc
 from hab.sources.qc import MAX_SPEED_MS, RejectedAscent
@@ -49,15 +51,18 @@ COLUMNS = [
 ]
 LEVEL_COLUMNS = ["pressure_hpa", "height_m", "temperature_c", "dewpoint_c", "direction_deg", "speed"]
 BASE_MANIFEST_COLUMNS = ["station", "wmo", "time", "status", "rows", "top_height_m", "file"]
-QC_COLUMNS = ["levels_in", "levels_kept", *(f"dropped_{r}" for r in qc.LEVEL_RULES), "winds_blanked", "reason"]
+QC_COLUMNS = ["levels_in", "levels_kept", *(f"dropped_{r}" for r in qc.LEVEL_RULES), "winds_blanked", "wind_spikes",
+              "reason"]
 MANIFEST_COLUMNS = [*BASE_MANIFEST_COLUMNS, *QC_COLUMNS]
 STATUSES = ("ok", "rejected", "missing")
 
 __all__ = ["RejectedAscent", "MAX_SPEED_MS"]  # re-exported: callers catch and compare them here
 
 
-class SoundingError(ValueError):
-    """An ascent that is not valid (the message names the file or station and time)."""
+class SoundingError(DataError):
+    """An ascent or page that is not valid (the message names the file or station and time).
+
+    Not the parent of `RejectedAscent` (a valid ascent that cannot be used): see `hab.core.errors`."""
 
 
 class ServiceFormatError(SoundingError):
@@ -94,8 +99,8 @@ def _numeric(levels: pd.DataFrame | dict, source: str) -> dict[str, np.ndarray]:
                 out[col] = raw.astype(float)
                 continue
         if isinstance(raw, list):
-            try:  # fast path: numeric strings, blank = missing
-                out[col] = np.array([x if x else "nan" for x in raw], dtype=float)
+            try:  # fast path: numbers and numeric strings, "" or None = missing (a numeric 0 is a value)
+                out[col] = np.array(["nan" if x is None or x == "" else x for x in raw], dtype=float)
                 continue
             except (ValueError, TypeError, AttributeError):
                 pass
@@ -171,12 +176,9 @@ def canonical_frame(
         raise RejectedAscent("no_levels", f"{source}: no usable level (of {report.levels_in})", report,
                              station, pd.Timestamp(time))
     winds = int((~np.isnan(lv["speed"]) & ~np.isnan(lv["direction_deg"])).sum())
-    if report.winds_blanked >= 2 and report.winds_blanked > qc.WRONG_UNIT_SHARE * (winds + report.winds_blanked):
-        raise SoundingError(
-            f"{source}: {report.winds_blanked} of {winds + report.winds_blanked} wind levels are faster than any "
-            f"upper-air wind (> {MAX_SPEED_MS:g} m/s) or point outside [0, 360] deg: wrong unit (knots or km/h "
-            "read as m/s)?"
-        )
+    unit = qc.wrong_unit(report, winds)
+    if unit:
+        raise RejectedAscent("wrong_unit", f"{source}: {unit}", report, station, pd.Timestamp(time))
     if winds == 0:
         raise RejectedAscent("no_wind", f"{source}: no level with a wind (direction and speed) of {n} levels", report,
                              station, pd.Timestamp(time))
@@ -224,8 +226,9 @@ def validate(df: pd.DataFrame, source: str) -> None:
     for col, x in (("pressure_hpa", p), ("height_m", h)):
         if np.isnan(x).any():
             raise SoundingError(f"{source}: {col} missing in data row {int(np.flatnonzero(np.isnan(x))[0]) + 1}")
-    if (p <= 0).any() or (p > 1100).any():
-        raise SoundingError(f"{source}: pressure_hpa outside (0, 1100] hPa: {p[(p <= 0) | (p > 1100)][0]}")
+    lo, hi = qc.PRESSURE_RANGE_HPA
+    if (p <= lo).any() or (p > hi).any():
+        raise SoundingError(f"{source}: pressure_hpa outside ({lo:g}, {hi:g}] hPa: {p[(p <= lo) | (p > hi)][0]}")
     steps = np.diff(h)
     if (steps <= 0).any():
         i = int(np.flatnonzero(steps <= 0)[0])
