@@ -28,7 +28,7 @@ from hab.core.io import atomic_path
 from hab.core.layout import Layout
 from hab.core.rng import VALIDATION_STREAM
 from hab.evaluation.episodes import evaluate_policy
-from hab.evaluation.tables import t_interval
+from hab.evaluation.stats import t_interval
 from hab.winds.month import MonthData
 
 DOUBLINGS = {

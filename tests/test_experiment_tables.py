@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hab.evaluation.tables import t_interval
+from hab.evaluation.stats import paired_difference, t_interval
 from hab.experiments import tables as T
 
 
@@ -62,7 +62,7 @@ def test_rewards_table_errors_name_the_problem():
     with pytest.raises(ValueError, match="same episodes"):
         T.rewards_table({"piecewise": {"2023-01": [a]}, "google": {"2023-01": [frame([0.5, 0.5], seeds=[3, 4])]}})
     with pytest.raises(ValueError, match="seed k with seed k"):
-        T.paired_seeds([a, a], [a], "twr50", "counted")
+        paired_difference([a, a], [a], "twr50", "counted", pairing="seed")
 
 
 def test_score_bin_table_shares_of_perfect_twr50_per_bin():

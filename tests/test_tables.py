@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from hab.evaluation.tables import policies_table, run_twr50_table, t_interval, twr50_table
+from hab.evaluation.stats import t_interval
+from hab.evaluation.tables import policies_table, run_twr50_table, twr50_table
 
 
 def eval_frame(n: int, twr50, fs, counted=None) -> pd.DataFrame:
@@ -136,26 +137,6 @@ def test_the_tuned_dqn_is_paired_with_the_default_seed_against_seed():
 # ---- intervals, sets and every column, by hand ------------------------------------------------
 
 T975 = {1: 12.706204736174707, 2: 4.302652729749464, 3: 3.182446305284263}  # Student's t 97.5 % quantiles
-
-
-def test_t_interval_by_hand():
-    m, lo, hi = t_interval([0.2, 0.4])
-    assert m == pytest.approx(0.3)
-    assert (lo, hi) == pytest.approx((0.3 - T975[1] * 0.1, 0.3 + T975[1] * 0.1))  # sd sqrt(0.02) / sqrt(2) = 0.1
-    m, lo, hi = t_interval([1.0, 2.0, 3.0, 4.0], level=0.9)
-    half = 2.353363434801823 * np.sqrt(5.0 / 3.0) / 2.0  # t(0.95, 3), sd sqrt(5/3), sqrt(4)
-    assert m == 2.5 and (lo, hi) == pytest.approx((2.5 - half, 2.5 + half))
-    m, lo, hi = t_interval([0.7])
-    assert m == 0.7 and np.isnan(lo) and np.isnan(hi)
-
-
-def test_an_unknown_episode_set_is_refused():
-    from hab.evaluation.tables import episode_mask
-
-    df = eval_frame(2, [0.1, 0.2], [0.0, 0.5])
-    assert episode_mask(df, "all").tolist() == [True, True] and episode_mask(df, "counted").tolist() == [False, True]
-    with pytest.raises(ValueError, match="unknown episode set 'some'"):
-        episode_mask(df, "some")
 
 
 def test_table5_of_two_seeds_every_column_by_hand():
@@ -292,33 +273,6 @@ def test_summary_markdown_orders_policies_and_leaves_out_what_was_not_run():
     assert summary_markdown(policies_table(flat)).strip().endswith(" |  |")
 
 
-def test_the_gap_closed_interval_is_a_paired_bootstrap_over_episodes_and_seeds():
-    from hab.evaluation.tables import gap_closed_interval
-
-    rng = np.random.default_rng(5)
-    n = 400
-    fs = np.full(n, 0.5)
-    g = rng.uniform(0.1, 0.5, n)
-    o = np.minimum(1.0, g + 0.4)
-    # a policy halfway between greedy and the oracle on every episode, two seeds a little apart
-    seeds = [eval_frame(n, g + 0.2 + d, fs) for d in (-0.02, 0.02)]
-    greedy, oracle = eval_frame(n, g, fs), eval_frame(n, o, fs)
-    lo, hi = gap_closed_interval(seeds, greedy, oracle, "counted", np.random.default_rng(0))
-    assert lo < 0.5 < hi and hi - lo < 0.3
-    # paired episodes: with one seed exactly halfway on each episode, every resample says 1/2
-    half = [eval_frame(n, (g + o) / 2, fs)]
-    lo1, hi1 = gap_closed_interval(half, greedy, oracle, "counted", np.random.default_rng(0))
-    assert lo1 == pytest.approx(0.5) and hi1 == pytest.approx(0.5)
-    # the seeds' spread widens it: the same mean, seeds 0.1 apart
-    wide = [eval_frame(n, g + 0.2 + d, fs) for d in (-0.1, 0.1)]
-    wlo, whi = gap_closed_interval(wide, greedy, oracle, "counted", np.random.default_rng(0))
-    assert whi - wlo > hi - lo
-    # seeded: the same generator gives the same interval
-    assert gap_closed_interval(seeds, greedy, oracle, "counted", np.random.default_rng(0)) == (lo, hi)
-    # no gap: no interval
-    assert np.isnan(gap_closed_interval(seeds, greedy, greedy, "counted", np.random.default_rng(0))[0])
-
-
 def test_the_summary_cell_of_the_gap_closed_from_a_hand_made_table():
     from hab.evaluation.tables import summary_markdown
 
@@ -337,32 +291,6 @@ def test_the_summary_cell_of_the_gap_closed_from_a_hand_made_table():
     assert summary_markdown(table).strip().endswith("| 0.100 [0.050, 0.150] |  |")
     table = pd.DataFrame([row("dqn", 0.3, np.nan, 0.7), row("greedy", np.nan, np.nan, np.nan)])
     assert summary_markdown(table).strip().endswith("| 30 % |")
-
-
-class _Recording:
-    """A generator that records the size of every draw of `integers`."""
-
-    def __init__(self, seed: int) -> None:
-        self.rng, self.sizes = np.random.default_rng(seed), []
-
-    def integers(self, low, high, size):  # noqa: ANN001, ANN201
-        self.sizes.append((high, size))
-        return self.rng.integers(low, high, size=size)
-
-
-def test_the_gap_closed_bootstrap_draws_n_boot_resamples_and_seeds_only_when_there_are_several():
-    from hab.evaluation.tables import gap_closed_interval
-
-    fs = [0.5] * 5
-    greedy = eval_frame(5, [0.2, 0.4, 0.1, 0.6, 0.3], fs)
-    oracle = eval_frame(5, [0.6, 0.8, 0.5, 1.0, 0.9], fs)
-    dqn = [eval_frame(5, [0.4, 0.6, 0.3, 0.8, 0.5], fs), eval_frame(5, [0.3, 0.7, 0.2, 0.9, 0.4], fs)]
-    one = _Recording(0)
-    gap_closed_interval(dqn[:1], greedy, oracle, "all", one, n_boot=2000)
-    assert one.sizes == [(5, (250, 5))] * 8  # 2000 resamples of the 5 episodes, no seed to draw
-    two = _Recording(0)
-    gap_closed_interval(dqn, greedy, oracle, "all", two, n_boot=600)
-    assert two.sizes == [(5, (250, 5)), (2, (250, 2))] * 2 + [(5, (100, 5)), (2, (100, 2))]
 
 
 def test_the_other_years_table_puts_the_training_month_and_the_year_first():

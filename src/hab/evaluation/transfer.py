@@ -1,6 +1,6 @@
 """Tables of models flown on weather they did not train on: other years' months, other regions.
 
-Both are `hab.evaluation.tables.policies_table` per flown month (the paired difference to greedy and
+Both are `hab.evaluation.tables.policies_long` per flown month (the paired difference to greedy and
 the gap to the oracle closed on that month's episodes), with where the models trained in front; a
 model flown in another region also gets its paired difference to the models trained there.
 """
@@ -9,29 +9,35 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
-from hab.evaluation.tables import SETS, Key, paired_seeds, policies_table, write_table
+from hab.evaluation.stats import SETS, interval_cells, long_frame, paired_difference, widen
+from hab.evaluation.tables import KEYS, Key, policies_long, write_table
+
+OTHER_YEARS_KEYS: tuple[str, ...] = ("trained_on", "year", *KEYS)
+REGION_KEYS: tuple[str, ...] = ("flown_in", "month", "trained_in", "policy")
 
 
-def other_years_table(frames: Mapping[tuple[str, str, str], Sequence[pd.DataFrame]]) -> pd.DataFrame:
-    """The per-policy table of each month's models flown on the same calendar month of other years.
+def other_years_long(frames: Mapping[tuple[str, str, str], Sequence[pd.DataFrame]]) -> pd.DataFrame:
+    """The per-policy table of each month's models flown on the same calendar month of other years, long.
 
     `frames[(trained_on, month, policy)]`: the frames of `policy` on `month`'s evaluation set, where
     the learned policies' models are those trained on `trained_on` (the baselines need no training).
-    Per (trained_on, month) the rows are `policies_table`'s (the paired difference to greedy and the
-    gap to the oracle closed are on `month`'s episodes), with `trained_on` and `year` in front."""
+    Per (trained_on, month) the rows are `policies_long`'s (the paired difference to greedy and the
+    gap to the oracle closed are on `month`'s episodes), keyed by `trained_on` and `year` too."""
     groups: dict[tuple[str, str], dict[Key, Sequence[pd.DataFrame]]] = {}
     for (trained_on, month, policy), fr in frames.items():
         groups.setdefault((trained_on, month), {})[(month, policy)] = fr
-    parts = []
-    for (trained_on, month), fr in groups.items():
-        t = policies_table(fr)
-        t.insert(0, "year", int(month[:4]))
-        t.insert(0, "trained_on", trained_on)
-        parts.append(t)
-    return pd.concat(parts, ignore_index=True)
+    parts = [policies_long(fr).assign(trained_on=trained_on, year=int(month[:4]))
+             for (trained_on, month), fr in groups.items()]
+    return pd.concat(parts, ignore_index=True)[[*OTHER_YEARS_KEYS, "set", "metric", "statistic", "value"]]
+
+
+def other_years_table(frames: Mapping[tuple[str, str, str], Sequence[pd.DataFrame]]) -> pd.DataFrame:
+    """`other_years_long` as written: one row per (trained_on, month, policy), `trained_on` and `year` in front."""
+    return widen(other_years_long(frames), OTHER_YEARS_KEYS)
 
 
 def run_other_years_table(paths: Mapping[tuple[str, str, str], Sequence[str | Path]], out_path: str | Path
@@ -44,43 +50,47 @@ def run_other_years_table(paths: Mapping[tuple[str, str, str], Sequence[str | Pa
     return table
 
 
-def region_transfer_table(frames: Mapping[tuple[str, str, str, str], Sequence[pd.DataFrame]]) -> pd.DataFrame:
-    """Every region's models flown in every region, beside the flown region's baselines.
+def transfer_name(policy: str, trained_in: str) -> str:
+    """The row name of `policy`'s models trained in `trained_in` ("" for a baseline: the policy's own)."""
+    return f"{policy}_{trained_in}" if trained_in else policy
+
+
+def region_transfer_long(frames: Mapping[tuple[str, str, str, str], Sequence[pd.DataFrame]]) -> pd.DataFrame:
+    """Every region's models flown in every region, beside the flown region's baselines, long.
 
     `frames[(trained_in, flown_in, month, policy)]`: the frames of `policy` on `flown_in`'s evaluation
     set of `month`; the learned policies' models are those trained in `trained_in` (the baselines
-    have `trained_in` ""). Per (flown_in, month) the rows are `policies_table`'s, the learned ones
-    named `<policy>_<trained_in>` (paired difference to greedy and gap closed on the flown region's
-    episodes); a model flown away from home also gets `*_twr50_minus_local`, its paired difference
+    have `trained_in` ""). Per (flown_in, month) the rows are `policies_long`'s, the learned ones
+    named by `transfer_name` (paired difference to greedy and gap closed on the flown region's
+    episodes); a model flown away from home also gets `twr50_minus_local`, its paired difference
     to the models trained in the flown region (seed against seed, same episodes)."""
     groups: dict[tuple[str, str], dict[str, tuple[str, str, Sequence[pd.DataFrame]]]] = {}
     for (trained_in, flown_in, month, policy), fr in frames.items():
-        name = f"{policy}_{trained_in}" if trained_in else policy
-        groups.setdefault((flown_in, month), {})[name] = (trained_in, policy, fr)
+        groups.setdefault((flown_in, month), {})[transfer_name(policy, trained_in)] = (trained_in, policy, fr)
     parts = []
     for (flown_in, month), members in groups.items():
-        t = policies_table({(month, name): fr for name, (_, _, fr) in members.items()})
-        extra = []
-        for name in t["policy"]:
-            trained_in, policy, fr = members[name]
-            local = members.get(f"{policy}_{flown_in}")
-            row: dict[str, object] = {"trained_in": trained_in}
+        t = policies_long({(month, name): fr for name, (_, _, fr) in members.items()})
+        t = t.assign(flown_in=flown_in, trained_in=t["policy"].map({n: m[0] for n, m in members.items()}))
+        extra: list[dict[str, Any]] = []
+        for name, (trained_in, policy, fr) in members.items():
+            local = members.get(transfer_name(policy, flown_in))
+            key = {"flown_in": flown_in, "month": month, "trained_in": trained_in, "policy": name}
             for which in SETS:
                 d = dict.fromkeys(("mean", "ci_lo", "ci_hi"), float("nan"))
                 if trained_in not in ("", flown_in) and local:
                     try:
-                        d = paired_seeds(fr, local[2], "twr50", which)
+                        d = paired_difference(fr, local[2], "twr50", which, pairing="seed")
                     except ValueError as exc:
                         raise ValueError(f"{month} in {flown_in}: {trained_in}'s models against the local ones: "
                                          f"{exc}") from None
-                row |= {f"{which}_twr50_minus_local": d["mean"], f"{which}_twr50_minus_local_ci_lo": d["ci_lo"],
-                        f"{which}_twr50_minus_local_ci_hi": d["ci_hi"]}
-            extra.append(row)
-        t = pd.concat([t, pd.DataFrame(extra, index=t.index)], axis=1)
-        t.insert(1, "trained_in", t.pop("trained_in"))
-        t.insert(0, "flown_in", flown_in)
-        parts.append(t)
+                extra += interval_cells(key, which, "twr50_minus_local", d)
+        parts += [t[list(REGION_KEYS) + ["set", "metric", "statistic", "value"]], long_frame(extra, REGION_KEYS)]
     return pd.concat(parts, ignore_index=True)
+
+
+def region_transfer_table(frames: Mapping[tuple[str, str, str, str], Sequence[pd.DataFrame]]) -> pd.DataFrame:
+    """`region_transfer_long` as written: one row per (flown_in, month, trained_in, policy)."""
+    return widen(region_transfer_long(frames), REGION_KEYS)
 
 
 def region_scores_table(scores: Mapping[str, tuple[str | Path, str | Path]]) -> pd.DataFrame:

@@ -289,7 +289,7 @@ def metric_values(work: Path, metric: str) -> dict[str, np.ndarray]:
     """Per month, a toggle folder's values of `metric`: for `dqn_twr50` the DQN's mean TWR50 on
     the counted episodes per training seed (a share of time, 0-1); else the Tables 3-4 column of
     that name (one value). Empty when the folder's tables are not all built."""
-    from hab.evaluation.tables import seed_means
+    from hab.evaluation.stats import seed_means
 
     tables = work / "results" / "tables"
     if metric != "dqn_twr50":
@@ -312,20 +312,12 @@ def effect_interval(default: np.ndarray, toggled: np.ndarray, paired: bool,
                     level: float = 0.95) -> tuple[float, float, float]:
     """Toggled minus default (the metric's unit) with its t interval over training seeds: seed by
     seed when the toggle re-evaluates the default's own models (`paired`), else from the pooled
-    seed-to-seed SD of both runs (df = n_default + n_toggled - 2). NaN bounds without a spread."""
-    from scipy import stats
-
-    from hab.evaluation.tables import t_interval
+    seed-to-seed SD of both runs (`hab.evaluation.stats.two_sample_interval`). NaN bounds without a spread."""
+    from hab.evaluation.stats import t_interval, two_sample_interval
 
     if paired and len(default) == len(toggled):
         return t_interval(toggled - default, level)
-    effect = float(toggled.mean() - default.mean())
-    df = len(default) + len(toggled) - 2
-    if df < 1:
-        return effect, float("nan"), float("nan")
-    sd = math.sqrt((((default - default.mean()) ** 2).sum() + ((toggled - toggled.mean()) ** 2).sum()) / df)
-    half = float(stats.t.ppf(0.5 + level / 2.0, df)) * sd * math.sqrt(1 / len(default) + 1 / len(toggled))
-    return effect, effect - half, effect + half
+    return two_sample_interval(default, toggled, level)
 
 
 def run_failure(work: Path) -> str:
