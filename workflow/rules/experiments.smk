@@ -313,15 +313,14 @@ rule other_years:
 
 
 rule paper_experiments:
-    """The paper's other findings: rewards, perfect forecasts, transfer across months, tuning importance,
-    and the DQN trained with each month's study's best parameters (rule tuned)."""
+    """The paper's other findings: rewards, perfect forecasts, transfer across months, tuning importance.
+    The tuned DQN (four full Optuna studies, then its trainings) is a target of its own, `tuned`."""
     input:
         rules.exp_rewards.output,
         rules.exp_perfect_forecast.output,
         rules.exp_transfer.output,
         rules.exp_tuning_importance.output,
         rules.exp_timings.output,
-        rules.tuned.input,
 
 
 localrules:

@@ -75,7 +75,14 @@ class StationKeepingEnv(gym.Env):
         return obs[0], self._reset_info()
 
     def step(self, action: int) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        """One step of `sim.dt_s` s; returns (obs, reward, terminated=False, truncated, info)."""
+        """One decision: `action` held for `sim.control_interval_steps` simulator steps of `sim.dt_s` s
+        each (10 x 60 s = 600 s by default; fewer when the episode ends inside them).
+
+        Returns (obs, reward, terminated, truncated, info): the reward is summed over the steps taken;
+        the episode's end (`sim.steps` steps, 20 h) is a truncation (`terminated=False`), or a
+        termination with `sim.time_limit: terminate`; info holds `distance_km` (km) and
+        `within_25/50/75` after the last step, and `twr25/50/75` once the episode has ended.
+        """
         self._action[0] = action
         # the action held for the control interval (or until the episode ends)
         obs, reward, done, info = self.sim.step(self._action, hold=self.cfg.sim.control_interval_steps)
