@@ -135,13 +135,110 @@ def test_a_row_cut_in_a_page_with_trailing_blanks_stripped_is_refused(tus_lines,
     assert len(uwyo.parse_text_list("\n".join(ln.rstrip() for ln in tus_lines), "stripped.txt")) == 60  # intact
 
 
-def test_an_ascent_cut_before_its_station_block_is_refused(tus_lines, tmp_path):
-    end = next(i for i, ln in enumerate(tus_lines) if ln.startswith("Station information"))
-    path = tmp_path / "truncated.txt"
-    path.write_text("\n".join(tus_lines[:end]) + "\n")  # the download stopped after the table
-    with pytest.raises(SoundingError, match=r"truncated\.txt \(72274 TUS .*00Z 01 Sep 2019\): the ascent ends before "
-                                            "its station-information block"):
-        uwyo.parse_file(path)
+def _title_index(lines: list[str], title: str) -> int:
+    return next(i for i, ln in enumerate(lines) if title in ln)
+
+
+@pytest.mark.parametrize("cut", ["after_table", "mid_row", "mid_table"])
+def test_a_page_cut_short_keeps_its_complete_ascents_and_rejects_the_cut_one(cut, tus_lines, tmp_path, capsys):
+    start = _title_index(tus_lines, "Observations at 00Z 03 Sep 2019")  # the 5th ascent of the page
+    block = next(i for i in range(start, len(tus_lines)) if tus_lines[i].startswith("Station information"))
+    end = {"after_table": block, "mid_row": start + 40, "mid_table": start + 60}[cut]
+    text = "\n".join(tus_lines[:end])
+    if cut == "mid_row":
+        text = text[:-30]  # the download stopped inside a row
+    path = tmp_path / "cut.txt"
+    path.write_text(text)
+    rejected: list = []
+    frames = uwyo.parse_file(path, rejected=rejected)
+    assert len(frames) == 4 and [f["time"].iloc[0].day for f in frames] == [1, 1, 2, 2]
+    (exc,) = rejected
+    assert (exc.reason, exc.station, exc.time) == ("truncated", "TUS", pd.Timestamp("2019-09-03 00:00"))
+    assert "cut.txt (72274 TUS Tucson Observations at 00Z 03 Sep 2019): the ascent ends before its station" in str(exc)
+    whole = uwyo.parse_file(REPO / "tests/fixtures/uwyo-text/TUS_72274_2019-09.txt")
+    assert all(f.equals(w) for f, w in zip(frames, whole[:4]))  # the complete ones exactly as in the whole page
+    out = tmp_path / "2019-09"
+    assert main(["soundings", "import", str(path), "--out", str(out)]) == 0
+    assert sorted(p.name for p in (out / "TUS").glob("*.csv")) == ["2019090100.csv", "2019090112.csv",
+                                                                  "2019090200.csv", "2019090212.csv"]
+    assert (out / "TUS" / "2019090300.rejected").is_file() and not (out / "TUS" / "2019090300.csv").exists()
+    printed = capsys.readouterr()
+    assert "cut.txt: 5 ascent(s) of TUS: 4 written, 0 unchanged, 1 rejected (1 cut short in its file)" in printed.out
+    assert "2019-09-03 00Z rejected" in printed.err and "cut.txt" in printed.err
+
+
+def test_an_ascent_without_its_station_block_inside_a_page_is_refused(tus_lines, tmp_path):
+    start = _title_index(tus_lines, "Observations at 00Z 03 Sep 2019")
+    block = next(i for i in range(start, len(tus_lines)) if tus_lines[i].startswith("Station information"))
+    nxt = _title_index(tus_lines, "Observations at 12Z 03 Sep 2019")
+    path = tmp_path / "glued.txt"
+    path.write_text("\n".join([*tus_lines[:block], *tus_lines[nxt - 1:]]) + "\n")  # one block lost mid-page
+    with pytest.raises(SoundingError, match=r"glued\.txt \(72274 TUS .*00Z 03 Sep 2019\): the ascent ends before its "
+                                            "station-information block .* put together wrongly"):
+        uwyo.parse_file(path, rejected=[])
+    out = tmp_path / "2019-09"
+    assert main(["soundings", "import", str(path), "--out", str(out)]) == 2 and not out.exists()
+
+
+def _two_station_page(tus_lines: list[str]) -> str:
+    """The first two ascents of the Tucson page, the second relabelled as Albuquerque (72365 ABQ)."""
+    second = _title_index(tus_lines, "Observations at 12Z 01 Sep 2019")
+    third = _title_index(tus_lines, "Observations at 00Z 02 Sep 2019")
+    abq = "\n".join(tus_lines[second:third]).replace("72274 TUS Tucson", "72365 ABQ Albuquerque")
+    abq = abq.replace("Station identifier: TUS", "Station identifier: ABQ").replace("Station number: 72274",
+                                                                                    "Station number: 72365")
+    return "\n".join([*tus_lines[:second], abq]) + "\n"
+
+
+def test_a_page_of_two_stations_imports_both_and_names_both(tus_lines, tmp_path, capsys):
+    path = tmp_path / "two.txt"
+    path.write_text(_two_station_page(tus_lines))
+    out = tmp_path / "2019-09"
+    assert main(["soundings", "import", str(path), "--out", str(out)]) == 0
+    assert [p.name for p in (out / "TUS").glob("*.csv")] == ["2019090100.csv"]
+    assert [p.name for p in (out / "ABQ").glob("*.csv")] == ["2019090112.csv"]
+    assert "two.txt: 2 ascent(s) of TUS, ABQ: 2 written" in capsys.readouterr().out
+
+
+def test_a_page_of_another_station_than_the_given_one_is_an_error_naming_both(tus_lines, tmp_path, capsys):
+    path = tmp_path / "two.txt"
+    path.write_text(_two_station_page(tus_lines))
+    out = tmp_path / "2019-09"
+    assert main(["soundings", "import", str(path), "--out", str(out), "--station", "TUS"]) == 2
+    err = capsys.readouterr().err
+    assert ("two.txt (72365 ABQ Albuquerque Observations at 12Z 01 Sep 2019): the page holds an ascent of station "
+            "72365 ABQ, not of the given --station TUS (72274)") in err
+    assert not out.exists()  # nothing half-written: the TUS ascent before it neither
+    with pytest.raises(SoundingError, match="not of the given --station ABQ"):
+        sounding_import.plan_import([path], out, load_config().stations, [0, 12],
+                                    station=load_config().station("ABQ"))
+
+
+def test_the_services_no_data_page_is_an_error_naming_the_file_and_the_answer(tmp_path, capsys):
+    path = tmp_path / "TUS_72274_2016-02.txt"  # what UWyo serves for a month it has no ascent of
+    path.write_text("University of Wyoming - Radiosonde Data\n\nCan't get 72274 TUS Tucson Observations at 00Z 01 "
+                    "Feb 2016.\n")
+    out = tmp_path / "2016-02"
+    assert main(["soundings", "import", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "TUS_72274_2016-02.txt: no sounding in this page: Can't get 72274 TUS Tucson Observations at 00Z" in err
+    assert "the service's answer when it holds no ascent" in err and not out.exists()
+
+
+def test_gzipped_pages_import_directly_and_a_cut_gzip_is_an_error_naming_it(tmp_path, capsys):
+    page = REPO / "resources/real/tucson/TUS_72274_2017-04.txt.gz"
+    out = tmp_path / "2017-04"
+    assert main(["soundings", "import", str(page), "--out", str(out)]) == 0
+    assert len(list((out / "TUS").glob("*.csv"))) == 50
+    assert "TUS_72274_2017-04.txt.gz: 50 ascent(s) of TUS: 50 written" in capsys.readouterr().out
+    data = page.read_bytes()
+    for cut in (len(data) // 3, len(data) - 9):  # inside the stream; inside its 8-byte trailer
+        part = tmp_path / f"part{cut}.gz"
+        part.write_bytes(data[:cut])
+        with pytest.raises(SoundingError, match=f"part{cut}.gz: a gzip file that cannot be read to its end"):
+            uwyo.parse_file(part)
+        assert main(["soundings", "import", str(part), "--out", str(tmp_path / "x" / "2017-04")]) == 2
+        assert not (tmp_path / "x").exists()
 
 
 def test_two_files_for_one_station_and_time_are_an_error_unless_replace(fixtures_dir, tus_lines, tmp_path, capsys):

@@ -23,6 +23,7 @@ BOI = Station(id="BOI", wmo=72681, name="Boise, ID", lat=43.57, lon=-116.22, ele
 SANTAREM = Station(id="82244", wmo=82244, name="Santarem", lat=-2.43, lon=-54.72, elevation_m=72)
 BRW = Station(id="BRW", wmo=70026, name="Utqiagvik, AK", lat=71.29, lon=-156.78, elevation_m=12)
 TUS = Station(id="TUS", wmo=72274, name="Tucson, AZ", lat=32.23, lon=-110.96, elevation_m=751)
+MONETT = Station(id="UMN", wmo=72349, name="Monett, MO", lat=36.88, lon=-93.90, elevation_m=438)
 ITO = Station(id="ITO", wmo=91285, name="Hilo, HI", lat=19.72, lon=-155.05, elevation_m=10)
 LAYER = (15000.0, 26250.0)
 QC_COLS = ["levels_in", "levels_kept", *(f"dropped_{r}" for r in qc.LEVEL_RULES), "winds_blanked", "wind_spikes"]
@@ -207,7 +208,7 @@ def test_the_recorded_bulk_body_completes_a_month_of_every_station_in_it(cfg, fi
     ("wyoming_high_alt_sounding.html", None, ("ok", "")),
     ("wyoming_missing_station_info.html", None, ("ok", "")),
     ("wyoming_sounding_recalculate.html", None, ("rejected", "top_below_layer")),
-    ("wyoming_sounding_no_station.html", OUN, ("ok", "")),  # 1976-03-04 00Z, to 30 km
+    ("wyoming_sounding_no_station.html", MONETT, ("ok", "")),  # 1976-03-04 00Z, to 30 km; named by --station
 ])
 def test_every_recorded_legacy_page_imports_into_a_month_with_the_documented_outcome(name, station, outcome, cfg,
                                                                                      fixtures_dir, tmp_path):

@@ -13,6 +13,7 @@ from hab.commands.common import add_config_arg, config_from_args, month_arg
 
 def _import(args: argparse.Namespace) -> int:
     from hab.sources import sounding_import
+    from hab.sources.raw import flight_layer
     from hab.sources.stations import resolve_station
 
     cfg = config_from_args(args)
@@ -21,10 +22,11 @@ def _import(args: argparse.Namespace) -> int:
     out = Path(args.out)
     # parse and check everything first: a bad file or a clash stops the import before anything is written
     plan = sounding_import.plan_import(args.paths, out, cfg.stations, cfg.soundings.hours_utc, station=station,
-                                       time=time, month=args.month, replace=args.replace)
+                                       time=time, month=args.month, replace=args.replace,
+                                       layer_m=flight_layer(cfg))
     for line in (*plan.skipped, *plan.notes):
         print(f"hab soundings import: warning: {line}", file=sys.stderr)
-    if not plan.writes and not plan.unchanged:
+    if not plan.writes and not plan.unchanged and not plan.rejected:
         print(f"hab soundings import: error: no ascent of {len(args.paths)} path(s) fits {out} "
               f"({len(plan.skipped)} skipped, see above)", file=sys.stderr)
         return 1
@@ -36,8 +38,11 @@ def _import(args: argparse.Namespace) -> int:
         print(f"hab soundings import: warning: {manifest} was written before this import and does not list the new "
               f"ascents; rebuild it (hab soundings fetch {out.name} --out {out}, which keeps what is on disk, or "
               "delete it and rerun Snakemake) so that the pipeline uses them", file=sys.stderr)
+    for page in plan.pages:  # every ascent of every file accounted for
+        print(page.line())
     print(f"imported {len(plan.writes)} ascent(s) into {out}"
           + (f", {len(plan.unchanged)} already there unchanged" if plan.unchanged else "")
+          + (f", {len(plan.rejected)} rejected" if plan.rejected else "")
           + (f", {len(plan.skipped)} skipped (outside the month or sounding hours)" if plan.skipped else ""))
     return 0
 
@@ -65,10 +70,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     imp = sub.add_parser(
         "import", help="convert sounding files to canonical CSVs",
         description="Convert sounding files to canonical CSVs OUT/{station}/{YYYYMMDDHH}.csv (wind in m/s). "
-        "Formats, detected from the content: legacy UWyo TEXT:LIST pages (HTML or tags stripped, one or "
-        "many ascents; knots), current UWyo CSV responses (m/s), RadioWinds PRES,HGHT,...,SKNT tables "
+        "Formats, detected from the content (gzipped or not): legacy UWyo TEXT:LIST pages (HTML or tags "
+        "stripped, one or many ascents, of one or several stations; knots), current UWyo CSV responses (m/s), RadioWinds PRES,HGHT,...,SKNT tables "
         "(knots). All files are parsed and checked before any is written; two ascents of one station and "
-        "time are an error unless --replace.")
+        "time are an error unless --replace. Prints per file its ascents and stations and how many were "
+        "written, unchanged, rejected and skipped, by reason.")
     imp.add_argument("paths", nargs="+", metavar="PATH", help="sounding file(s), or directories of them")
     imp.add_argument("--out", required=True, metavar="DIR", help="output folder, e.g. data/raw/soundings/2023-07")
     imp.add_argument("--month", type=month_arg, metavar="YYYY-MM",
@@ -78,7 +84,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="let a later file replace an ascent of the same station and time (default: an error)")
     imp.add_argument("--station", metavar="ID",
                      help="ICAO id (or WMO number) of the station; required for CSV files, which name none; "
-                     "a config station supplies WMO number and coordinates")
+                     "a config station supplies WMO number and coordinates; a TEXT:LIST page that names "
+                     "another station is an error")
     imp.add_argument("--time", metavar="YYYY-MM-DDTHH",
                      help="nominal UTC time (single-ascent files; default: from the page, the file name, "
                      "or the launch time rounded to the nearest synoptic hour)")

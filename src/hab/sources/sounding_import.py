@@ -5,11 +5,17 @@ TEXT:LIST pages, RadioWinds tables: `hab.sources.uwyo.parse_file` detects which)
 ascent where the pipeline reads it. `plan_import` decides everything first (what to write, what
 is already there unchanged, what is skipped and why) and refuses conflicts, naming both files;
 `run_import` then writes atomically. Nothing already on disk is overwritten unless asked.
+Every ascent of every file is accounted for (`PageSummary`): written, unchanged, rejected with
+its reason (a rejected ascent costs that ascent, never the file), or skipped with its reason.
+Files may be gzipped (detected by content). A TEXT:LIST page may hold ascents of several
+stations: each goes to its station's folder and the summary names every station; with
+``--station`` a page that names another station is an error.
 """
 
 from __future__ import annotations
 
 import re
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +44,58 @@ class ImportPlan:
     unchanged: list[Path] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    pages: list[PageSummary] = field(default_factory=list)
+
+
+# Why an ascent of a file is not imported: the key, and its wording in the summary.
+SKIP_REASONS = {
+    "outside_month": "outside the month",
+    "not_sounding_hour": "not at a sounding hour",
+    "replaced": "replaced by a later file",
+}
+
+
+@dataclass
+class PageSummary:
+    """What became of the ascents of one file: every ascent on it is written, unchanged (already
+    there), rejected (by `qc.REJECT_REASONS` key) or skipped (by `SKIP_REASONS` key).
+
+    `stations` are the stations of its ascents, in their order; `unusable` counts, by reason, the
+    written or unchanged ascents that `qc.assess` says cannot serve the flight layer (the month's
+    manifest lists them as rejected), when `plan_import` was given the layer."""
+
+    path: Path
+    ascents: int
+    stations: list[str] = field(default_factory=list)
+    written: int = 0
+    unchanged: int = 0
+    rejected: Counter[str] = field(default_factory=Counter)
+    skipped: Counter[str] = field(default_factory=Counter)
+    unusable: Counter[str] = field(default_factory=Counter)
+
+    @property
+    def accounted(self) -> int:
+        """Ascents written, unchanged, rejected or skipped: `ascents` when none is lost."""
+        return self.written + self.unchanged + sum(self.rejected.values()) + sum(self.skipped.values())
+
+    def line(self) -> str:
+        """One line: the file, its ascents and stations, and what became of them by reason."""
+        from hab.sources.qc import REJECT_REASONS
+
+        def why(counts: Counter[str], words: dict[str, str]) -> str:
+            return ", ".join(f"{n} {words.get(k, k)}" for k, n in sorted(counts.items()))
+
+        parts = [f"{self.written} written", f"{self.unchanged} unchanged",
+                 f"{sum(self.rejected.values())} rejected" + (f" ({why(self.rejected, REJECT_REASONS)})"
+                                                              if self.rejected else ""),
+                 f"{sum(self.skipped.values())} skipped" + (f" ({why(self.skipped, SKIP_REASONS)})"
+                                                            if self.skipped else "")]
+        text = (f"{self.path}: {self.ascents} ascent(s) of {', '.join(self.stations) or 'no station'}: "
+                + ", ".join(parts))
+        if self.unusable:
+            text += (f"; {sum(self.unusable.values())} of those written or unchanged cannot serve the flight layer "
+                     f"({why(self.unusable, REJECT_REASONS)}) and will be listed as rejected in the month's manifest")
+        return text
 
 
 def expand_paths(paths: Sequence[str | Path]) -> list[Path]:
@@ -76,17 +134,20 @@ def plan_import(
     time: pd.Timestamp | None = None,
     month: str | None = None,
     replace: bool = False,
+    layer_m: tuple[float, float] | None = None,
 ) -> ImportPlan:
     """Parse and check every ascent of `paths` for import into `out`, writing nothing.
 
     Every file is parsed first (a bad one is an error naming it). An ascent at a time outside
     `month` (default: the month `out` is named after, if any) or at an hour not in `hours_utc`
-    is skipped and reported (the pipeline reads only those times). Two ascents of one station
-    and time (in two files, or one already in `out` with other content) are an error unless
-    `replace` (the later file wins, the file on disk is overwritten).
+    is skipped and reported (the pipeline reads only those times), rejected ascents as well.
+    Two ascents of one station and time (in two files, or one already in `out` with other
+    content) are an error unless `replace` (the later file wins, the file on disk is
+    overwritten). ``plan.pages`` says per file what became of each of its ascents; with
+    `layer_m` (bottom, top; m) it also counts the written ascents that cannot serve that layer.
     """
     from hab.core.months import parse_month
-    from hab.sources import soundings
+    from hab.sources import qc, soundings
 
     out = Path(out)
     month = month or month_of_folder(out)
@@ -95,46 +156,76 @@ def plan_import(
     known = {s.id for s in stations}
     plan = ImportPlan()
     chosen: dict[Path, tuple[Path, pd.DataFrame]] = {}
+    summaries: dict[Path, PageSummary] = {}
+
+    def skip(what: str, t: pd.Timestamp) -> str:
+        """The `SKIP_REASONS` key of an ascent at `t` that does not fit (with its line in plan.skipped), or ""."""
+        if bounds is not None and not (bounds[0] <= t < bounds[1]):
+            plan.skipped.append(f"{what} is outside the month {month} of {out}: not imported")
+            return "outside_month"
+        if t.hour not in hours or t != t.floor("h"):
+            plan.skipped.append(f"{what} is at {t:%H:%M}Z, not a sounding hour of the config "
+                                f"({', '.join(f'{h:02d}Z' for h in hours)}): not imported")
+            return "not_sounding_hour"
+        return ""
+
     for path in expand_paths(paths):
         rejected: list[RejectedAscent] = []
         frames = parse_file(path, stations, station, time, rejected)
+        page = summaries[path] = PageSummary(path, len(frames) + len(rejected))
+        plan.pages.append(page)
         for exc in rejected:
             if exc.station is None or exc.time is None:
                 raise exc
+            what = f"{path}: ascent {exc.station} {exc.time:%Y-%m-%d %HZ}"
+            if exc.station not in page.stations:
+                page.stations.append(exc.station)
+            why = skip(what, exc.time)
+            if why:
+                page.skipped[why] += 1
+                continue
             marker = soundings.rejected_path(out, exc.station, exc.time)
             plan.rejected.append((path, marker, exc))
-            plan.notes.append(f"{path}: ascent {exc.station} {exc.time:%Y-%m-%d %HZ} rejected ({exc}): "
-                              f"recorded as {marker.name}")
+            page.rejected[exc.reason] += 1
+            plan.notes.append(f"{what} rejected ({exc}): recorded as {marker.name}")
         for df in frames:
             st, t = str(df["station"].iloc[0]), pd.Timestamp(df["time"].iloc[0])
             what = f"{path}: ascent {st} {t:%Y-%m-%d %HZ}"
-            if bounds is not None and not (bounds[0] <= t < bounds[1]):
-                plan.skipped.append(f"{what} is outside the month {month} of {out}: not imported")
-                continue
-            if t.hour not in hours or t != t.floor("h"):
-                plan.skipped.append(f"{what} is at {t:%H:%M}Z, not a sounding hour of the config "
-                                    f"({', '.join(f'{h:02d}Z' for h in hours)}): not imported")
+            if st not in page.stations:
+                page.stations.append(st)
+            why = skip(what, t)
+            if why:
+                page.skipped[why] += 1
                 continue
             target = soundings.ascent_path(out, st, t)
-            if target in chosen and not replace:
-                raise SoundingError(f"{st} {t:%Y-%m-%d %HZ} is in both {chosen[target][0]} and {path}: "
-                                    "two ascents for one station and time; give --replace to keep the later one")
+            if target in chosen:
+                if not replace:
+                    raise SoundingError(f"{st} {t:%Y-%m-%d %HZ} is in both {chosen[target][0]} and {path}: "
+                                        "two ascents for one station and time; give --replace to keep the later one")
+                summaries[chosen[target][0]].skipped["replaced"] += 1
             chosen[target] = (path, df)
             if st not in known:
                 note = f"{what}: station {st} is not in the config's stations, so the pipeline will not read it"
                 if note not in plan.notes:
                     plan.notes.append(note)
     for target, (path, df) in chosen.items():
+        page = summaries[path]
+        if layer_m is not None:
+            reason, _ = qc.assess(df, layer_m)
+            if reason:
+                page.unusable[reason] += 1
         if target.exists():
             same = target.read_text() == soundings.format_csv(df, soundings.COLUMNS)
             if same:
                 plan.unchanged.append(target)
+                page.unchanged += 1
                 continue
             if not replace:
                 st, t = str(df["station"].iloc[0]), pd.Timestamp(df["time"].iloc[0])
                 raise SoundingError(f"{target} already holds {st} {t:%Y-%m-%d %HZ} with other values than {path}: "
                                     "give --replace to overwrite it")
         plan.writes.append((path, target, df))
+        page.written += 1
     return plan
 
 

@@ -26,8 +26,10 @@ a month folder lives apart, in `hab.sources.sounding_import`.
 
 from __future__ import annotations
 
+import gzip
 import re
 import time as _time
+import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -228,6 +230,19 @@ def _check_row_widths(rows: list[str], names: list[str], where: str) -> None:
             )
 
 
+def _check_given_station(station: Station | None, page_id: str | None, page_wmo: int, where: str) -> None:
+    """Refuse a page that names another station than the one given (``--station``)."""
+    if station is None:
+        return
+    same_wmo = station.wmo != UNKNOWN_WMO and station.wmo == page_wmo
+    same_id = bool(page_id) and str(page_id).upper() == station.id.upper()
+    if not (same_wmo or same_id):
+        raise SoundingError(
+            f"{where}: the page holds an ascent of station {page_wmo}{' ' + page_id if page_id else ''}, not of the "
+            f"given --station {station.id}{f' ({station.wmo})' if station.wmo != UNKNOWN_WMO else ''}: leave out "
+            "--station (a TEXT:LIST page names its stations) or import that station's page")
+
+
 def _station_block(lines: list[str]) -> dict[str, str]:
     """The ``key: value`` station-information lines of one legacy ascent."""
     out = {}
@@ -254,38 +269,48 @@ def parse_text_list(
 ) -> list[pd.DataFrame]:
     """Parse a legacy TEXT:LIST page -- HTML or tag-stripped, one or many ascents -- into canonical ascents.
 
-    Wind speeds are knots (``SKNT``) and converted to m/s. The station is `station` when given,
-    else the page's identifier/number (and coordinates), matched against `stations` (the
-    config's sites). A page without any ascent (the service's "Can't get ...") is an error.
-    With `rejected`, an unusable ascent (`RejectedAscent`) is appended there and the others parsed.
+    Wind speeds are knots (``SKNT``) and converted to m/s. The station is the page's
+    identifier/number (and coordinates), matched against `stations` (the config's sites); a
+    given `station` (``--station``) labels a page that names no identifier, and a page that
+    names another station than it is an error naming both. A page without any ascent (the
+    service's "Can't get ...") is an error. The last ascent of a page cut short (no
+    station-information block after its table) is a `RejectedAscent` (``truncated``): the
+    complete ascents before it are kept. With `rejected`, an unusable ascent (`RejectedAscent`)
+    is appended there and the others parsed.
     """
     plain = _TAG.sub("\n", text) if "<" in text else text
     titles = list(_TITLE.finditer(plain))
     if not titles:
         reason = next((ln.strip() for ln in plain.splitlines() if ln.strip().startswith("Can't get")), "")
-        raise SoundingError(f"{source}: no sounding in this page{': ' + reason if reason else ''}")
+        first = next((ln.strip() for ln in plain.splitlines() if ln.strip()), "")
+        raise SoundingError(
+            f"{source}: no sounding in this page: "
+            + (f"{reason} (the service's answer when it holds no ascent for the request)" if reason
+               else f"no 'NNNNN XXX Name Observations at HHZ DD Mon YYYY' title (first line {first[:80]!r})"))
     out = []
     for k, m in enumerate(titles):
         end = titles[k + 1].start() if k + 1 < len(titles) else len(plain)
         lines = plain[m.end():end].splitlines()
         when = pd.Timestamp(f"{m['yyyy']}-{m['mon']}-{m['dd']} {m['hh']}:00")
         where = f"{source} ({m.group(0).strip()})"
-        levels, unit = _legacy_table(lines, where)
         info = _station_block(lines)
-        if "Station number" not in info and "Observation time" not in info:
-            raise SoundingError(
-                f"{where}: the ascent ends before its station-information block (Station number, Observation "
-                "time, ...): the page was cut, so its last levels may be missing or incomplete"
-            )
+        page_id, page_wmo = info.get("Station identifier") or m["id"], int(info.get("Station number") or m["wmo"])
+        _check_given_station(station, page_id, page_wmo, where)
         lat, lon = _number(info, "Station latitude"), _number(info, "Station longitude")
-        st = station or resolve_station(
-            stations,
-            station_id=info.get("Station identifier") or m["id"],
-            wmo=int(info.get("Station number") or m["wmo"]),
-            lat=lat,
-            lon=lon,
-            elevation_m=_number(info, "Station elevation"),
-        )
+        st = station or resolve_station(stations, station_id=page_id, wmo=page_wmo, lat=lat, lon=lon,
+                                        elevation_m=_number(info, "Station elevation"))
+        if "Station number" not in info and "Observation time" not in info:
+            message = (f"{where}: the ascent ends before its station-information block (Station number, "
+                       "Observation time, ...): the page was cut (an interrupted download or copy?), so its last "
+                       "levels may be missing or incomplete")
+            if k + 1 < len(titles):  # the next ascent follows: no cut file, a page put together wrongly
+                raise SoundingError(message.replace("the page was cut (an interrupted download or copy?)",
+                                                    "the page was put together wrongly"))
+            if rejected is None:
+                raise RejectedAscent("truncated", message, None, st.id, when)
+            rejected.append(RejectedAscent("truncated", message, None, st.id, when))
+            continue
+        levels, unit = _legacy_table(lines, where)
         try:
             frame = canonical_frame(
                 levels,
@@ -343,6 +368,22 @@ def parse_radiowinds_csv(text: str, station: Station, time: pd.Timestamp, source
 # --------------------------------------------------------------------------- import
 
 
+GZIP_MAGIC = b"\x1f\x8b"
+
+
+def read_text_maybe_gzip(path: Path) -> str:
+    """The text of a sounding file, gunzipped when it is gzip (detected by its magic bytes, not
+    its name); a gzip stream cut short or corrupt is a `SoundingError` naming the file."""
+    data = path.read_bytes()
+    if data[:2] == GZIP_MAGIC:
+        try:
+            data = gzip.decompress(data)
+        except (EOFError, OSError, zlib.error) as exc:
+            raise SoundingError(f"{path}: a gzip file that cannot be read to its end (cut short by an interrupted "
+                                f"download or copy?): {exc}") from None
+    return data.decode("utf-8", errors="replace")
+
+
 def detect_format(text: str) -> str:
     """``"uwyo-csv"``, ``"radiowinds"`` or ``"text-list"`` from a file's content (SoundingError if none)."""
     first = text.lstrip().split("\n", 1)[0].strip()
@@ -371,7 +412,7 @@ def parse_file(
     `rejected`, unusable ascents (`RejectedAscent`) are appended there instead of raised.
     """
     path = Path(path)
-    text = path.read_text(errors="replace")
+    text = read_text_maybe_gzip(path)
     try:
         fmt = detect_format(text)
     except SoundingError as exc:
