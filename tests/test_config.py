@@ -71,7 +71,7 @@ def test_schema_choices_are_the_registries():
 
     from hab.agents.learners import LEARNERS
     from hab.core.config import SCHEMA
-    from hab.core.layout import POLICIES
+    from hab.evaluation import registry
     from hab.sim.reward import REWARDS
     from hab.sources.plan import SERVICES
 
@@ -83,7 +83,7 @@ def test_schema_choices_are_the_registries():
             node = node[key]["properties"] if key != path[-1] else node[key]
         return node["items"]["enum"] if "items" in node else node["enum"]
 
-    assert enum("eval", "policies") == list(POLICIES)
+    assert enum("eval", "policies") == list(registry.names())
     assert enum("sim", "reward") == list(REWARDS)
     assert enum("train", "algorithm") == list(LEARNERS)
     assert enum("soundings", "service") == list(SERVICES)

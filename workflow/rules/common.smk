@@ -4,10 +4,15 @@
 import json
 from pathlib import Path
 
-from hab.core.layout import BASELINES, ENSEMBLES, LEARNED, Layout
+from hab.core.layout import Layout
+from hab.evaluation import registry
 
 LAYOUT = Layout("results")
 SEEDS = list(range(CFG.train.seeds))
+# The policies by kind (hab.evaluation.registry: one entry per policy).
+LEARNED = registry.names("learned")
+ENSEMBLES = registry.names("ensemble")
+BASELINES = registry.names("baseline")
 
 
 def month_logs(stage):
@@ -34,9 +39,7 @@ HAB_CMD = f"{sys.executable} -m hab.cli"
 def eval_files(policy, month, layout=LAYOUT):
     """The evaluation files of `policy` in `month` (one per training seed for learned policies), under
     `layout` (another region's: `hab.core.layout.region_layout`)."""
-    if policy in LEARNED:
-        return [str(layout.evaluation(month, policy, k)) for k in SEEDS]
-    return [str(layout.evaluation(month, policy))]
+    return registry.eval_files(policy, month, layout, SEEDS)
 
 
 def region_transfer_files(layouts):
@@ -51,5 +54,5 @@ def region_transfer_files(layouts):
                          else [str(LAYOUT.region_transfer_evaluation(trained, flown, m, k)) for k in SEEDS])
                 rows.append([trained, flown, m, "dqn", paths])
             rows += [["", flown, m, p, eval_files(p, m, layouts[flown])]
-                     for p in EVAL_POLICIES if p not in LEARNED and p not in ENSEMBLES]
+                     for p in EVAL_POLICIES if p in BASELINES]
     return rows

@@ -4,25 +4,21 @@
 # evaluation file per training seed, all seeds flown in one job per month; only their jobs wait
 # for training.
 
-# The learned controller's own sim keys (its observation and decision interval): not the baselines'.
-LEARNED_SIM_KEYS = ("observation", "history_steps", "control_interval_steps")
+# The evaluation set's keys (every policy reads them); the learned controller's own sim keys (its
+# observation and decision interval) are the policies' that read them (registry.LEARNED_SIM_KEYS).
 EVAL_KEYS = (
-    "seed", *(f"sim.{k}" for k in CFG.to_dict()["sim"] if k not in LEARNED_SIM_KEYS),
+    "seed", *(f"sim.{k}" for k in CFG.to_dict()["sim"] if f"sim.{k}" not in registry.LEARNED_SIM_KEYS),
     "score.n_bins", "score.min_speed_ms", "score.lookup_hours", "winds.time_interpolation",
     "eval.episodes", "eval.score_threshold", "eval.all_episodes", "eval.batch_size",
 )
-# What only one policy reads.
-POLICY_KEYS = {
-    "dqn": ("eval.dqn_epsilon", "train.algorithm", *(f"sim.{k}" for k in LEARNED_SIM_KEYS)),
-    "greedy": ("eval.greedy_tolerance_m",),
-    "oracle": ("eval.oracle",),
-}
+# What only one policy reads (its registry entry's config keys).
+POLICY_KEYS = {p: registry.policy_config_keys(p) for p in registry.names()}
 # The tables and figures need the DQN, so it is always evaluated.
 EVAL_POLICIES = list(dict.fromkeys(["dqn", *CFG.eval.policies]))
 
 
 rule evaluate_baseline:
-    """Fly one baseline policy (stay, random, greedy, oracle) on one month's evaluation set."""
+    """Fly one baseline policy (stay, random, greedy, forecast_planner, oracle) on one month's evaluation set."""
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
@@ -31,7 +27,7 @@ rule evaluate_baseline:
     wildcard_constraints:
         policy="|".join(BASELINES),
     params:
-        config=lambda wc: config_keys(*EVAL_KEYS, *POLICY_KEYS.get(wc.policy, ())),
+        config=lambda wc: config_keys(*EVAL_KEYS, *POLICY_KEYS[wc.policy]),
     log:
         "logs/eval/{month}/{policy}.log",
     benchmark:
@@ -53,13 +49,13 @@ rule evaluate_learned:
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
-        models=lambda wc: [str(LAYOUT.model(wc.month, k, tuned=wc.policy == "dqn_tuned")) for k in SEEDS],
+        models=lambda wc: [str(p) for p in registry.get(wc.policy).models(LAYOUT, wc.month, SEEDS)],
     output:
         [str(LAYOUT.evaluation("{month}", "{policy}", k, learned=True)) for k in SEEDS],
     wildcard_constraints:
         policy="|".join(LEARNED),
     params:
-        config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
+        config=lambda wc: config_keys(*EVAL_KEYS, *POLICY_KEYS[wc.policy]),
     log:
         "logs/eval/{month}/{policy}.log",
     benchmark:
@@ -80,13 +76,13 @@ rule evaluate_ensemble:
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
-        models=[str(LAYOUT.model("{month}", k)) for k in SEEDS],
+        models=lambda wc: [str(p) for p in registry.get(wc.policy).models(LAYOUT, wc.month, SEEDS)],
     output:
         str(LAYOUT.evaluation("{month}", "{policy}", learned=False)),
     wildcard_constraints:
         policy="|".join(ENSEMBLES),
     params:
-        config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
+        config=lambda wc: config_keys(*EVAL_KEYS, *POLICY_KEYS[wc.policy]),
     log:
         "logs/eval/{month}/{policy}.log",
     benchmark:

@@ -5,13 +5,13 @@ ensemble."""
 import contextlib
 
 from hab.core.config import from_dict
-from hab.core.layout import LEARNED
+from hab.evaluation import registry
 from hab.evaluation.episodes import run_evaluate_each
 
 with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
     policy = snakemake.wildcards.get("policy", "dqn")
     models = list(snakemake.input.get("models", []))
-    if policy in LEARNED:  # each seed's model to its own file
+    if registry.get(policy).per_seed:  # each seed's model to its own file
         runs = list(zip(models, snakemake.output, strict=True))
     else:
         runs = [(models or None, snakemake.output[0])]

@@ -6,20 +6,20 @@ import argparse
 from pathlib import Path
 
 from hab.commands.common import add_config_arg, add_results_arg, config_from_args, month_arg
-from hab.core.layout import POLICIES
+from hab.evaluation import registry
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hab.core.layout import ENSEMBLES, LEARNED, Layout
+    from hab.core.layout import Layout
     from hab.evaluation.episodes import run_evaluate
 
     cfg = config_from_args(args)
     lay = Layout(args.results)
-    learned = args.policy in LEARNED
-    model = args.model or (lay.model(args.month, args.seed, tuned=args.policy == "dqn_tuned") if learned else None)
-    if args.policy in ENSEMBLES and not args.model:  # every training seed's model of the month
-        model = [lay.model(args.month, k) for k in range(cfg.train.seeds)]
-    out = Path(args.out or lay.evaluation(args.month, args.policy, args.seed if learned else None))
+    spec = registry.get(args.policy)
+    seeds = [args.seed] if spec.per_seed else list(range(cfg.train.seeds))  # an ensemble: every seed's model
+    models = spec.models(lay, args.month, seeds)
+    model = args.model or (models[0] if spec.per_seed else models or None)
+    out = Path(args.out or spec.files(lay, args.month, seeds)[0])
     df = run_evaluate(args.month, args.policy, cfg, *lay.cubes(args.month), out, model_path=model)
     cols = ["twr25", "twr50", "twr75", "total_reward", "final_distance_km"]
     counted = df["counted"].to_numpy(bool)
@@ -32,16 +32,15 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _tables(args: argparse.Namespace) -> int:
-    from hab.core.layout import LEARNED, POLICIES, Layout
+    from hab.core.layout import Layout
     from hab.evaluation.tables import run_policies_table, run_twr50_table
 
     lay = Layout(args.results)
     months = sorted(p.name for p in (lay.root / "eval").glob("*") if p.is_dir())
     paths: dict[tuple[str, str], list[Path]] = {}
     for m in months:
-        for pol in POLICIES:
-            found = (sorted((lay.root / "eval" / m / pol).glob("seed*.csv")) if pol in LEARNED
-                     else [q for q in [lay.evaluation(m, pol)] if q.is_file()])
+        for pol in registry.names():
+            found = registry.get(pol).found_files(lay, m)
             if found:
                 paths[(m, pol)] = found
     if not paths:
@@ -57,7 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `hab evaluate run|tables`."""
     p = subparsers.add_parser(
         "evaluate", help="evaluate policies on fixed episodes; results tables",
-        description="Evaluate the DQN and the baselines (stay, random, greedy, oracle) on each month's "
+        description="Evaluate the DQN and the baselines (stay, random, greedy, forecast_planner, oracle) on each month's "
                     "fixed, seeded evaluation episodes (docs/evaluation.md).",
     )
     sub = p.add_subparsers(dest="evaluate_command", metavar="ACTION", required=True)
@@ -68,7 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "RESULTS/eval/MONTH/POLICY.csv; prints the mean and SD of the metrics.",
     )
     run.add_argument("month", metavar="MONTH", type=month_arg, help="YYYY-MM")
-    run.add_argument("policy", choices=POLICIES, help="policy to evaluate")
+    run.add_argument("policy", choices=registry.names(), help="policy to evaluate")
     run.add_argument("--seed", type=int, default=0, metavar="K", help="training seed of a learned policy (default 0)")
     add_results_arg(run)
     run.add_argument("--model", default=None, metavar="ZIP",

@@ -2,22 +2,14 @@
 
 The Snakemake rules build their patterns from `Layout("results")` (wildcards left in braces) and
 the command line from `Layout(--results)`, so a path is spelled once. Learned policies (the DQN)
-have one model and one evaluation file per training seed; the baselines have one evaluation file.
+have one model and one evaluation file per training seed; the baselines have one evaluation file
+(which policy is of which kind: `hab.evaluation.registry`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-
-# Every evaluation policy; the learned ones are trained per month and seed. dqn_tuned is the DQN
-# trained with the month's Optuna study's best parameters (results/tuning/{month}/best.yaml).
-# dqn_ensemble flies all of a month's seeds' DQNs as one controller (the mean of their action
-# values): one evaluation file, like a baseline, but it needs the trained models.
-POLICIES: tuple[str, ...] = ("dqn", "stay", "random", "greedy", "oracle", "dqn_tuned", "dqn_ensemble")
-LEARNED: tuple[str, ...] = ("dqn", "dqn_tuned")
-ENSEMBLES: tuple[str, ...] = ("dqn_ensemble",)
-BASELINES: tuple[str, ...] = tuple(p for p in POLICIES if p not in LEARNED and p not in ENSEMBLES)
 
 
 @dataclass(frozen=True)
@@ -56,13 +48,25 @@ class Layout:
         return self.root / "tuning" / str(month) / "best.yaml"
 
     def evaluation(self, month: str, policy: str, seed: int | str | None = None, learned: bool | None = None) -> Path:
-        """A policy's per-episode evaluation CSV (learned policies: one per training seed; `learned`
-        says which kind a wildcard such as "{policy}" is)."""
-        if policy in LEARNED if learned is None else learned:
+        """A policy's per-episode evaluation CSV: a learned policy's of one training seed
+        (`eval/{month}/{policy}/seed{k}.csv`), a baseline's or an ensemble's
+        (`eval/{month}/{policy}.csv`). `learned` says which kind `policy` is (default: learned when
+        a seed is given); a learned file without a seed is an error."""
+        if seed is not None if learned is None else learned:
             if seed is None:
                 raise ValueError(f"policy {policy} is learned: its evaluation file needs a training seed")
             return self.root / "eval" / str(month) / policy / f"seed{seed}.csv"
         return self.root / "eval" / str(month) / f"{policy}.csv"
+
+    def evaluation_seeds(self, month: str, policy: str) -> dict[int, Path]:
+        """The existing per-seed evaluation files of learned `policy` in `month`, by training seed
+        (ascending: seed 10 after seed 9)."""
+        found = {}
+        for path in (self.root / "eval" / str(month) / policy).glob("seed*.csv"):
+            k = path.stem[len("seed"):]
+            if k.isdigit() and path == self.evaluation(month, policy, int(k)):
+                found[int(k)] = path
+        return dict(sorted(found.items()))
 
     def region_transfer_evaluation(self, trained: str, flown: str, month: str, seed: int | str) -> Path:
         """The evaluation CSV of region `trained`'s model of `month` (one training seed) flown on region

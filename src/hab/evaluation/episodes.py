@@ -28,13 +28,13 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from hab.agents.policies import DQNPolicy, GreedyPolicy, RandomPolicy, StayPolicy
 from hab.agents.pool import score_episodes
 from hab.agents.rollout import PolicyFactory, Tracks, batch_slices, run_batch, simulate_policy
 from hab.core.config import Config
 from hab.core.io import read_table_checked, write_table_atomic
-from hab.core.layout import ENSEMBLES, LEARNED, POLICIES
 from hab.core.rng import TEST_STREAM, generator
+from hab.evaluation import registry
+from hab.evaluation.registry import FactoryContext, ModelPaths
 from hab.sim import Episodes
 from hab.winds.month import MonthData
 
@@ -184,50 +184,16 @@ def read_eval(path: str | Path) -> pd.DataFrame:
 # ---------------------------------------------------------------------------------------------
 
 
-ModelPaths = str | Path | Sequence[str | Path] | None  # one model, or every seed's for an ensemble
-
-
-def load_learned(name: str, month: str, cfg: Config, model_path: ModelPaths) -> DQNPolicy:
-    """The DQN controller of learned policy `name` (dqn, dqn_tuned: one model; dqn_ensemble: the
-    models of `model_path`, every seed's, as one), deciding every `sim.control_interval_steps`."""
-    paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path or [])
-    if not paths or (name in LEARNED and len(paths) != 1):
-        tuned = "tuned/" if name == "dqn_tuned" else ""
-        what = "the month's models, every seed" if name in ENSEMBLES else "one model path"
-        raise ValueError(f"policy {name} for {month} needs {what} (results/models/{month}/{tuned}seed<k>/dqn.zip)")
-    members = [DQNPolicy.load(p, torch_threads=cfg.train.torch_threads, algorithm=cfg.train.algorithm)
-               for p in paths]
-    return DQNPolicy.ensemble(members).every(cfg.sim.control_interval_steps)
-
-
 def make_policy_factory(
     name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: ModelPaths = None,
     stream: str = TEST_STREAM,
 ) -> PolicyFactory:
-    """A `batch index -> policy` factory for the policy `name` (dqn, stay, random, greedy, oracle;
-    dqn_tuned is a DQN too, trained with the month's study's best parameters; dqn_ensemble flies
-    the models of `model_path`, a list of every seed's, as one controller); a policy's own draws
-    of batch b come from `generator(cfg.seed, stream, month, "policy", key, b)` (key: "dqn" for
-    dqn and dqn_tuned, else the policy's name)."""
-    if name in LEARNED or name in ENSEMBLES:
-        dqn = load_learned(name, month, cfg, model_path)
-        eps, key = cfg.eval.dqn_epsilon, "dqn" if name in LEARNED else name
-        if eps > 0.0:
-            return lambda b: dqn.exploring(eps, generator(cfg.seed, stream, month, "policy", key, b))
-        return lambda b: dqn
-    if name == "stay":
-        return lambda b: StayPolicy()
-    if name == "random":
-        return lambda b: RandomPolicy(generator(cfg.seed, stream, month, "policy", "random", b))
-    if name == "greedy":
-        s = cfg.sim
-        return lambda b: GreedyPolicy(s.altitude_min_m, s.altitude_max_m, cfg.eval.greedy_tolerance_m)
-    if name == "oracle":
-        from hab.agents.oracle import OraclePolicy
-
-        oracle = OraclePolicy(synthetic, forecast, cfg.sim, cfg.eval.oracle)
-        return lambda b: oracle
-    raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICIES)}")
+    """A `batch index -> policy` factory for the registered policy `name` (`hab.evaluation.registry`:
+    its builder; a learned policy flies the model of `model_path`, an ensemble the list of every
+    seed's as one controller); a policy's own draws of batch b come from
+    `generator(cfg.seed, stream, month, "policy", key, b)` (key: "dqn" for the learned policies,
+    else the policy's name)."""
+    return registry.get(name).build(FactoryContext(name, month, cfg, synthetic, forecast, model_path, stream))
 
 
 def evaluate_policy(

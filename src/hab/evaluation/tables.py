@@ -29,6 +29,7 @@ import pandas as pd
 
 from hab.core.io import atomic_path
 from hab.core.rng import generator
+from hab.evaluation.registry import display_order
 from hab.evaluation.stats import (
     SETS,
     cells,
@@ -171,8 +172,7 @@ def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
     counted episodes with its 95 % interval, the DQN's paired difference to greedy and the share
     of the greedy-to-oracle gap it closes, and the counted/all episode numbers."""
     months = list(dict.fromkeys(policies["month"]))
-    order = [p for p in ("dqn", "dqn_ensemble", "dqn_tuned", "stay", "random", "greedy", "oracle")
-             if p in set(policies["policy"])]
+    order = display_order(policies["policy"])
     t = policies.set_index(["month", "policy"])
     head = ["month", "episodes (counted / all)", *order]
     has_diff = column_name("counted", "twr50_minus_greedy") in t.columns and "dqn" in order

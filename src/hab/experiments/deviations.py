@@ -301,9 +301,11 @@ def metric_values(work: Path, metric: str) -> dict[str, np.ndarray]:
         return {str(m): np.array([float(frame.loc[m, metric])]) for m in frame.index}
     if not (tables / "policies.csv").exists():
         return {}
-    out = {}
+    from hab.core.layout import Layout
+
+    lay, out = Layout(work / "results"), {}
     for month_dir in sorted((work / "results" / "eval").glob("*/dqn")):
-        files = sorted(month_dir.glob("seed*.csv"), key=lambda f: int(f.stem[4:]))
+        files = lay.evaluation_seeds(month_dir.parent.name, "dqn").values()
         out[month_dir.parent.name] = seed_means([pd.read_csv(f) for f in files], "twr50", "counted")
     return out
 
