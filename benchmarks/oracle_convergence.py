@@ -1,7 +1,10 @@
 """How far the oracle is from converged: its TWR50 as the planner's search grows.
 
     .venv/bin/python -m benchmarks.oracle_convergence [--months 2023-01 ...] [--episodes 128]
-        [--variant NAME=YAML ...] [--out results/tables/oracle_convergence.csv]
+        [--variant NAME=YAML ...] [--policy oracle|forecast_planner] [--out results/tables/oracle_convergence.csv]
+
+`--policy forecast_planner` runs the same study on the forecast planner (`hab.agents.planner`),
+its variants overlays of `eval.forecast_planner`.
 
 The oracle (`hab.agents.oracle`) flies each month's first `--episodes` counted **validation**
 episodes (Table 5's protocol, drawn from `hab.core.rng.VALIDATION_STREAM`, so the study chooses
@@ -48,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=128)
     p.add_argument("--variant", action="append", default=[], metavar="NAME=YAML",
                    help="an eval.oracle overlay, e.g. big='{candidates: 36}' (default: the doublings)")
+    p.add_argument("--policy", default="oracle", choices=("oracle", "forecast_planner"),
+                   help="the planner studied (its eval section is what the variants overlay)")
     p.add_argument("--config", nargs="*", default=[])
     p.add_argument("--results", default="results")
     p.add_argument("--out", default="results/tables/oracle_convergence.csv")
@@ -63,14 +68,15 @@ def main(argv: list[str] | None = None) -> int:
         data = MonthData.load(month, *lay.cubes(month), time_interpolation=base.winds.time_interpolation)
         ref = None
         for name, overlay in variants.items():
-            cfg = from_dict(deep_merge(base.to_dict(), {"eval": {"oracle": overlay}}))
+            cfg = from_dict(deep_merge(base.to_dict(), {"eval": {args.policy: overlay}}))
             t0 = time.process_time()
-            twr = evaluate_policy("oracle", data, cfg, stream=VALIDATION_STREAM)["twr50"].to_numpy()
+            twr = evaluate_policy(args.policy, data, cfg, stream=VALIDATION_STREAM)["twr50"].to_numpy()
             cpu = time.process_time() - t0
             ref = twr if ref is None else ref
             mean, lo, hi = t_interval(twr)
             d, dlo, dhi = t_interval(twr - ref)
-            rows.append({"month": month, "variant": name, "oracle": dataclasses.asdict(cfg.eval.oracle),
+            rows.append({"month": month, "variant": name, "policy": args.policy,
+                         "settings": dataclasses.asdict(getattr(cfg.eval, args.policy)),
                          "episodes": twr.size, "twr50": mean, "twr50_ci_lo": lo, "twr50_ci_hi": hi,
                          "change": d, "change_ci_lo": dlo, "change_ci_hi": dhi, "cpu_s": cpu})
             print(f"{month} {name:>20}: TWR50 {mean:.3f} [{lo:.3f}, {hi:.3f}], change {d:+.3f} "

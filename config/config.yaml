@@ -243,6 +243,23 @@ eval:
     plan_dt_s: 300.0
     segments: 1
     beam: 4
+  # The forecast planner (sees what the DQN sees): the oracle's search above, flown in the forecast
+  # instead of the true winds, with the wind the balloon measured (now and at the decisions its
+  # history observation holds) replacing the forecast at those altitudes: the measured-minus-forecast
+  # wind is added to the forecast with weight exp(-|dz| / measured_decay_m) * exp(-dt / measured_decay_s)
+  # (dz from the measured altitude, dt into the look-ahead; 0: no correction). Converged on validation
+  # episodes (docs/evaluation.md, "The forecast planner").
+  forecast_planner:
+    candidates: 9
+    horizon_steps: 120
+    replan_steps: 30
+    terminal_weight_per_km: 0.02
+    tolerance_m: 150.0
+    plan_dt_s: 300.0
+    segments: 1
+    beam: 4
+    measured_decay_m: 1000.0
+    measured_decay_s: 3600.0
   # Figures: DQN trajectories drawn per month (highest TWR50), heatmap bins per axis and the
   # fewest episodes a heatmap bin needs to be shown.
   trajectories: 4

@@ -243,7 +243,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [dqn, stay, random, greedy, oracle, dqn_tuned, dqn_ensemble]}
+        items: {enum: [dqn, stay, random, greedy, oracle, dqn_tuned, dqn_ensemble, forecast_planner]}
       other_years:
         type: array
         uniqueItems: true
@@ -263,6 +263,20 @@ properties:
           plan_dt_s: {type: number, exclusiveMinimum: 0}
           segments: {type: integer, minimum: 1, maximum: 12, description: "altitude segments of a plan (S > 1: a target for each of S equal parts of the horizon, by beam search)"}
           beam: {type: integer, minimum: 1, description: "plans kept per balloon between segments of the beam search (>= candidates + 1 keeps every plan)"}
+      forecast_planner:
+        type: object
+        additionalProperties: false
+        properties:
+          candidates: {type: integer, minimum: 2}
+          horizon_steps: {type: integer, minimum: 1}
+          replan_steps: {type: integer, minimum: 1}
+          terminal_weight_per_km: {type: number, minimum: 0}
+          tolerance_m: {type: number, exclusiveMinimum: 0}
+          plan_dt_s: {type: number, exclusiveMinimum: 0}
+          segments: {type: integer, minimum: 1, maximum: 12}
+          beam: {type: integer, minimum: 1}
+          measured_decay_m: {type: number, minimum: 0, description: "vertical e-folding (m) of the measured-minus-forecast wind added to the forecast (0: none)"}
+          measured_decay_s: {type: number, minimum: 0, description: "e-folding (s) of that correction along the look-ahead (0: none)"}
       trajectories: {type: integer, minimum: 1}
       heatmap_bins: {type: integer, minimum: 2}
       heatmap_min_count: {type: integer, minimum: 1}

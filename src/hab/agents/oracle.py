@@ -1,7 +1,10 @@
 """The oracle planner: it knows the synthetic winds (the truth) and plans ahead with them.
 
 An upper bound on what a policy can reach from the same starts (none of the published systems
-report one). Receding horizon over altitude plans:
+report one). Its search, `RecedingHorizonSearch`, takes the winds its look-ahead flies in as a
+parameter: the oracle's are the synthetic winds; the forecast planner (`hab.agents.planner`) flies
+the same search in the forecast corrected by what the balloon measured. Receding horizon over
+altitude plans:
 
 - every `replan_steps` (R) steps, for every balloon, the candidates are its current altitude
   (hold) and `candidates` (K) altitudes evenly spread over [altitude_min_m, altitude_max_m];
@@ -72,13 +75,16 @@ def best_candidate(scores: ArrayLike) -> NDArray[np.int64]:
     return np.argmax(np.asarray(scores, dtype=np.float64), axis=1).astype(np.int64)
 
 
-class OraclePolicy:
-    """Receding-horizon altitude planner with the true (synthetic) winds; see the module doc."""
+class RecedingHorizonSearch:
+    """Receding-horizon altitude planner whose look-ahead flies in `winds` (a
+    `hab.winds.lookup.SyntheticWinds`: what moves the look-ahead's balloons), with `forecast` the
+    column the look-ahead's observation reads; see the module doc. Subclasses may correct the
+    look-ahead's winds per balloon (`_measure` at each replan, `_adjust` after each look-ahead step)."""
 
-    name = "oracle"
+    name = "receding_horizon"
 
-    def __init__(self, synthetic: Any, forecast: Any, sim_cfg: SimConfig, cfg: OracleConfig) -> None:
-        self.synthetic = synthetic
+    def __init__(self, winds: Any, forecast: Any, sim_cfg: SimConfig, cfg: OracleConfig) -> None:
+        self.winds = winds
         self.forecast = forecast
         self.sim_cfg = sim_cfg
         self.cfg = cfg
@@ -102,7 +108,7 @@ class OraclePolicy:
         if n not in self._planners:
             # deterministic: mean vertical speeds, no draws (the generator is never used)
             self._planners[n] = BatchSimulator(
-                self.synthetic, self.forecast, self.plan_cfg, n, np.random.default_rng(0), deterministic=True
+                self.winds, self.forecast, self.plan_cfg, n, np.random.default_rng(0), deterministic=True
             )
         return self._planners[n]
 
@@ -117,6 +123,7 @@ class OraclePolicy:
         remaining = int(self.sim_cfg.steps - np.max(sim.steps))
         horizon = max(1, -(-min(self.cfg.horizon_steps, remaining) // self.plan_ratio))  # planner steps
         state = sim.get_state()
+        self._measure(state)
         first, score = self._beam(state, np.array([0, horizon]))  # the one-target plans
         segments = min(self.cfg.segments, horizon)
         if segments == 1:
@@ -127,18 +134,28 @@ class OraclePolicy:
         targets = np.where(better[:, None], plans, first)
         return targets, bounds[:-1] * self.plan_ratio, np.where(better, beam_score, score)
 
+    def _measure(self, state: Any) -> None:
+        """Hook at each replan, with the real simulator's state (`SimState`) of the balloons planned
+        for: the oracle needs nothing (its look-ahead flies in the true winds)."""
+
+    def _adjust(self, planner: Any, n: int) -> None:
+        """Hook after each look-ahead step of `planner` (a `BatchSimulator` of branches of the `n`
+        balloons planned for, balloon-major): the oracle changes nothing."""
+
     def _candidates(self, alt_m: NDArray[np.float64]) -> NDArray[np.float64]:
         return candidate_altitudes(alt_m, self.cfg.candidates, self.sim_cfg.altitude_min_m, self.sim_cfg.altitude_max_m)
 
-    def _fly(self, state: Any, targets: NDArray[np.float64], steps: int) -> tuple[Any, NDArray[np.float64]]:
-        """Fly the balloons of `state` toward `targets` (m, one per balloon) for `steps` planner steps;
-        the planner (its state at the end) and each balloon's reward (in simulator-step units)."""
+    def _fly(self, state: Any, targets: NDArray[np.float64], steps: int, n: int) -> tuple[Any, NDArray[np.float64]]:
+        """Fly the balloons of `state` (branches of `n` balloons, balloon-major) toward `targets` (m,
+        one per balloon) for `steps` planner steps; the planner (its state at the end) and each
+        balloon's reward (in simulator-step units)."""
         planner = self._planner_for(state.n)
         planner.set_state(state, restore_rng=False)
         total = np.zeros(state.n)
         for _ in range(steps):
             actions = altitude_actions(planner.alt, targets, self.plan_tolerance_m)
             _, reward, _, _ = planner.step(actions, with_obs=False)  # the rollout needs no observation
+            self._adjust(planner, n)
             total += reward * self.plan_ratio
         return planner, total
 
@@ -158,7 +175,7 @@ class OraclePolicy:
             b = reward.shape[1]
             cand = self._candidates(state.X[ALT])  # (n * b, c): the kept plans' own altitudes, and the levels
             c = cand.shape[1]
-            planner, total = self._fly(branch_state(state, c), cand.reshape(-1), int(bounds[s + 1] - bounds[s]))
+            planner, total = self._fly(branch_state(state, c), cand.reshape(-1), int(bounds[s + 1] - bounds[s]), n)
             reward = np.repeat(reward, c, axis=1) + total.reshape(n, b * c)  # plan (j, k) at j * c + k
             plans = np.concatenate([np.repeat(plans, c, axis=1), cand.reshape(n, b * c, 1)], axis=2)
             scores = plan_scores(reward, planner.X[DIST].reshape(n, b * c), self.cfg.terminal_weight_per_km)
@@ -175,6 +192,16 @@ class OraclePolicy:
         segment = int(np.searchsorted(self.switch_steps, since, side="right")) - 1
         self._steps_taken += 1
         return altitude_actions(sim.alt, self.targets_m[:, segment], self.cfg.tolerance_m)
+
+
+class OraclePolicy(RecedingHorizonSearch):
+    """Receding-horizon altitude planner with the true (synthetic) winds; see the module doc."""
+
+    name = "oracle"
+
+    def __init__(self, synthetic: Any, forecast: Any, sim_cfg: SimConfig, cfg: OracleConfig) -> None:
+        super().__init__(synthetic, forecast, sim_cfg, cfg)
+        self.synthetic = synthetic
 
 
 def branch_state(state: Any, copies: int) -> Any:

@@ -229,6 +229,18 @@ class OracleConfig:
 
 
 @dataclass(frozen=True)
+class ForecastPlannerConfig(OracleConfig):
+    """The oracle's search planned on what the DQN observes (`hab.agents.planner`): the forecast,
+    corrected by the winds the balloon measured. The measured-minus-forecast wind at each measured
+    altitude is added to the forecast at altitudes within about `measured_decay_m` of it (weight
+    exp(-|dz| / measured_decay_m); 0: none) for about `measured_decay_s` of the look-ahead
+    (weight exp(-dt / measured_decay_s); 0: none)."""
+
+    measured_decay_m: float = 1000.0
+    measured_decay_s: float = 3600.0
+
+
+@dataclass(frozen=True)
 class EvalConfig:
     episodes: int = 512
     # the episodes that count (the paper's Table 5): forecast score above this
@@ -244,6 +256,7 @@ class EvalConfig:
     batch_size: int = 512
     greedy_tolerance_m: float = 150.0
     oracle: OracleConfig = OracleConfig()
+    forecast_planner: ForecastPlannerConfig = ForecastPlannerConfig()
     trajectories: int = 4
     heatmap_bins: int = 10
     heatmap_min_count: int = 5

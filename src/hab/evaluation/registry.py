@@ -204,6 +204,14 @@ def _oracle(ctx: FactoryContext) -> PolicyFactory:
     return lambda b: oracle
 
 
+def _forecast_planner(ctx: FactoryContext) -> PolicyFactory:
+    from hab.agents.planner import ForecastPlannerPolicy
+
+    # the forecast alone: the planner gets no handle on the synthetic (true) winds
+    planner = ForecastPlannerPolicy(ctx.forecast, ctx.cfg.sim, ctx.cfg.eval.forecast_planner)
+    return lambda b: planner
+
+
 register(PolicySpec("dqn", "learned", _dqn, DQN_KEYS, order=0))
 register(PolicySpec("stay", "baseline", _stay, order=3))
 register(PolicySpec("random", "baseline", _random, order=4))
@@ -212,3 +220,6 @@ register(PolicySpec("oracle", "baseline", _oracle, ("eval.oracle",), order=7))
 # the DQN trained with the month's Optuna study's best parameters (results/tuning/{month}/best.yaml)
 register(PolicySpec("dqn_tuned", "learned", _dqn, DQN_KEYS, order=2, tuned=True))
 register(PolicySpec("dqn_ensemble", "ensemble", _dqn, DQN_KEYS, order=1))
+# the forecast planner reads the history the DQN's observation holds: the learned sim keys too
+register(PolicySpec("forecast_planner", "baseline", _forecast_planner,
+                    ("eval.forecast_planner", *LEARNED_SIM_KEYS), order=6))
