@@ -175,3 +175,35 @@ def test_metrics_agree_with_the_simulators_counters(two_layer, small):
     np.testing.assert_allclose(out["final_distance_km"], d[-1], rtol=1e-6)
     assert tracks.lat.shape == (small.sim.steps + 1, 8)
     np.testing.assert_allclose(tracks.lat[0], ep.target_lat)
+
+
+def test_the_tables_pair_the_learned_policies_with_the_forecast_planner():
+    """policies.csv gains, for the DQN and the ensemble (not the baselines), the paired TWR50
+    difference to the forecast planner and the share of the greedy-to-planner gap closed; the
+    README's table prints them beside the oracle's."""
+    from test_tables import eval_frame
+
+    from hab.evaluation.tables import policies_table, summary_markdown
+
+    fs = [0.5, 0.5, 0.0, 0.5]
+    frames = {
+        ("2023-01", "greedy"): [eval_frame(4, [0.2, 0.4, 0.0, 0.6], fs)],
+        ("2023-01", "oracle"): [eval_frame(4, [0.6, 0.8, 0.1, 1.0], fs)],
+        ("2023-01", "forecast_planner"): [eval_frame(4, [0.4, 0.6, 0.1, 0.7], fs)],
+        ("2023-01", "dqn"): [eval_frame(4, [0.4, 0.6, 0.0, 0.8], fs), eval_frame(4, [0.3, 0.5, 0.9, 0.7], fs)],
+        ("2023-01", "dqn_ensemble"): [eval_frame(4, [0.5, 0.6, 0.0, 0.8], fs)],
+    }
+    t = policies_table(frames).set_index("policy")
+    # DQN: counted means 0.55 (seed means 0.6, 0.5) against the planner's 0.5667
+    assert t.loc["dqn", "counted_twr50_minus_forecast_planner"] == pytest.approx(0.55 - 1.7 / 3)
+    assert t.loc["dqn_ensemble", "counted_twr50_minus_forecast_planner"] == pytest.approx((1.9 - 1.7) / 3)
+    # gap closed to the planner: (0.55 - 0.4) / (0.5667 - 0.4)
+    assert t.loc["dqn", "counted_gap_closed_forecast_planner"] == pytest.approx(0.15 / (1.7 / 3 - 0.4))
+    assert t.loc["dqn", "counted_gap_closed_forecast_planner_ci_lo"] <= t.loc["dqn", "counted_gap_closed_forecast_planner_ci_hi"]
+    assert pd.isna(t.loc["greedy", "counted_twr50_minus_forecast_planner"])
+    assert pd.isna(t.loc["forecast_planner", "counted_twr50_minus_forecast_planner"])
+    lines = summary_markdown(policies_table(frames)).strip().splitlines()
+    assert lines[2] == ("| month | episodes (counted / all) | dqn | dqn_ensemble | greedy | forecast_planner | oracle "
+                        "| DQN - greedy | gap closed | DQN - forecast_planner | dqn_ensemble - forecast_planner "
+                        "| gap closed to forecast_planner |")
+    assert "| 90 % [" in lines[4]

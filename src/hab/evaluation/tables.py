@@ -29,7 +29,7 @@ import pandas as pd
 
 from hab.core.io import atomic_path
 from hab.core.rng import generator
-from hab.evaluation.registry import display_order
+from hab.evaluation.registry import display_order, names
 from hab.evaluation.stats import (
     SETS,
     cells,
@@ -80,13 +80,16 @@ def policies_long(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame:
     """Per (month, policy), long: per episode set, mean, SD and CI of TWR25/50/75, mean total reward
     and final distance (km), and (where greedy and the oracle were run) the paired TWR50
     difference to greedy and the share of the greedy-to-oracle gap closed; for dqn_tuned, the
-    paired TWR50 difference to the default DQN (seed against seed)."""
+    paired TWR50 difference to the default DQN (seed against seed); for every policy but the
+    baselines, where the forecast planner was run, the paired TWR50 difference to it and the
+    share of the greedy-to-forecast-planner gap closed."""
     rows: list[dict[str, Any]] = []
     for (month, policy), fr in frames.items():
         same_episodes(fr, f"{month} {policy}")
         greedy = frames.get((month, "greedy"))
         oracle = frames.get((month, "oracle"))
         default = frames.get((month, "dqn"))
+        planner = None if policy in names("baseline") else frames.get((month, "forecast_planner"))
         key = {"month": month, "policy": policy}
         rows += cells(key, "", "seeds", value=len(fr))
         for which in SETS:
@@ -108,6 +111,16 @@ def policies_long(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame:
                     lo, hi = gap_closed_interval(fr, greedy[0], oracle[0], which,
                                                  generator(0, "gap closed", month, policy, which))
                     rows += cells(key, which, "gap_closed", value=gap_closed(mean, g, o), ci_lo=lo, ci_hi=hi)
+            if planner is not None:
+                d = paired_difference(fr, planner, "twr50", which, pairing="episode")
+                rows += interval_cells(key, which, "twr50_minus_forecast_planner", d)
+                if greedy is not None:
+                    g = float(seed_means(greedy, "twr50", which).mean())
+                    p = float(seed_means(planner, "twr50", which).mean())
+                    lo, hi = gap_closed_interval(fr, greedy[0], planner[0], which,
+                                                 generator(0, "gap closed", month, policy, which, "forecast_planner"))
+                    rows += cells(key, which, "gap_closed_forecast_planner", value=gap_closed(mean, g, p),
+                                  ci_lo=lo, ci_hi=hi)
             if policy == "dqn_tuned" and default is not None:
                 d = paired_difference(fr, default, "twr50", which, pairing="seed")
                 rows += interval_cells(key, which, "twr50_minus_dqn", d)
@@ -157,20 +170,23 @@ def _cell(r: pd.Series, metric: str) -> str:
     mean, lo, hi = (r.get(column_name("counted", metric, s), float("nan"))
                     for s in (_ESTIMATE[metric], "ci_lo", "ci_hi"))
     bounded = np.isfinite(lo) and np.isfinite(hi)
-    if metric == "gap_closed":
+    if metric.startswith("gap_closed"):
         if not np.isfinite(mean):
             return ""
         return f"{100 * mean:.0f} %" + (f" [{100 * lo:.0f}, {100 * hi:.0f}]" if bounded else "")
     return f"{mean:.3f} [{lo:.3f}, {hi:.3f}]" if bounded else f"{mean:.3f}"
 
 
-_ESTIMATE = {"twr50": "mean", "twr50_minus_greedy": "value", "gap_closed": "value"}
+_ESTIMATE = {"twr50": "mean", "twr50_minus_greedy": "value", "gap_closed": "value",
+             "twr50_minus_forecast_planner": "value", "gap_closed_forecast_planner": "value"}
 
 
 def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
     """The README's results table from `policies.csv`: per month, each policy's mean TWR50 on the
     counted episodes with its 95 % interval, the DQN's paired difference to greedy and the share
-    of the greedy-to-oracle gap it closes, and the counted/all episode numbers."""
+    of the greedy-to-oracle gap it closes, and the counted/all episode numbers; where the forecast
+    planner flew, the DQN's and the ensemble's paired difference to it and the share of the
+    greedy-to-forecast-planner gap the DQN closes."""
     months = list(dict.fromkeys(policies["month"]))
     order = display_order(policies["policy"])
     t = policies.set_index(["month", "policy"])
@@ -178,6 +194,11 @@ def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
     has_diff = column_name("counted", "twr50_minus_greedy") in t.columns and "dqn" in order
     if has_diff:
         head += ["DQN - greedy", "gap closed"]
+    vs_planner = [p for p in ("dqn", "dqn_ensemble") if p in order
+                  and column_name("counted", "twr50_minus_forecast_planner") in t.columns]
+    head += [f"{'DQN' if p == 'dqn' else p} - forecast_planner" for p in vs_planner]
+    if "dqn" in vs_planner:
+        head.append("gap closed to forecast_planner")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for m in months:
         first = t.loc[(m, order[0])]
@@ -185,6 +206,9 @@ def summary_markdown(policies: pd.DataFrame, source: str = "") -> str:
         row += [_cell(t.loc[(m, p)], "twr50") for p in order]
         if has_diff:
             row += [_cell(t.loc[(m, "dqn")], "twr50_minus_greedy"), _cell(t.loc[(m, "dqn")], "gap_closed")]
+        row += [_cell(t.loc[(m, p)], "twr50_minus_forecast_planner") for p in vs_planner]
+        if "dqn" in vs_planner:
+            row.append(_cell(t.loc[(m, "dqn")], "gap_closed_forecast_planner"))
         lines.append("| " + " | ".join(row) + " |")
     note = (f"Mean TWR50 on the episodes with forecast score > 0 (the paper's Table 5 protocol), "
             f"95 % intervals in brackets{f'; {source} data' if source else ''}.")
