@@ -288,6 +288,18 @@ real:
   soundings_dir: resources/real/tucson
   radiowinds_dir: resources/real/radiowinds
 
+# Station keeping on real winds (`snakemake -c2 real_winds --configfile config/config.yaml
+# config/tucson.yaml`, docs/real-winds.md; read by no other target): the months' pages come from
+# real.soundings_dir, the truth cube from them alone, and the observed forecast (no ERA5 there) is
+# `synthetic` (the truth at the forecast levels: the paper's perfect forecast) or `persistence`
+# (the previous 00Z/12Z ascent, 12 h old, at the forecast levels; the first 12 h of each month are
+# no episode start). Each calendar month's models train on the other years of `months` and fly
+# the months of test_years out of sample; a month needs ascents on min_ascent_days days or more.
+real_winds:
+  forecast: persistence
+  test_years: [2019]
+  min_ascent_days: 2
+
 # Other regions, for the paper's region-transfer claim (results/tables/region_transfer.csv, not part
 # of `all`): name -> overlay of the sections that differ (region, stations, offline, soundings, era5).
 # Each region's whole pipeline runs under regions/<name>/ (a Snakemake module) with this config

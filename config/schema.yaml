@@ -305,6 +305,18 @@ properties:
       soundings_dir: {type: string, minLength: 1, description: "folder of UWyo TEXT:LIST month pages (plain or .gz) read by the real-data targets"}
       radiowinds_dir: {type: string, minLength: 1, description: "folder of RadioWinds direction tables STATION-YYYY-{radiosonde,era5}.csv"}
 
+  real_winds:
+    type: object
+    additionalProperties: false
+    properties:
+      forecast: {enum: [synthetic, persistence], description: "the observed forecast without ERA5: the truth at the forecast levels, or the previous ascent (12 h old)"}
+      test_years:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 1000, maximum: 9999}
+      min_ascent_days: {type: integer, minimum: 2, description: "fewest days with a usable ascent a real-winds month needs"}
+
   regions:
     type: object
     description: "other regions, name -> overlay of the sections that differ; each has its own pipeline in regions/<name>/"

@@ -288,6 +288,19 @@ class RealConfig:
 
 
 @dataclass(frozen=True)
+class RealWindsConfig:
+    """Station keeping on real winds (hab.experiments.real_winds, docs/real-winds.md): the observed
+    forecast where no ERA5 exists, and which years are flown out of sample."""
+
+    # synthetic: the truth at the forecast levels; persistence: the previous ascent, 12 h old
+    forecast: Literal["synthetic", "persistence"] = "persistence"
+    # the years flown out of sample; each calendar month's models train on its other years
+    test_years: tuple[int, ...] = (2019,)
+    # fewest days with a usable ascent a month needs
+    min_ascent_days: int = 2
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole pipeline configuration (see config/README.md)."""
 
@@ -307,6 +320,7 @@ class Config:
     eval: EvalConfig = EvalConfig()
     experiments: ExperimentsConfig = ExperimentsConfig()
     real: RealConfig = RealConfig()
+    real_winds: RealWindsConfig = RealWindsConfig()
     # other regions (name -> overlay of the sections that differ), each with its own pipeline
     regions: dict[str, dict[str, Any]] = field(default_factory=dict)
 
