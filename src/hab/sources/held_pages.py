@@ -10,10 +10,7 @@ importer of `hab soundings import`) and writes the month's manifest as the raw s
 
 from __future__ import annotations
 
-import gzip
 import re
-import shutil
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -60,16 +57,6 @@ def month_pages(folder: str | Path, months: Sequence[str]) -> dict[str, Path]:
     return {m: found[m][0] for m in months}
 
 
-def _plain_copy(page: Path, tmp: Path) -> Path:
-    """`page` itself, or a gunzipped copy of it in `tmp` (same name without .gz)."""
-    if page.suffix != ".gz":
-        return page
-    out = tmp / page.with_suffix("").name
-    with gzip.open(page, "rb") as src, open(out, "wb") as dst:
-        shutil.copyfileobj(src, dst)
-    return out
-
-
 def import_month_page(cfg: Config, page: str | Path, month: str, out_dir: str | Path,
                       progress: bool = False) -> pd.DataFrame:
     """Import every ascent of `month` on `page` into `out_dir` and write its manifest; return it.
@@ -82,14 +69,11 @@ def import_month_page(cfg: Config, page: str | Path, month: str, out_dir: str | 
     from hab.sources.soundings import NoSounding, SoundingError
 
     page, out = Path(page), Path(out_dir)
-    with tempfile.TemporaryDirectory(prefix="hab-page-") as tmp:
-        plain = _plain_copy(page, Path(tmp))
-        plan = sounding_import.plan_import([plain], out, cfg.stations, cfg.soundings.hours_utc, month=month,
-                                           replace=True)
-        if not plan.writes and not plan.unchanged and not plan.rejected:
-            raise SoundingError(f"{page}: no ascent of the page fits month {month} and the config's stations "
-                                f"({', '.join(s.id for s in cfg.stations)}); skipped: {plan.skipped[:3]}")
-        sounding_import.run_import(plan)
+    plan = sounding_import.plan_import([page], out, cfg.stations, cfg.soundings.hours_utc, month=month, replace=True)
+    if not plan.writes and not plan.unchanged and not plan.rejected:
+        raise SoundingError(f"{page}: no ascent of the page fits month {month} and the config's stations "
+                            f"({', '.join(s.id for s in cfg.stations)}); skipped: {plan.skipped[:3]}")
+    sounding_import.run_import(plan)
 
     def not_on_page(station: object, time: pd.Timestamp) -> pd.DataFrame:
         raise NoSounding(f"not on the held page {page.name}")
