@@ -146,3 +146,57 @@ def test_the_expected_table_covers_every_vendored_page():
     assert sorted(p.name for p in PAGES.glob("*.txt.gz")) == [f"TUS_72274_{m}.txt.gz" for m in sorted(EXPECTED)]
     assert sum(v[0] for v in EXPECTED.values()) == 959
     assert Counter(k for v in EXPECTED.values() for k in v[3]) == {"not_sounding_hour": 3}
+
+
+def _edit_speeds(text: str, title: str, edit) -> str:
+    """`text` with the SKNT column of the ascent `title` replaced row by row: ``edit(k, knots) -> knots | None``
+    (k counts the ascent's table rows; None keeps the row)."""
+    lines = text.split("\n")
+    i = next(k for k, ln in enumerate(lines) if title in ln)
+    while lines[i].split()[:2] != ["PRES", "HGHT"]:
+        i += 1
+    a, b = 7 * WIDTH, 8 * WIDTH  # SKNT, the 8th column
+    k, i = 0, i + 3
+    while lines[i][:WIDTH].strip().replace(".", "", 1).isdigit():
+        cell = lines[i][a:b].strip()
+        new = edit(k, int(cell)) if cell else None
+        if new is not None:
+            lines[i] = lines[i][:a] + f"{new:{WIDTH}d}" + lines[i][b:]
+        k, i = k + 1, i + 1
+    return "\n".join(lines)
+
+
+def test_a_few_absurd_speeds_cost_their_levels_and_a_scaled_ascent_costs_itself_never_the_page(tmp_path, capsys):
+    month, title = "2017-01", "Observations at 00Z 27 Jan 2017"  # the page's fastest jet: 155 kt
+    text = gzip.decompress((PAGES / f"TUS_72274_{month}.txt.gz").read_bytes()).decode()
+    clean = tmp_path / "clean" / month
+    (tmp_path / "clean.txt").write_text(text)
+    assert main(["soundings", "import", str(tmp_path / "clean.txt"), "--out", str(clean)]) == 0
+    wild = dict(zip(range(5, 10), (240, 310, 275, 290, 250)))  # 5 lower levels of 5-20 kt now 240-310 kt
+    spiked = tmp_path / "spiked.txt"
+    spiked.write_text(_edit_speeds(text, title, lambda k, kt: wild.get(k)))
+    out = tmp_path / "spiked" / month
+    capsys.readouterr()
+    assert main(["soundings", "import", str(spiked), "--out", str(out)]) == 0
+    assert f"{spiked}: 61 ascent(s) of TUS: 61 written, 0 unchanged, 0 rejected" in capsys.readouterr().out
+    for path in sorted((clean / "TUS").glob("*.csv")):
+        got, want = soundings.read_canonical(out / "TUS" / path.name), soundings.read_canonical(path)
+        if path.stem != "2017012700":
+            assert got.equals(want)
+            continue
+        hit = want["speed_ms"].notna() & ~got["speed_ms"].notna()
+        assert int(hit.sum()) == 5 and hit[hit].index.max() < 12  # exactly the edited lower levels lost their wind
+        assert got[~hit].equals(want[~hit]) and got["temperature_c"].equals(want["temperature_c"])
+        counts = soundings.read_qc(soundings.qc_path(out / "TUS" / path.name))
+        assert (counts["winds_blanked"], counts["wind_spikes"]) == (5, 5)
+    scaled = tmp_path / "scaled.txt"
+    scaled.write_text(_edit_speeds(text, title, lambda k, kt: round(kt * 1.94)))  # knots read as if in ~m/s x 1.94
+    out = tmp_path / "scaled" / month
+    assert main(["soundings", "import", str(scaled), "--out", str(out)]) == 0
+    printed = capsys.readouterr()
+    assert f"{scaled}: 61 ascent(s) of TUS: 60 written, 0 unchanged, 1 rejected (1 wrong wind unit)" in printed.out
+    assert "2017-01-27 00Z rejected" in printed.err and "wrong unit" in printed.err
+    assert not (out / "TUS" / "2017012700.csv").exists()
+    reason, message, _ = soundings.read_rejected(out / "TUS" / "2017012700.rejected")
+    assert reason == "wrong_unit" and "scaled.txt (72274 TUS Tucson Observations at 00Z 27 Jan 2017)" in message
+    assert len(list((out / "TUS").glob("*.csv"))) == 60
