@@ -69,6 +69,7 @@ def ordering_table(table: pd.DataFrame, policies: Sequence[str] = ORDERING_POLIC
     in decreasing order, which leads and trails, and whether the order is the paper's (only where
     the year has all four of the paper's months)."""
     paper = tuple(order_of(paper_twr50()))  # July > April > October > January
+    keys = sorted(set(table["calendar_month"]))
     rows = []
     for (year, policy), g in table.groupby(["year", "policy"], sort=True):
         if policy not in policies:
@@ -76,7 +77,7 @@ def ordering_table(table: pd.DataFrame, policies: Sequence[str] = ORDERING_POLIC
         values = dict(zip(g["calendar_month"], g["counted_twr50_mean"].astype(float), strict=True))
         order = order_of(values)
         row: dict[str, object] = {"year": int(year), "policy": policy, "sample": g["sample"].iloc[0]}
-        row |= {f"twr50_{month_name(k)}": values[k] for k in sorted(values)}
+        row |= {f"twr50_{month_name(k)}": values.get(k, np.nan) for k in keys}
         row["order"] = " > ".join(month_name(k) for k in order)
         row["leads"], row["trails"] = month_name(order[0]), month_name(order[-1])
         has_all = set(paper) <= set(values)
