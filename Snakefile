@@ -36,6 +36,7 @@ include: "workflow/rules/train.smk"
 include: "workflow/rules/eval.smk"
 include: "workflow/rules/experiments.smk"
 include: "workflow/rules/regions.smk"
+include: "workflow/rules/real.smk"
 include: "workflow/rules/real_winds.smk"
 
 

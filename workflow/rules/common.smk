@@ -56,3 +56,10 @@ def region_transfer_files(layouts):
             rows += [["", flown, m, p, eval_files(p, m, layouts[flown])]
                      for p in EVAL_POLICIES if p in BASELINES]
     return rows
+
+
+def real_files(key):
+    """The files of the real-data folder `real.<key>` of the config (relative to the working
+    directory), sorted: the inputs of the real-data check, so a file dropped there reruns it."""
+    folder = Path(getattr(CFG.real, key))
+    return sorted(str(p) for p in folder.iterdir() if p.is_file()) if folder.is_dir() else []

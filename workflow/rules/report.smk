@@ -7,6 +7,7 @@ SECTION_DQN = "2 Station keeping with DQN"
 SECTION_WINDS = "3 Synthetic forecast modeling"
 SECTION_CLASSIFICATION = "4.1 Forecast classification"
 SECTION_TWR = "4.2 Forecast score and TWR evaluation"
+SECTION_REAL = "5 Real winds: the offline source checked"
 
 # results/tables/{name}.csv -> (title, report category, caption file in workflow/report/).
 REPORT_TABLES = {
