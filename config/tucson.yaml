@@ -30,6 +30,8 @@ real_winds:
   test_years: [2019]
   min_ascent_days: 2
 eval:
+  # Table 5's protocol with the forecast planner beside it (it plans in the observed forecast)
+  policies: [dqn, dqn_ensemble, stay, random, greedy, forecast_planner, oracle]
   # no other years or regions here: the profile's own years are the other years
   other_years: []
 regions: {}
