@@ -323,6 +323,57 @@ def test_a_level_whose_pressure_rises_with_height_costs_that_level(fixtures_dir,
         soundings.read_canonical(soundings_csv)
 
 
+# --------------------------------------------------------------------------- tables cut short
+
+
+def test_a_table_cut_mid_row_is_an_error_naming_the_file_and_line(tmp_path):
+    from hab.core.errors import DataError
+    from hab.core.io import read_table_checked, write_table_atomic
+
+    table = pd.DataFrame({"month": ["2023-07"] * 4, "policy": ["dqn", "greedy", "stay", "random"],
+                          "twr50_mean": [0.51234, 0.4, 0.1, 0.05]})
+    path = tmp_path / "policies.csv"
+    write_table_atomic(table, path, list(table.columns), "policies table", time_columns=())
+    text = path.read_text()
+    assert read_table_checked(path, list(table.columns), "policies table", time_columns=()).equals(table)
+    cut = tmp_path / "cut.csv"
+    cut.write_text(text[: text.index("0.1") + 2])  # "...,stay,0." : 0.1 would be read as 0
+    with pytest.raises(DataError, match=r"policies table .*cut\.csv: line 4 is cut short \(the file does not end with "
+                                        r"a line end: '2023-07,stay,0\.'\)"):
+        read_table_checked(cut, list(table.columns), "policies table", time_columns=())
+    short = tmp_path / "short.csv"
+    short.write_text(text.replace("greedy,0.4\n", "greedy\n"))  # a row that lost its last field
+    with pytest.raises(DataError, match=r"short\.csv: line 3 has 2 field\(s\), the header 3"):
+        read_table_checked(short, list(table.columns), "policies table", time_columns=())
+    (tmp_path / "empty.csv").write_text("")
+    with pytest.raises(DataError, match=r"empty\.csv: empty file"):
+        read_table_checked(tmp_path / "empty.csv", list(table.columns), "policies table", time_columns=())
+
+
+def test_a_canonical_sounding_and_held_csv_cut_mid_row_are_errors_naming_them(fixtures_dir, tmp_path, capsys):
+    from hab.sources import soundings
+
+    page = fixtures_dir / "uwyo-text/TUS_72274_2019-09.txt"
+    out = tmp_path / "2019-09"
+    assert main(["soundings", "import", str(page), "--out", str(out)]) == 0
+    csv = out / "TUS" / "2019090100.csv"
+    text = csv.read_text()
+    csv.write_text(text[:-4])  # the last row's dewpoint cut short
+    with pytest.raises(SoundingError, match=rf"canonical sounding {csv}: line {text.count(chr(10))} is cut short"):
+        soundings.read_canonical(csv)
+    held = fixtures_dir / "uwyo-csv/extracted/wyoming_high_alt_sounding.csv"
+    cut = tmp_path / "held.csv"
+    cut.write_text(held.read_text()[:-3])  # the last wind speed "x.y" cut to "x"
+    capsys.readouterr()
+    assert main(["soundings", "import", str(cut), "--station", "BOI", "--out", str(tmp_path / "2010-12")]) == 2
+    assert "held.csv: line 133 is cut short (the uwyo-csv file does not end with a line end" in capsys.readouterr().err
+    assert not (tmp_path / "2010-12").exists()
+    rw = tmp_path / "HILO-Nov-1-2023-00z-WYOMING.csv"
+    rw.write_text((fixtures_dir / "radiowinds/HILO-Nov-1-2023-00z-WYOMING.csv").read_text()[:-20])
+    with pytest.raises(SoundingError, match=r"HILO-Nov-1-2023-00z-WYOMING\.csv: line \d+ is cut short"):
+        uwyo.parse_file(rw, station=uwyo.resolve_station([], station_id="ITO", wmo=91285))
+
+
 # --------------------------------------------------------------------------- wind cubes
 
 
@@ -360,6 +411,31 @@ def test_a_cube_with_a_missing_chunk_is_refused_by_every_reader(tmp_path):
     proc = hab("forecast-score", str(store), "--lat", "33.5", "--lon", "-110.5")
     assert proc.returncode == 2 and "lacks 1 of its 6 chunk(s)" in proc.stderr
     no_traceback(proc)
+
+
+@pytest.mark.parametrize("keep", [0, 5, 20, "half", "all_but_one"])
+def test_a_cube_with_a_chunk_cut_short_is_refused_not_read_as_garbage(tmp_path, keep):
+    store = tmp_path / "2023-07.zarr"
+    write_cube(small_cube(), store)
+    chunk = store / "v" / "c" / "2" / "0" / "0" / "0"
+    data = chunk.read_bytes()
+    size = {"half": len(data) // 2, "all_but_one": len(data) - 1}.get(keep, keep)
+    chunk.write_bytes(data[:size])  # an interrupted copy: Blosc itself would decode it into wrong values
+    said = f"its Blosc header declares {len(data)}" if size >= 16 else "shorter than a Blosc header"
+    msg = rf"2023-07\.zarr: variable 'v' chunk \(2, 0, 0, 0\) \(one chunk per time step: time index 2\) is {size} bytes, {said}"
+    with pytest.raises(CubeLayoutError, match=msg):
+        open_cube(store, kind="synthetic")
+    with pytest.raises(CubeLayoutError, match=msg):
+        SyntheticWinds.from_zarr(store)
+
+
+def test_a_cube_whose_coordinate_chunk_is_cut_is_refused(tmp_path):
+    store = tmp_path / "2023-07.zarr"
+    write_cube(small_cube(), store)
+    chunk = store / "time" / "c" / "0"
+    chunk.write_bytes(chunk.read_bytes()[:-3])
+    with pytest.raises(CubeLayoutError, match=r"2023-07\.zarr: not a readable Zarr store \(.*[Dd]ecompression"):
+        open_cube(store)
 
 
 def test_a_cube_with_nan_winds_written_by_other_tools_is_refused(tmp_path):

@@ -120,12 +120,76 @@ def test_without_levels_all_levels_are_kept_in_decreasing_pressure(euroc):
     assert ds.sizes["level"] == 37 and ds["level"].values[0] == 1000 and ds["level"].values[-1] == 1
 
 
-def test_truncated_netcdf_is_an_error_naming_the_file(euroc, tmp_path):
-    bad = tmp_path / "truncated.nc"
+def _held_copy(src: Path, dst: Path, fmt: str, old_layout: bool = False) -> Path:
+    """The fixture in the netCDF format `fmt`, coordinates first (as the CDS writes them), in the new or old
+    CDS layout; netCDF3 copies of the old layout have the time as record dimension and packed shorts, as
+    the old CDS netCDF3 files."""
+    if old_layout:
+        _old_layout(src, dst.with_suffix(".tmp.nc"))
+        src = dst.with_suffix(".tmp.nc")
+    with xr.open_dataset(src) as ds:
+        ds = ds.load()
+    out = xr.Dataset(coords={k: ds[k] for k in ds.coords}, attrs=ds.attrs)
+    for v in ("z", "t", "u", "v"):
+        out[v] = ds[v]
+        out[v].encoding = {}
+    kw: dict = {"format": fmt, "engine": "netcdf4"}
+    if old_layout and fmt.startswith("NETCDF3"):
+        kw["unlimited_dims"] = ["time"]
+        kw["encoding"] = {v: {"dtype": "int16", "scale_factor": float(abs(out[v]).max()) / 32000.0, "add_offset": 0.0,
+                              "_FillValue": np.int16(-32767)} for v in ("u", "v", "z")}
+    out.to_netcdf(dst, **kw)
+    return dst
+
+
+def test_an_interrupted_copy_of_a_classic_file_reads_as_wrong_winds_without_the_size_check(euroc, tmp_path):
+    held = _held_copy(euroc, tmp_path / "held.nc", "NETCDF3_64BIT")
+    data = held.read_bytes()
+    cut = tmp_path / "copy.nc"
+    cut.write_bytes(data[: int(len(data) * 0.9)])  # the copy stopped at 90 %
+    with xr.open_dataset(held) as whole, xr.open_dataset(cut, engine="netcdf4") as part:
+        error = float(abs(part["v"] - whole["v"]).max())  # the library reads it: v's later values are zeros
+    assert error > 20.0
+    with pytest.raises(Era5Error, match=r"copy\.nc: truncated netCDF file: the file is \d+ bytes but its header "
+                                        r"declares 10 variable\(s\) that end at byte \d+ \(variable v\): cut short"):
+        era5.open_canonical(cut, LEVELS)
+
+
+@pytest.mark.parametrize("fmt, old_layout", [("NETCDF4", False), ("NETCDF4", True), ("NETCDF3_64BIT", False),
+                                             ("NETCDF3_64BIT", True), ("NETCDF3_CLASSIC", True),
+                                             ("NETCDF4_CLASSIC", False)])
+def test_every_truncated_era5_file_is_an_error_naming_it(euroc, fixtures_dir, tmp_path, fmt, old_layout):
+    held = _held_copy(euroc, tmp_path / "held.nc", fmt, old_layout)
+    whole = era5.open_canonical(held, LEVELS)
+    xr.testing.assert_allclose(whole[["u", "v"]], era5.open_canonical(euroc, LEVELS)[["u", "v"]], atol=2e-3)
+    data = held.read_bytes()
+    n = len(data)
+    for size in sorted({2, 6, 40, 300, 2000, n // 4, n // 2, int(n * 0.9), n - 1000, n - 4, n - 1}):
+        bad = tmp_path / f"cut_{size}.nc"
+        bad.write_bytes(data[:size])
+        with pytest.raises(Era5Error, match=rf"cut_{size}\.nc: (truncated netCDF file|cannot read|not a netCDF)"):
+            era5.open_canonical(bad, LEVELS)
+    # the real fixtures themselves are whole, and a file with bytes beyond its end is not refused
+    for name in FIXTURES:
+        assert era5.open_canonical(fixtures_dir / "era5" / name, LEVELS).sizes["level"] == 7
+    longer = tmp_path / "longer.nc"
+    longer.write_bytes(data + b"\0" * 100)
+    assert era5.open_canonical(longer, LEVELS).sizes["time"] == whole.sizes["time"]
+
+
+def test_the_truncation_message_says_what_the_header_or_superblock_declares(euroc, tmp_path):
     data = euroc.read_bytes()
-    bad.write_bytes(data[: len(data) // 2])
-    with pytest.raises(Era5Error, match="truncated.nc.*truncated or corrupt"):
-        era5.open_canonical(bad)
+    (tmp_path / "h5.nc").write_bytes(data[: len(data) // 2])
+    with pytest.raises(Era5Error, match=rf"h5\.nc: truncated netCDF file: the file is {len(data) // 2} bytes but its "
+                                        rf"HDF5 superblock says it ends at byte {len(data)}: cut short"):
+        era5.open_canonical(tmp_path / "h5.nc")
+    rec = _held_copy(euroc, tmp_path / "rec.nc", "NETCDF3_64BIT", old_layout=True).read_bytes()
+    (tmp_path / "rec_cut.nc").write_bytes(rec[:-10])
+    with pytest.raises(Era5Error, match=r"rec_cut\.nc: truncated netCDF file: .* 40 record\(s\) that end at byte"):
+        era5.open_canonical(tmp_path / "rec_cut.nc")
+    (tmp_path / "head.nc").write_bytes(rec[:200])
+    with pytest.raises(Era5Error, match=r"head\.nc: truncated netCDF file: the file is 200 bytes and its header is cut"):
+        era5.open_canonical(tmp_path / "head.nc")
 
 
 @pytest.mark.parametrize("var", ["u", "v", "z"])

@@ -1,17 +1,23 @@
-"""Atomic file output: write to a temporary name beside the target, then rename.
+"""Atomic file output: write to a temporary name beside the target, then rename; and the checks that
+a table read back is whole.
 
-A reader (or a rerun after a crash) never sees a half-written file under its final name.
+A reader (or a rerun after a crash) never sees a half-written file under its final name; a file
+cut short elsewhere (an interrupted copy) is refused when read (`check_not_cut`,
+`check_row_widths`), naming the file and the line.
 """
 
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import shutil
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from hab.core.errors import DataError
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -91,16 +97,46 @@ def read_table_checked(
 ) -> "pd.DataFrame":
     """Read a CSV written by `write_table_atomic`: every one of `columns` must be there (a
     `ValueError` naming `what`, the file and the missing columns otherwise), times parsed (UTC,
-    naive datetime64[ns]). A missing file is a `FileNotFoundError` naming it."""
+    naive datetime64[ns]). A missing file is a `FileNotFoundError` naming it; a file cut short
+    (`check_not_cut`) or with a row of another width than the header (`check_row_widths`) a
+    `DataError` naming the file and the line, before any value is used."""
     import pandas as pd
 
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"{what} {p} does not exist")
-    df = pd.read_csv(p)
+    text = p.read_text()
+    check_not_cut(text, p, what)
+    check_row_widths(text, p, what)
+    df = pd.read_csv(io.StringIO(text))
     missing = [c for c in columns if c not in df]
     if missing:
         raise ValueError(f"{what} {p} lacks columns {missing} (has {list(df.columns)})")
     for c in time_columns:
         df[c] = pd.to_datetime(df[c]).astype("datetime64[ns]")
     return df
+
+
+def check_not_cut(text: str, path: str | Path, what: str) -> None:
+    """A `DataError` naming `what`, `path` and the line when `text` (a file's whole content) is
+    empty or does not end with a line end: every table and CSV hab writes ends with one, so a
+    file without it was cut short inside its last line (an interrupted write or copy)."""
+    if not text:
+        raise DataError(f"{what} {path}: empty file (not even a header)")
+    if not text.endswith("\n"):
+        line = text.count("\n") + 1
+        raise DataError(f"{what} {path}: line {line} is cut short (the file does not end with a line end: "
+                        f"{text.rsplit(chr(10), 1)[-1][-40:]!r}); truncated by an interrupted write or copy?")
+
+
+def check_row_widths(text: str, path: str | Path, what: str) -> None:
+    """A `DataError` naming `what`, `path` and the line of the first CSV row whose number of fields
+    differs from the header's (a row cut short, or rows glued together by a partial copy)."""
+    import csv
+
+    rows = csv.reader(io.StringIO(text))
+    header = next(rows, [])
+    for line, row in enumerate(rows, start=2):
+        if row and len(row) != len(header):
+            raise DataError(f"{what} {path}: line {line} has {len(row)} field(s), the header {len(header)}; "
+                            "the file was cut short or damaged (an interrupted write or copy?)")

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from hab.core.config import Config, ConfigError
 from hab.core.io import atomic_path
 from hab.core.months import days_in_month, parse_month
+from hab.sources import netcdf_size
 from hab.sources.retry import with_retries
 
 CDS_HOWTO = "https://cds.climate.copernicus.eu/how-to-api"
@@ -324,12 +325,17 @@ def open_canonical(
     """Read an ERA5 netCDF file (old or new CDS layout) into the canonical Dataset, loaded in memory.
 
     `levels_hpa`: the levels (hPa) that must be present and are kept. Errors (`Era5Error`)
-    name the file (`name`, default the path): not netCDF, truncated, missing u/v/z or levels.
+    name the file (`name`, default the path): not netCDF, truncated (the size its header or
+    superblock implies, `hab.sources.netcdf_size`, checked before any value is read), missing
+    u/v/z or levels.
     """
     path = Path(path)
     name = name or str(path)
     if not path.is_file():
         raise FileNotFoundError(f"{name}: no such ERA5 file")
+    cut = netcdf_size.problem(path)  # before any value is read: a cut classic file reads as zeros
+    if cut:
+        raise Era5Error(f"{name}: truncated netCDF file: {cut}")
     _sniff(path, name)
     try:
         with xr.open_dataset(path, engine="netcdf4") as raw:

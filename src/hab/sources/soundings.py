@@ -28,6 +28,7 @@ every sounding service writes to; each service module (uwyo, iastate, igra2, off
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from pathlib import Path
@@ -37,7 +38,7 @@ import pandas as pd
 
 from hab.core.config import Station
 from hab.core.errors import DataError
-from hab.core.io import atomic_path, write_text_atomic
+from hab.core.io import atomic_path, check_not_cut, write_text_atomic
 from hab.sources import qc
 from hab.sources.qc import MAX_SPEED_MS, RejectedAscent
 from hab.sources.stations import UNKNOWN_WMO
@@ -299,10 +300,16 @@ def write_canonical(df: pd.DataFrame, path: str | Path) -> None:
 
 
 def read_canonical(path: str | Path) -> pd.DataFrame:
-    """Read and validate a canonical ascent CSV (times tz-naive UTC, numbers float64)."""
+    """Read and validate a canonical ascent CSV (times tz-naive UTC, numbers float64); a file cut
+    short inside its last line (`hab.core.io.check_not_cut`) is a `SoundingError` naming it."""
     path = Path(path)
     try:
-        df = pd.read_csv(path, dtype={"station": str, "wmo": "Int64"}, keep_default_na=True)
+        text = path.read_text()
+        check_not_cut(text, path, "canonical sounding")
+    except DataError as exc:
+        raise SoundingError(f"{exc}; delete it to fetch or import the ascent again") from None
+    try:
+        df = pd.read_csv(io.StringIO(text), dtype={"station": str, "wmo": "Int64"}, keep_default_na=True)
     except pd.errors.EmptyDataError:
         raise SoundingError(f"{path}: empty file") from None
     except (ValueError, pd.errors.ParserError) as exc:

@@ -424,6 +424,11 @@ def parse_file(
                 raise SoundingError(f"{path}: --time given but the file holds {len(frames)} ascents")
             frames[0]["time"] = pd.Timestamp(time)
         return frames
+    if not text.endswith("\n"):  # both services end every row with one: a file without it was cut in its last row
+        raise SoundingError(
+            f"{path}: line {text.count(chr(10)) + 1} is cut short (the {fmt} file does not end with a line end: "
+            f"{text.rsplit(chr(10), 1)[-1][-40:]!r}); truncated by an interrupted download or copy? (If the file is "
+            "whole, add the line end.)")
     if station is None:
         raise SoundingError(f"{path}: a {fmt} file names no station: give --station")
     when = time if fmt == "uwyo-csv" else time or radiowinds_time(path)

@@ -131,11 +131,55 @@ def missing_chunks(path: str | Path) -> dict[str, tuple[int, int, tuple[int, ...
     return out
 
 
+BLOSC_HEADER = 16  # bytes: version, versionlz, flags, typesize, nbytes, blocksize, cbytes (uint32 LE)
+
+
+def _ends_in_blosc(arr: object) -> bool:
+    """Whether the chunk files of a zarr array are Blosc frames (Blosc its last codec, or its v2 compressor)."""
+    meta = getattr(arr, "metadata", None)
+    codecs = list(getattr(meta, "codecs", ()) or ())
+    last = codecs[-1] if codecs else getattr(meta, "compressor", None)
+    return last is not None and "blosc" in type(last).__name__.lower()
+
+
+def cut_chunks(path: str | Path) -> dict[str, tuple[tuple[int, ...], int, int]]:
+    """Arrays of the Zarr store at `path` with a Blosc chunk file cut short: name -> (first such chunk index,
+    its size in bytes, the size its Blosc header declares, -1 when the header itself is cut).
+
+    Blosc decodes a cut frame without an error, into wrong values (up to 1e38 in a wind cube), so
+    each frame's own compressed size (`cbytes`) is compared with its file's size; only headers are
+    read. Arrays in other codecs are left to their decoder, which refuses a cut frame.
+    """
+    import zarr
+
+    group = zarr.open_group(str(path), mode="r")
+    out: dict[str, tuple[tuple[int, ...], int, int]] = {}
+    for name, arr in group.arrays():
+        encode = getattr(arr.metadata, "encode_chunk_key", None)
+        if encode is None or not _ends_in_blosc(arr):
+            continue
+        base = Path(path) / arr.path
+        for idx in np.ndindex(*arr.cdata_shape):
+            chunk = base / encode(idx)
+            if not chunk.is_file():
+                continue  # missing: `missing_chunks`
+            size = chunk.stat().st_size
+            with open(chunk, "rb") as f:
+                head = f.read(BLOSC_HEADER)
+            declared = int.from_bytes(head[12:16], "little") if len(head) == BLOSC_HEADER else -1
+            if size != declared:
+                out[name] = (idx, size, declared)
+                break
+    return out
+
+
 def read_store(path: str | Path, load: bool = True) -> xr.Dataset:
-    """Open the Zarr store at `path` as a Dataset after checking that every chunk of every array is present.
+    """Open the Zarr store at `path` as a Dataset after checking that every chunk of every array is present
+    and that no Blosc chunk is cut short (`missing_chunks`, `cut_chunks`: zarr reads a missing chunk
+    as the fill value and Blosc a cut one as garbage, both silently).
 
     FileNotFoundError if there is no store; CubeLayoutError naming the store, the array and the
-    first missing chunk otherwise. With `load` the arrays are read into memory and the store closed.
+    first missing or cut chunk otherwise. With `load` the arrays are read into memory and the store closed.
     """
     path = Path(path)
     if not path.exists():
@@ -145,8 +189,16 @@ def read_store(path: str | Path, load: bool = True) -> xr.Dataset:
         try:
             ds = xr.open_zarr(path, consolidated=None, chunks=None)
             holes = missing_chunks(path)
+            cut = cut_chunks(path)
         except Exception as exc:  # zarr raises several types for a store that is not one
             raise CubeLayoutError(f"{path}: not a readable Zarr store ({exc})") from exc
+    if cut:
+        name, (idx, size, declared) = next(iter(sorted(cut.items())))
+        ds.close()
+        said = f"its Blosc header declares {declared}" if declared >= 0 else f"shorter than a Blosc header ({BLOSC_HEADER})"
+        raise CubeLayoutError(f"{path}: variable {name!r} chunk {idx} (one chunk per time step: time index {idx[0]}) is "
+                              f"{size} bytes, {said}: the store is incomplete (cut short by an interrupted copy?); "
+                              "rebuild it with the winds stage")
     if holes:
         name, (n, total, first) = next(iter(sorted(holes.items())))
         at = "" if first is None else f", the first at chunk {first} (one chunk per time step: time index {first[0]})"
@@ -155,10 +207,20 @@ def read_store(path: str | Path, load: bool = True) -> xr.Dataset:
         raise CubeLayoutError(f"{path}: variable {name!r} lacks {n} of its {total} chunk(s){at}{others}: the store "
                               "is incomplete (copied or written only in part); rebuild it with the winds stage")
     if load:
-        loaded = ds.load()
+        loaded = _load(ds, path)
         ds.close()
         return loaded
     return ds
+
+
+def _load(ds: xr.Dataset, path: Path) -> xr.Dataset:
+    """`ds` in memory; a chunk its codec cannot decode is a CubeLayoutError naming the store."""
+    try:
+        return ds.load()
+    except (RuntimeError, ValueError, OSError) as exc:
+        ds.close()
+        raise CubeLayoutError(f"{path}: a chunk cannot be decoded ({exc}): the store is damaged or cut short; rebuild "
+                              "it with the winds stage") from exc
 
 
 def open_cube(path: str | Path, kind: CubeKind | None = None, load: bool = True) -> xr.Dataset:
@@ -171,7 +233,7 @@ def open_cube(path: str | Path, kind: CubeKind | None = None, load: bool = True)
     ds = read_store(path, load=False)
     validate_cube(ds, str(path), kind)
     if load:
-        loaded = ds.load()
+        loaded = _load(ds, path)
         ds.close()
         check_finite(loaded, str(path))
         return loaded
