@@ -125,6 +125,39 @@ def test_an_invalid_ascent_from_the_source_stops_the_month_naming_it(small, tmp_
     assert not (tmp_path / "FGZ").exists()
 
 
+def test_a_scaled_ascent_is_rejected_wrong_unit_and_a_spiky_one_kept_the_month_goes_on(small, tmp_path, capsys):
+    def fetch(station, time):
+        if time.day == 5 and time.hour == 0:  # the whole profile 5 times too large: a wrong unit
+            df = _ascent(station, time)
+            levels = df[["pressure_hpa", "height_m", "temperature_c", "dewpoint_c", "direction_deg"]].assign(
+                speed=df["speed_ms"] * 5.0)
+            return canonical_frame(levels, station=station.id, wmo=station.wmo, latitude=station.lat,
+                                   longitude=station.lon, time=time, launch_time=None, speed_unit="m/s",
+                                   source=f"scaled {station.id} {time}")
+        if time.day == 6 and time.hour == 0:  # two wild levels among calm ones
+            df = _ascent(station, time)
+            levels = df[["pressure_hpa", "height_m", "temperature_c", "dewpoint_c", "direction_deg"]].assign(
+                speed=df["speed_ms"].where(~df.index.isin([2, 3]), 150.0))
+            return canonical_frame(levels, station=station.id, wmo=station.wmo, latitude=station.lat,
+                                   longitude=station.lon, time=time, launch_time=None, speed_unit="m/s",
+                                   source=f"spiky {station.id} {time}")
+        return _ascent(station, time)
+
+    out = tmp_path / MONTH
+    manifest = raw.build_soundings_month(small, MONTH, out, fetch, progress=False)
+    rejected = manifest[manifest["status"] == "rejected"]
+    assert len(rejected) == 2 and set(rejected["reason"]) == {"wrong_unit"} and (rejected["time"].dt.day == 5).all()
+    assert len(manifest[manifest["status"] == "ok"]) == 2 * 56 - 2
+    reason, message, counts = soundings.read_rejected(out / small.stations[0].id / "2023020500.rejected")
+    assert reason == "wrong_unit" and message.startswith("scaled TUS") and counts["levels_in"] >= 40
+    spiky = manifest[manifest["time"] == pd.Timestamp("2023-02-06 00:00")]
+    assert (spiky["status"] == "ok").all() and (spiky["wind_spikes"] == 2).all() and (spiky["winds_blanked"] == 2).all()
+    assert "2 rejected (2 wrong wind unit)" in capsys.readouterr().out
+    table, _ = raw.write_qc_table([out / "manifest.csv"], [MONTH], tmp_path / "qc.csv")
+    assert table["rejected_wrong_unit"].tolist() == [1, 1] and table["wind_spikes"].tolist() == [2, 2]
+    assert table["rejected"].tolist() == [1, 1]
+
+
 def test_offline_ascents_made_with_another_seed_are_rebuilt(small, tmp_path):
     raw.build_soundings_month(small, MONTH, tmp_path, Fetch(), progress=False)
     other = dataclasses.replace(small, seed=small.seed + 1)
