@@ -2,8 +2,8 @@
 # with other work). After config/tucson.yaml:
 #   snakemake -c2 real_winds --configfile config/config.yaml config/tucson.yaml config/tucson_quick.yaml
 train:
-  # 500 k decisions per model (the demo: 1.25 M), 3 seeds, checkpoints (and validation) every 125 k
-  total_timesteps: 500000
+  # 250 k decisions per model (the demo: 1.25 M), 3 seeds, checkpoints (and validation) every 125 k
+  total_timesteps: 250000
   checkpoint_every_steps: 125000
   validation_episodes: 96
 eval:
