@@ -361,6 +361,11 @@ def test_a_canonical_sounding_and_held_csv_cut_mid_row_are_errors_naming_them(fi
     csv.write_text(text[:-4])  # the last row's dewpoint cut short
     with pytest.raises(SoundingError, match=rf"canonical sounding {csv}: line {text.count(chr(10))} is cut short"):
         soundings.read_canonical(csv)
+    from hab.core.errors import DataError
+    from hab.winds.synthetic import read_ascent_columns
+
+    with pytest.raises(DataError, match=rf"canonical sounding {csv}: its last line is cut short"):
+        read_ascent_columns(csv)  # the synthetic cube's fast reader
     held = fixtures_dir / "uwyo-csv/extracted/wyoming_high_alt_sounding.csv"
     cut = tmp_path / "held.csv"
     cut.write_text(held.read_text()[:-3])  # the last wind speed "x.y" cut to "x"

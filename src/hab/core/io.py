@@ -140,3 +140,16 @@ def check_row_widths(text: str, path: str | Path, what: str) -> None:
         if row and len(row) != len(header):
             raise DataError(f"{what} {path}: line {line} has {len(row)} field(s), the header {len(header)}; "
                             "the file was cut short or damaged (an interrupted write or copy?)")
+
+
+def check_file_not_cut(path: str | Path, what: str) -> None:
+    """`check_not_cut` on a file without reading it whole: only its last byte is read."""
+    p = Path(path)
+    with open(p, "rb") as f:
+        f.seek(0, os.SEEK_END)
+        if f.tell() == 0:
+            raise DataError(f"{what} {p}: empty file (not even a header)")
+        f.seek(-1, os.SEEK_END)
+        if f.read(1) != b"\n":
+            raise DataError(f"{what} {p}: its last line is cut short (the file does not end with a line end); "
+                            "truncated by an interrupted write or copy?")

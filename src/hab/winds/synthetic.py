@@ -21,6 +21,7 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from hab.core.config import Config
+from hab.core.io import check_file_not_cut
 from hab.core.months import month_times
 from hab.core.progress import progress as progress_bar
 from hab.winds.binning import altitude_levels, bin_ascent
@@ -259,6 +260,7 @@ def read_ascent_columns(path: Path) -> tuple[NDArray[np.float64], NDArray[np.flo
     parsing only three columns is ~9x faster than the full validated read, which matters for the
     ~1 200 ascents of a month. bin_ascent still checks that heights strictly increase.
     """
+    check_file_not_cut(path, "canonical sounding")  # a cut last row would read as a wrong value
     try:
         df = pd.read_csv(path, usecols=list(ASCENT_COLUMNS), dtype=dict.fromkeys(ASCENT_COLUMNS, "float64"),
                          engine="c")
