@@ -252,6 +252,19 @@ def test_a_scaled_profile_is_a_wrong_unit_and_wild_levels_among_calm_ones_are_sp
     assert err.value.reason == "no_levels"
 
 
+def test_a_manifest_cut_short_is_an_error_naming_it(tmp_path):
+    manifest = pd.DataFrame({"station": ["TUS", "TUS"], "wmo": [72274, 72274],
+                             "time": pd.to_datetime(["2023-07-01 00:00", "2023-07-01 12:00"]),
+                             "status": ["ok", "missing"], "rows": [10, 0], "top_height_m": [26000.0, np.nan],
+                             "file": ["TUS/2023070100.csv", "TUS/2023070112.missing"]})
+    path = tmp_path / "manifest.csv"
+    soundings.write_manifest(manifest, path)
+    assert len(soundings.read_manifest(path)) == 2
+    path.write_text(path.read_text()[:-5])
+    with pytest.raises(SoundingError, match=rf"manifest {path}: its last line is cut short.*rebuild the month"):
+        soundings.read_manifest(path)
+
+
 def test_a_numeric_zero_is_a_value_not_missing():
     calm = [0, 0.0, 5, 10.0, 0]  # ints and floats, as a fetcher may hand them over in a list
     df = _frame(speed=calm, direction_deg=[0, 90, 0.0, 180, 360], temperature_c=[0, 0.0, -1, -2, 0])

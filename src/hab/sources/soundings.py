@@ -38,7 +38,7 @@ import pandas as pd
 
 from hab.core.config import Station
 from hab.core.errors import DataError
-from hab.core.io import atomic_path, check_not_cut, write_text_atomic
+from hab.core.io import atomic_path, check_file_not_cut, check_not_cut, write_text_atomic
 from hab.sources import qc
 from hab.sources.qc import MAX_SPEED_MS, RejectedAscent
 from hab.sources.stations import UNKNOWN_WMO
@@ -422,6 +422,10 @@ def read_manifest(path: str | Path) -> pd.DataFrame:
     """Read a month's manifest: station, wmo, time, status (ok | rejected | missing), rows,
     top_height_m, file, and the QC columns (filled in for a manifest written before them)."""
     path = Path(path)
+    try:
+        check_file_not_cut(path, "manifest")
+    except DataError as exc:
+        raise SoundingError(f"{exc}; delete it to rebuild the month's manifest") from None
     df = pd.read_csv(path, dtype={"station": str, "wmo": "Int64", "status": str, "file": str, "reason": str},
                      keep_default_na=False, na_values={"top_height_m": [""], "wmo": [""]})
     missing = [c for c in BASE_MANIFEST_COLUMNS if c not in df.columns]
