@@ -13,6 +13,7 @@ import pytest
 
 from hab.core.config import load_config
 from hab.score import real_check
+from hab.sources.soundings import SoundingError
 
 ROOT = Path(__file__).resolve().parents[1]
 TUCSON = ROOT / "resources" / "real" / "tucson"
@@ -49,12 +50,12 @@ def test_folders_without_pages_or_tables_are_clear_errors(tmp_path: Path, cfg) -
         real_check.era5_table(tmp_path, cfg)
 
 
-def test_a_cut_gzip_page_is_an_error_naming_it(tmp_path: Path) -> None:
+def test_a_cut_gzip_page_is_an_error_naming_it(tmp_path: Path, cfg) -> None:
     raw = (TUCSON / "TUS_72274_2016-01.txt.gz").read_bytes()
     cut = tmp_path / "TUS_72274_2016-01.txt.gz"
     cut.write_bytes(raw[: len(raw) // 2])
-    with pytest.raises(OSError, match=r"TUS_72274_2016-01.txt.gz: a gzip file that cannot be read to its end"):
-        real_check.read_text(cut)
+    with pytest.raises(SoundingError, match=r"TUS_72274_2016-01.txt.gz: a gzip file that cannot be read to its end"):
+        real_check.read_pages(tmp_path, cfg)
 
 
 @pytest.mark.slow

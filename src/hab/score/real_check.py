@@ -15,7 +15,6 @@ any station, months and years (`real.soundings_dir`), and RadioWinds direction t
 
 from __future__ import annotations
 
-import gzip
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,17 +39,6 @@ class RealPages:
     pages: pd.DataFrame
 
 
-def read_text(path: Path) -> str:
-    """The text of a page, gunzipped when it starts with gzip's magic bytes."""
-    raw = path.read_bytes()
-    if raw[:2] == b"\x1f\x8b":
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError) as exc:
-            raise OSError(f"{path}: a gzip file that cannot be read to its end ({exc}): truncated?") from None
-    return raw.decode("utf-8", errors="replace")
-
-
 def page_files(folder: str | Path) -> list[Path]:
     """The UWyo pages in `folder` (by suffix, sorted); FileNotFoundError naming the folder if it has none."""
     folder = Path(folder)
@@ -70,14 +58,14 @@ def read_pages(folder: str | Path, cfg: Config) -> RealPages:
     rejected with their reason; both are counted per page, so that used + rejected + skipped is the
     number of ascents on the page.
     """
-    from hab.sources.uwyo import parse_text_list
+    from hab.sources.uwyo import parse_text_list, read_text_maybe_gzip
 
     frames: list[pd.DataFrame] = []
     rows = []
     hours = set(cfg.soundings.hours_utc)
     for path in tqdm(page_files(folder), desc="real pages", unit="page", leave=False):
         rejected: list = []
-        parsed = parse_text_list(read_text(path), str(path), cfg.stations, rejected=rejected)
+        parsed = parse_text_list(read_text_maybe_gzip(path), str(path), cfg.stations, rejected=rejected)
         used, skipped = [], []
         for df in parsed:
             t = pd.Timestamp(df["time"].iloc[0])
