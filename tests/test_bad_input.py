@@ -427,7 +427,8 @@ def test_a_cube_with_a_chunk_cut_short_is_refused_not_read_as_garbage(tmp_path, 
     size = {"half": len(data) // 2, "all_but_one": len(data) - 1}.get(keep, keep)
     chunk.write_bytes(data[:size])  # an interrupted copy: Blosc itself would decode it into wrong values
     said = f"its Blosc header declares {len(data)}" if size >= 16 else "shorter than a Blosc header"
-    msg = rf"2023-07\.zarr: variable 'v' chunk \(2, 0, 0, 0\) \(one chunk per time step: time index 2\) is {size} bytes, {said}"
+    msg = (rf"2023-07\.zarr: variable 'v' chunk \(2, 0, 0, 0\) \(one chunk per time step: time index 2\) is {size} "
+           rf"bytes, {said}")
     with pytest.raises(CubeLayoutError, match=msg):
         open_cube(store, kind="synthetic")
     with pytest.raises(CubeLayoutError, match=msg):

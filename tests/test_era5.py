@@ -188,7 +188,7 @@ def test_the_truncation_message_says_what_the_header_or_superblock_declares(euro
     with pytest.raises(Era5Error, match=r"rec_cut\.nc: truncated netCDF file: .* 40 record\(s\) that end at byte"):
         era5.open_canonical(tmp_path / "rec_cut.nc")
     (tmp_path / "head.nc").write_bytes(rec[:200])
-    with pytest.raises(Era5Error, match=r"head\.nc: truncated netCDF file: the file is 200 bytes and its header is cut"):
+    with pytest.raises(Era5Error, match=r"head\.nc: truncated netCDF file: the file is 200 bytes and its header is"):
         era5.open_canonical(tmp_path / "head.nc")
 
 

@@ -137,7 +137,8 @@ def test_every_ascent_of_the_real_page_is_accounted_for_and_its_winds_are_the_pa
     tus = dataclasses.replace(cfg, stations=(cfg.station("TUS"),))
     manifest = raw.build_soundings_month(tus, month, out, _not_on_page, progress=False)
     status = manifest["status"].value_counts().to_dict()
-    assert status.get("ok", 0) == written - sum(unusable.values()) and status.get("rejected", 0) == sum(unusable.values())
+    assert status.get("ok", 0) == written - sum(unusable.values())
+    assert status.get("rejected", 0) == sum(unusable.values())
     assert dict(manifest.loc[manifest["status"] == "rejected", "reason"].value_counts()) == unusable
     assert len(manifest) == len(manifest[manifest["status"] == "missing"]) + written
 

@@ -71,8 +71,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "import", help="convert sounding files to canonical CSVs",
         description="Convert sounding files to canonical CSVs OUT/{station}/{YYYYMMDDHH}.csv (wind in m/s). "
         "Formats, detected from the content (gzipped or not): legacy UWyo TEXT:LIST pages (HTML or tags "
-        "stripped, one or many ascents, of one or several stations; knots), current UWyo CSV responses (m/s), RadioWinds PRES,HGHT,...,SKNT tables "
-        "(knots). All files are parsed and checked before any is written; two ascents of one station and "
+        "stripped, one or many ascents, of one or several stations; knots), current UWyo CSV responses "
+        "(m/s), RadioWinds PRES,HGHT,...,SKNT tables (knots). All files are parsed and checked before any is written; two ascents of one station and "
         "time are an error unless --replace. Prints per file its ascents and stations and how many were "
         "written, unchanged, rejected and skipped, by reason.")
     imp.add_argument("paths", nargs="+", metavar="PATH", help="sounding file(s), or directories of them")

@@ -195,9 +195,10 @@ def read_store(path: str | Path, load: bool = True) -> xr.Dataset:
     if cut:
         name, (idx, size, declared) = next(iter(sorted(cut.items())))
         ds.close()
-        said = f"its Blosc header declares {declared}" if declared >= 0 else f"shorter than a Blosc header ({BLOSC_HEADER})"
-        raise CubeLayoutError(f"{path}: variable {name!r} chunk {idx} (one chunk per time step: time index {idx[0]}) is "
-                              f"{size} bytes, {said}: the store is incomplete (cut short by an interrupted copy?); "
+        said = (f"its Blosc header declares {declared}" if declared >= 0
+                else f"shorter than a Blosc header ({BLOSC_HEADER})")
+        raise CubeLayoutError(f"{path}: variable {name!r} chunk {idx} (one chunk per time step: time index "
+                              f"{idx[0]}) is {size} bytes, {said}: the store is incomplete (cut short by an interrupted copy?); "
                               "rebuild it with the winds stage")
     if holes:
         name, (n, total, first) = next(iter(sorted(holes.items())))
