@@ -55,3 +55,15 @@ def test_month_comparison_on_hand_made_tables() -> None:
     assert out.loc[("score_zero_era5", "flight layer"), "value"] == 0.0
     assert out.loc[("score_zero_radiosonde", "flight layer"), "value"] == 0.0
     assert out.loc[("score_zero_radiosonde", "flight layer"), "n"] == 2
+
+
+def test_tolerance_is_the_real_median_month_to_month_change() -> None:
+    rows = []
+    for m, real, off in (("2023-01", 40.0, 45.0), ("2023-02", 50.0, 70.0), ("2023-03", 44.0, 44.0)):
+        rows += [{"source": "real", "station": "SLC", "month": m, "statistic": "angle_mean", "band": "50hPa",
+                  "value": real, "n": 10},
+                 {"source": "offline", "station": "SLC", "month": m, "statistic": "angle_mean", "band": "50hPa",
+                  "value": off, "n": 10}]
+    out = ec.tolerance_check(pd.DataFrame(rows))
+    assert out["tolerance"].tolist() == [8.0] * 3  # median of |50 - 40|, |44 - 50|
+    assert out["within"].tolist() == [True, False, True]

@@ -16,6 +16,7 @@ import pandas as pd
 from hab.core.io import write_bytes_atomic
 from hab.report.readme import replace_block
 from hab.score.climatology import STATISTICS
+from hab.score.era5_check import tolerance_check
 
 BEGIN = "<!-- real-check:begin -->"
 END = "<!-- real-check:end -->"
@@ -82,6 +83,24 @@ def era5_markdown(era5: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def tolerance_markdown(era5: pd.DataFrame, months: tuple[int, ...] = (1, 4, 7, 10)) -> str:
+    """The offline counterpart against the real values within tolerance (`tolerance_check`), per station,
+    over `months` (the demo's): counts, and the misses."""
+    check = tolerance_check(era5)
+    check = check[pd.to_datetime(check["month"]).dt.month.isin(months)]
+    lines = []
+    for station, g in check.groupby("station"):
+        tol = ", ".join(f"{s} {t:.3g}" for s, t in g.groupby("statistic")["tolerance"].first().items())
+        lines.append(f"{station}, months {', '.join(MONTHS[m - 1] for m in months)}: {int(g['within'].sum())} of "
+                     f"{len(g)} offline values within tolerance ({tol}).")
+        miss = g[~g["within"]]
+        if len(miss):
+            lines += ["", "| month | statistic | band | real | offline | tolerance |", "|---|---|---|---|---|---|"]
+            lines += [f"| {r.month} | {r.statistic} | {r.band} | {_fmt(r.real)} | {_fmt(r.offline)} | {_fmt(r.tolerance)} |"
+                      for r in miss.itertuples()]
+    return "\n".join(lines)
+
+
 def doc_block(tables_dir: str | Path, commit: str) -> str:
     """The whole generated block, markers included."""
     t = Path(tables_dir)
@@ -94,7 +113,8 @@ def doc_block(tables_dir: str | Path, commit: str) -> str:
         "do not edit by hand.*", "",
         "### Every ascent of the pages", "", pages_markdown(pages), "",
         "### The offline source against the real soundings", "", compare_markdown(compare), "",
-        "### ERA5 against radiosonde, 2023", "", era5_markdown(era5),
+        "### ERA5 against radiosonde, 2023", "", era5_markdown(era5), "",
+        "### The offline counterpart within tolerance", "", tolerance_markdown(era5),
         END,
     ])
 

@@ -209,3 +209,25 @@ def offline_tables(cfg: Config, station: Station, months: list[str], like: tuple
     src = f"offline source at {station.id}"
     return (DirectionTable(station.id, "radiosonde", src, index, rs_like.heights_m, np.vstack(rs_rows)),
             DirectionTable(station.id, "era5", src, index, era5_like.heights_m, np.vstack(era5_rows)))
+
+
+def tolerance_check(table: pd.DataFrame, statistics: tuple[str, ...] = ("angle_mean", "score_zero_era5",
+                                                                        "score_zero_radiosonde")) -> pd.DataFrame:
+    """The offline rows of an ``era5_vs_radiosonde`` table against the real ones of the same station,
+    month, statistic and band: within tolerance when |offline - real| <= the real station's median
+    month-to-month change of that statistic over its year (one number per statistic and station, over
+    its bands): about the noise of one month of one station's ascents. Columns station, month,
+    statistic, band, real, offline, tolerance, within."""
+    t = table[table["statistic"].isin(statistics)]
+    real = t[t["source"] == "real"]
+    off = t[t["source"] == "offline"]
+    keys = ["station", "month", "statistic", "band"]
+    j = real.merge(off, on=keys, suffixes=("_real", "_offline"))[[*keys, "value_real", "value_offline"]]
+    j = j.rename(columns={"value_real": "real", "value_offline": "offline"})
+    tol = {}
+    for (station, stat), g in real.groupby(["station", "statistic"]):
+        wide = g.pivot_table(index="month", columns="band", values="value").sort_index()
+        tol[(station, stat)] = float(np.nanmedian(wide.diff().abs().to_numpy()))
+    j["tolerance"] = [tol[(s, st)] for s, st in zip(j["station"], j["statistic"])]
+    j["within"] = (j["offline"] - j["real"]).abs() <= j["tolerance"]
+    return j.reset_index(drop=True)
