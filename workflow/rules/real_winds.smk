@@ -5,10 +5,13 @@
 # policy flown on every month (the test years out of sample, the training years in sample).
 # Not in `all`:  snakemake -c2 real_winds --configfile config/config.yaml config/tucson.yaml
 # The plan (which months train and which fly) is read lazily, so that other profiles never check it.
-from hab.experiments.real_winds import model_key, real_plan
+from hab.experiments.real_winds import evaluation_files, model_paths, real_plan
 from hab.sources.held_pages import month_pages
 
 REAL_MODE = CFG.real_winds.forecast
+# real.soundings_dir relative to the working directory, else to the workflow's own folder (the vendored pages)
+REAL_PAGES = next((d for d in (Path(CFG.real.soundings_dir), Path(workflow.basedir) / CFG.real.soundings_dir)
+                   if d.is_dir()), Path(CFG.real.soundings_dir))
 REAL_LAYOUT = Layout(f"results/real_winds/{REAL_MODE}")
 REAL_TRUTH = "results/real_winds/truth/{month}.zarr"
 REAL_MANIFEST = "data/real_winds/soundings/{month}/manifest.csv"
@@ -18,24 +21,10 @@ REAL_POLICIES = ["dqn", *(p for p in CFG.eval.policies if p != "dqn")]
 SECTION_REAL = "7 Real winds"
 
 
-def real_models(month):
-    """Every training seed's past-years model of `month`'s calendar month."""
-    return [str(REAL_LAYOUT.model(model_key(month[5:]), k)) for k in SEEDS]
-
-
-def real_eval_files():
-    """(month, policy, paths) of every month and policy of the profile's plan."""
-    rows = []
-    for cal in real_plan(CFG).values():
-        for m in (*cal.train, *cal.test):
-            rows += [(m, p, eval_files(p, m, REAL_LAYOUT)) for p in REAL_POLICIES]
-    return rows
-
-
 rule real_soundings:
     """One month's held UWyo page imported (every ascent written or rejected with its reason) and its manifest."""
     input:
-        page=lambda wc: str(month_pages(CFG.real.soundings_dir, [wc.month])[wc.month]),
+        page=lambda wc: str(month_pages(REAL_PAGES, [wc.month])[wc.month]),
     output:
         REAL_MANIFEST,
     params:
@@ -86,15 +75,16 @@ rule real_cubes:
 rule real_train:
     """One calendar month's DQN (one training seed) on its training years joined along time."""
     input:
-        synthetic=lambda wc: [str(REAL_LAYOUT.cube("synthetic", m)) for m in real_plan(CFG)[wc.calendar].train],
-        forecast=lambda wc: [str(REAL_LAYOUT.cube("forecast", m)) for m in real_plan(CFG)[wc.calendar].train],
+        synthetic=lambda wc: [str(REAL_LAYOUT.cube("synthetic", m))
+                              for m in real_plan(CFG, REAL_PAGES)[wc.calendar].train],
+        forecast=lambda wc: [str(REAL_LAYOUT.cube("forecast", m)) for m in real_plan(CFG, REAL_PAGES)[wc.calendar].train],
     output:
         model=str(REAL_LAYOUT.model("past-{calendar}", "{seed}")),
         curve=str(REAL_LAYOUT.curve("past-{calendar}", "{seed}")),
     wildcard_constraints:
         calendar=r"\d{2}",
     params:
-        months=lambda wc: list(real_plan(CFG)[wc.calendar].train),
+        months=lambda wc: list(real_plan(CFG, REAL_PAGES)[wc.calendar].train),
         checkpoints=beside_curve("checkpoints"),
         config=config_keys(*TRAIN_KEYS, "real_winds.test_years"),
     log:
@@ -139,7 +129,7 @@ rule real_evaluate_dqn:
     input:
         synthetic=str(REAL_LAYOUT.cube("synthetic", "{month}")),
         forecast=str(REAL_LAYOUT.cube("forecast", "{month}")),
-        models=lambda wc: real_models(wc.month),
+        models=lambda wc: model_paths(REAL_LAYOUT, wc.month, SEEDS),
     output:
         [str(REAL_LAYOUT.evaluation("{month}", "dqn", k)) for k in SEEDS],
     params:
@@ -160,7 +150,7 @@ rule real_evaluate_ensemble:
     input:
         synthetic=str(REAL_LAYOUT.cube("synthetic", "{month}")),
         forecast=str(REAL_LAYOUT.cube("forecast", "{month}")),
-        models=lambda wc: real_models(wc.month),
+        models=lambda wc: model_paths(REAL_LAYOUT, wc.month, SEEDS),
     output:
         str(REAL_LAYOUT.evaluation("{month}", "dqn_ensemble")),
     params:
@@ -178,7 +168,8 @@ rule real_twr50_table:
     """Month x year x policy on real winds (TWR50 with intervals, DQN - greedy, gap closed), the
     seasonal ordering per year, and its figure."""
     input:
-        lambda wc: [p for row in real_eval_files() for p in row[-1]],
+        lambda wc: [p for row in evaluation_files(CFG, REAL_LAYOUT, SEEDS, REAL_POLICIES, REAL_PAGES)
+                    for p in row[-1]],
     output:
         table=report(str(LAYOUT.table(REAL_TABLE)), caption="../report/real_winds.rst", category=SECTION_REAL,
                      labels={"table": REAL_TABLE}),
@@ -186,7 +177,7 @@ rule real_twr50_table:
         figure=report(str(LAYOUT.figure(REAL_TABLE)), caption="../report/real_winds.rst", category=SECTION_REAL,
                       labels={"figure": REAL_TABLE}),
     params:
-        files=lambda wc: real_eval_files(),
+        files=lambda wc: evaluation_files(CFG, REAL_LAYOUT, SEEDS, REAL_POLICIES, REAL_PAGES),
         test_years=list(CFG.real_winds.test_years),
         forecast=REAL_MODE,
     log:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +25,7 @@ import pandas as pd
 
 from hab.core.config import Config
 from hab.core.errors import ConfigError
+from hab.core.layout import Layout
 from hab.experiments.pooled import pooled_winds, shift_episodes
 
 log = logging.getLogger(__name__)
@@ -39,12 +40,12 @@ class CalendarMonth:
     test: tuple[str, ...]
 
 
-def real_plan(cfg: Config) -> dict[str, CalendarMonth]:
+def real_plan(cfg: Config, pages_dir: str | Path | None = None) -> dict[str, CalendarMonth]:
     """The profile's calendar months (MM -> `CalendarMonth`), from `months` and `real_winds.test_years`.
 
     ConfigError, before anything is built, when a test year has no month in `months`, when a
     calendar month has no training year or no test month, and (`hab.sources.held_pages.month_pages`)
-    when a month asked for has no page in `real.soundings_dir`."""
+    when a month asked for has no page in `pages_dir` (default `real.soundings_dir`)."""
     from hab.sources.held_pages import month_pages
 
     months = sorted(cfg.months)
@@ -54,7 +55,7 @@ def real_plan(cfg: Config) -> dict[str, CalendarMonth]:
     if absent:
         raise ConfigError(f"real_winds.test_years: year(s) {absent} have no month in months ({months[0]}..{months[-1]}); "
                           "add the year's months (and their pages in real.soundings_dir)")
-    month_pages(cfg.real.soundings_dir, months)
+    month_pages(cfg.real.soundings_dir if pages_dir is None else pages_dir, months)
     plan: dict[str, CalendarMonth] = {}
     for key in sorted({m[5:] for m in months}):
         of = [m for m in months if m[5:] == key]
@@ -126,3 +127,21 @@ def train_past_years(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Pa
 
     return train(cfg, make_env, out_model, curve_csv, checkpoint_dir, run_key=run_key, progress=progress,
                  validate=validate)
+
+
+def model_paths(layout: Layout, month: str, seeds: Sequence[int]) -> list[str]:
+    """Every training seed's past-years model of `month`'s (YYYY-MM) calendar month under `layout`."""
+    return [str(layout.model(model_key(month[5:]), k)) for k in seeds]
+
+
+def evaluation_files(cfg: Config, layout: Layout, seeds: Sequence[int], policies: Sequence[str],
+                     pages_dir: str | Path | None = None) -> list[tuple[str, str, list[str]]]:
+    """(month, policy, evaluation files) of every month of the profile's plan (training and test
+    years) and every one of `policies` (`hab.evaluation.registry.eval_files`: one file per seed for the DQN)."""
+    from hab.evaluation import registry
+
+    rows = []
+    for cal in real_plan(cfg, pages_dir).values():
+        for m in (*cal.train, *cal.test):
+            rows += [(m, p, registry.eval_files(p, m, layout, seeds)) for p in policies]
+    return rows
