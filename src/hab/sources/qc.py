@@ -42,6 +42,10 @@ Errors: `RejectedAscent` (an ascent that is unusable: it costs that ascent) is d
 a `hab.sources.soundings.SoundingError` (content that is not an ascent at all), so an
 ``except SoundingError`` never swallows a rejection by mistake; both are `ValueError`s, so the
 `hab` command prints either without a traceback.
+
+Why one module of ~360 lines: the rules are one ordered sequence (`clean_levels` runs them in the
+order above, which docs/soundings-qc.md mirrors), and the ascent outcomes they feed (`assess`,
+the reasons, the month's table) are counted with the same names.
 """
 
 from __future__ import annotations

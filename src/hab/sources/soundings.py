@@ -22,7 +22,7 @@ pressure never rises with height, no speed above `MAX_SPEED_MS`.
 
 See docs/formats.md for the file layout.
 
-Why one module of ~380 lines: the canonical frame, its checks and the manifest are the contract
+Why one module of ~440 lines: the canonical frame, its checks and the manifest are the contract
 every sounding service writes to; each service module (uwyo, iastate, igra2, offline) imports it.
 """
 

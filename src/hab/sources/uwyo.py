@@ -18,7 +18,7 @@ our fetch and checks that they agree level by level.
 Units: the current service and the offline source are m/s; legacy pages (``SKNT``) and the
 RadioWinds tables are knots; everything is m/s once canonical (see `hab.sources.soundings`).
 
-Why one module of ~430 lines: the three formats are one service's (the same station block,
+Why one module of ~510 lines: the three formats are one service's (the same station block,
 the same level names, the same "no sounding" markers), `parse_file` must see all three to detect
 which a file holds, and the fetcher writes what the CSV parser reads. Importing held files into
 a month folder lives apart, in `hab.sources.sounding_import`.
