@@ -218,7 +218,7 @@ eval:
   dqn_epsilon: 0.0
   # dqn_ensemble: every training seed's model of the month as one controller (the mean of their
   # action values), beside the per-seed mean of dqn
-  policies: [dqn, dqn_ensemble, stay, random, greedy, oracle]
+  policies: [dqn, dqn_ensemble, stay, random, greedy, oracle, forecast_planner]
   # Other years' weather: each month's models and every baseline also fly the same calendar month
   # of these years (offline: the nature run's new weather of that month; real data: that year's),
   # Table 5's protocol and episode count (`snakemake -c2 other_years`: results/tables/other_years.csv)
@@ -250,16 +250,16 @@ eval:
   # (dz from the measured altitude, dt into the look-ahead; 0: no correction). Converged on validation
   # episodes (docs/evaluation.md, "The forecast planner").
   forecast_planner:
-    candidates: 9
+    candidates: 18
     horizon_steps: 120
-    replan_steps: 30
+    replan_steps: 15
     terminal_weight_per_km: 0.02
     tolerance_m: 150.0
-    plan_dt_s: 300.0
+    plan_dt_s: 150.0
     segments: 1
     beam: 4
     measured_decay_m: 1000.0
-    measured_decay_s: 3600.0
+    measured_decay_s: 1.0e+9
   # Figures: DQN trajectories drawn per month (highest TWR50), heatmap bins per axis and the
   # fewest episodes a heatmap bin needs to be shown.
   trajectories: 4

@@ -234,10 +234,15 @@ class ForecastPlannerConfig(OracleConfig):
     corrected by the winds the balloon measured. The measured-minus-forecast wind at each measured
     altitude is added to the forecast at altitudes within about `measured_decay_m` of it (weight
     exp(-|dz| / measured_decay_m); 0: none) for about `measured_decay_s` of the look-ahead
-    (weight exp(-dt / measured_decay_s); 0: none)."""
+    (weight exp(-dt / measured_decay_s); 0: none; the default 1e9 s: no decay over a look-ahead of
+    hours). Its own defaults (converged on validation episodes, docs/evaluation.md): K = 18, a
+    150 s look-ahead step, replanning every 15 steps."""
 
+    candidates: int = 18
+    replan_steps: int = 15
+    plan_dt_s: float = 150.0
     measured_decay_m: float = 1000.0
-    measured_decay_s: float = 3600.0
+    measured_decay_s: float = 1.0e9
 
 
 @dataclass(frozen=True)
@@ -249,7 +254,7 @@ class EvalConfig:
     all_episodes: bool = True
     # the DQN's evaluation actions: greedy (0) or epsilon-greedy with this epsilon
     dqn_epsilon: float = 0.0
-    policies: tuple[str, ...] = ("dqn", "dqn_ensemble", "stay", "random", "greedy", "oracle")
+    policies: tuple[str, ...] = ("dqn", "dqn_ensemble", "stay", "random", "greedy", "oracle", "forecast_planner")
     # years whose same calendar month each month's models and the baselines also fly (new weather:
     # on the offline source the nature run of that month, on real data that year's data)
     other_years: tuple[int, ...] = (2022, 2024)
