@@ -149,8 +149,9 @@ def build_soundings_month(
     Each ascent becomes ``{out_dir}/{station}/{YYYYMMDDHH}.csv`` (canonical, atomic, after the
     level QC of `hab.sources.qc`, whose counts go beside it as ``.qc.json``); when `fetch` raises
     `NoSounding`, ``.missing`` with the reason; when the ascent is unusable (`RejectedAscent`:
-    no level or no wind left; or a `SoundingError`: an ascent that is not one), ``.rejected``
-    with the reason. An ascent written but unable to serve the flight layer (`qc.assess`) is
+    no level or no wind left, a whole profile in a wrong unit, with its reason key; or a
+    `SoundingError`, its sibling: an ascent that is not one, ``invalid``), ``.rejected`` with
+    the reason. An ascent written but unable to serve the flight layer (`qc.assess`) is
     rejected in the manifest, its file kept. Only a systematic failure stops the month: the
     service unreachable after its retries, a refused authentication, a body that is not the
     service's format (`ServiceFormatError`); the `SoundingFetchError` names station, time and
