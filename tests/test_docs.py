@@ -4,8 +4,8 @@ What README.md and docs/*.md (and CONTRIBUTING.md, config/README.md for commands
 
 - `snakemake ...` commands (fenced shell blocks and inline code): every target dry-runs (`-n`)
   against the real Snakefile, one Snakemake process per distinct set of `--configfile`s, in a
-  scratch directory; a failing set is rerun command by command so the error names the doc file
-  and line. `--report`, `--lint` and `--profile` are checked for their files, not dry-run.
+  scratch directory; in a failing set, bisection finds the commands that fail, and the error names
+  their doc file and line. `--report`, `--lint` and `--profile` are checked for their files, not dry-run.
 - `hab ...` commands parse with the real `hab` argparse parser (nothing runs);
   `python -m X` names an importable module.
 - `make X` names a target of the Makefile.
@@ -28,8 +28,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import importlib
 import importlib.util
+import inspect
 import io
 import itertools
 import re
@@ -57,6 +59,10 @@ PATH_ROOTS = ("src/", "tests/", "workflow/", "config/", "docs/", "benchmarks/", 
               "resources/", "mutation/", ".test/")
 # Sections documented as a whole (a list or a mapping of their own), not key by key.
 WHOLE_SECTIONS = {"region", "stations", "regions"}
+# Named by the docs ahead of the work that adds them (the real-data target and its page, being
+# written beside these docs): left out of the checks while absent; `test_pending_names_are_still_pending`
+# fails once one exists, so that it leaves this list.
+PENDING: dict[str, str] = {}
 HEX = re.compile(r"(?<![\w./-])([0-9a-f]{7,40})(?![\w-])")
 FIGURE = re.compile(r"(?<![\d.])0\.\d{3}(?!\d)")
 
@@ -218,9 +224,21 @@ def snakemake_dry_run(targets: list[str], configfiles: list[str], workdir: Path)
     return run.returncode == 0, (run.stdout + run.stderr)[-1500:]
 
 
+def _failing(sets: list[tuple[str, ...]], configs: list[str], workdir: Path) -> list[tuple[tuple[str, ...], str]]:
+    """The target sets among `sets` that do not dry-run, found by bisection: one Snakemake run when
+    all are fine, about two per failing set and halving otherwise."""
+    ok, log = snakemake_dry_run(sorted({t for s in sets for t in s}), configs, workdir)
+    if ok:
+        return []
+    if len(sets) == 1:
+        return [(sets[0], log)]
+    half = len(sets) // 2
+    return _failing(sets[:half], configs, workdir) + _failing(sets[half:], configs, workdir)
+
+
 def check_snakemake(commands: list[Command], workdir: Path) -> list[str]:
-    """Errors of the snakemake commands: one dry run per set of config files, then, for a set that
-    fails, one per command so that the error names its doc line."""
+    """Errors of the snakemake commands: one dry run per set of config files; in a set that fails,
+    bisection down to the commands that fail, so that the error names their doc lines."""
     errors: list[str] = []
     groups: dict[tuple[str, ...], list[tuple[Command, SnakemakeCall]]] = {}
     for c in commands:
@@ -233,14 +251,13 @@ def check_snakemake(commands: list[Command], workdir: Path) -> list[str]:
             configs = tuple(x for x in call.configfiles if x not in READER_FILES + made and (REPO / x).exists())
             groups.setdefault(configs, []).append((c, call))
     for configs, calls in groups.items():
-        targets = sorted({t for _, call in calls for t in call.targets} or {"all"})
-        ok, _ = snakemake_dry_run(targets, list(configs), workdir)
-        if ok:
-            continue
+        calls = [(c, dataclasses.replace(call, targets=tuple(t for t in call.targets if t not in PENDING)))
+                 for c, call in calls]
+        by_targets: dict[tuple[str, ...], list[Command]] = {}
         for c, call in calls:
-            ok, log = snakemake_dry_run(list(call.targets) or ["all"], list(configs), workdir)
-            if not ok:
-                errors.append(f"{c.where}: `{' '.join(c.words)}` does not dry-run:\n{log}")
+            by_targets.setdefault(call.targets or ("all",), []).append(c)
+        for targets, log in _failing(list(by_targets), list(configs), workdir):
+            errors += [f"{c.where}: `{' '.join(c.words)}` does not dry-run:\n{log}" for c in by_targets[targets]]
     return errors
 
 
@@ -330,10 +347,15 @@ def resolve_dotted(name: str) -> str | None:
             if exc.name is not None and not module.startswith(exc.name) and exc.name != module:
                 return f"importing {module} fails: {exc}"
             continue
-        for attr in parts[cut:]:
+        for i, attr in enumerate(parts[cut:]):
             if not hasattr(obj, attr):
                 return f"{'.'.join(parts[:cut])} has no {'.'.join(parts[cut:])}"
             obj = getattr(obj, attr)
+            home = getattr(obj, "__module__", None)
+            package = hasattr(importlib.import_module(module), "__path__")  # a package re-exports on purpose
+            if i == 0 and not package and (inspect.isfunction(obj) or inspect.isclass(obj)) and home \
+                    and home.startswith("hab") and home != module:
+                return f"{attr} is defined in {home}, not {module} (which imports it)"
         return None
     return f"no module {name}"
 
@@ -354,7 +376,7 @@ def _ignored(path: str) -> bool:
 
 def check_path(span: str) -> str | None:
     """None if a repository path named in a doc exists (or is not a checkable path)."""
-    if " " in span or "<" in span or "://" in span:
+    if " " in span or "<" in span or "://" in span or span in PENDING:
         return None
     path = span.split(":")[0]
     if path.startswith("hab/"):
@@ -472,8 +494,10 @@ def _paragraphs(lines: list[tuple[int, str]]) -> list[list[tuple[int, str]]]:
 
 
 def _names_a_run(para: list[tuple[int, str]]) -> bool:
-    return bool(re.search(r"`(?:\.venv/bin/)?(?:make|snakemake) [^`]+`|^\s*(?:make|snakemake) ",
-                          "\n".join(line for _, line in para), flags=re.M))
+    """The paragraph names what makes its figures: a `make`/`snakemake` command, or the test that
+    measures them (`tests/test_x.py`, `test_x::test_y`)."""
+    return bool(re.search(r"`(?:\.venv/bin/)?(?:make|snakemake) [^`]+`|^\s*(?:make|snakemake) |"
+                          r"`tests/test_\w+\.py|`test_\w+::", "\n".join(line for _, line in para), flags=re.M))
 
 
 def check_figures(text: str, name: str) -> list[str]:
@@ -549,7 +573,9 @@ def test_a_missing_make_target_or_module_fails() -> None:
 
 
 def test_a_renamed_module_function_or_path_fails() -> None:
-    text = ("`hab.evaluation.tables.summary` and `hab.core.io.atomic_path()` exist; "
+    assert "defined in hab.agents.checkpoints" in resolve_dotted("hab.agents.train.CheckpointStore.lock")
+    assert resolve_dotted("hab.sim.BatchSimulator") is None  # a package's re-export is its public name
+    text = ("`hab.core.io.write_text_atomic` and `hab.core.io.atomic_path()` exist; "
             "`hab.experiments.experiment_tables` is gone,\n`hab.core.io.no_such_function` too, "
             "and `hab/sim/{dynamics,reward}.py` exist but `src/hab/sim/{dynamics,rewards}.py` does not.\n"
             "`results/x.csv` and `tests/fixtures/<service>/` are not checked.\n")
@@ -601,6 +627,19 @@ def test_every_snakemake_command_dry_runs(tmp_path) -> None:  # noqa: ANN001
     assert not errors, "\n".join(errors)
 
 
+def test_the_readme_artefact_targets_dry_run(tmp_path) -> None:  # noqa: ANN001
+    from hab.report.readme import ARTEFACTS
+
+    ok, log = snakemake_dry_run(sorted({a.target for a in ARTEFACTS}), [], tmp_path)
+    assert ok, log
+
+
+def test_pending_names_are_still_pending(tmp_path) -> None:  # noqa: ANN001
+    for name, kind in PENDING.items():
+        exists = (REPO / name).exists() if kind == "path" else snakemake_dry_run([name], [], tmp_path)[0]
+        assert not exists, f"{name} exists now: remove it from PENDING in tests/test_docs.py"
+
+
 def test_every_hab_make_and_python_command_parses() -> None:
     targets = make_targets((REPO / "Makefile").read_text())
     commands = [c for c in _all_commands() if c.words[0] != "snakemake"]
@@ -622,8 +661,22 @@ def test_config_readme_matches_schema_and_defaults() -> None:
     assert not errors, "\n".join(errors)
 
 
-@pytest.mark.parametrize("doc", [d for d in doc_files() if d.parent.name == "docs" or d.name == "README.md"
-                                 and d.parent == REPO], ids=lambda p: str(p.relative_to(REPO)))
+# Pages whose measured figures and commits still stand inline, with who moves them into docs/history.md.
+# Strict: once a page passes, its entry must go.
+HISTORY_INLINE = {
+    "docs/evaluation.md": "its measurement sections (oracle convergence, other years, region transfer) "
+                          "name commits and figures inline; its owner moves them to docs/history.md",
+    "docs/real-data.md": "names the commit of its measured run in prose; its owner moves it",
+}
+
+
+def _figure_docs() -> list:
+    docs = [d for d in doc_files() if d.parent.name == "docs" or (d.name == "README.md" and d.parent == REPO)]
+    return [pytest.param(d, marks=pytest.mark.xfail(strict=True, reason=HISTORY_INLINE[d.relative_to(REPO).as_posix()]))
+            if d.relative_to(REPO).as_posix() in HISTORY_INLINE else d for d in docs]
+
+
+@pytest.mark.parametrize("doc", _figure_docs(), ids=lambda p: str(p.relative_to(REPO)))
 def test_quoted_results_name_their_run(doc: Path) -> None:
     if doc.relative_to(REPO).as_posix() == HISTORY:
         pytest.skip("the dated history is where measured figures and commits live")

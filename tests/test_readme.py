@@ -7,7 +7,18 @@ import json
 import pandas as pd
 import pytest
 
-from hab.report.readme import BEGIN, END, replace_block, results_block, score_markdown
+from hab.report.readme import (
+    ARTEFACTS,
+    BEGIN,
+    END,
+    MAP_BEGIN,
+    MAP_END,
+    artefact_block,
+    artefact_markdown,
+    replace_block,
+    results_block,
+    score_markdown,
+)
 
 REPO_README = __import__("pathlib").Path(__file__).resolve().parents[1] / "README.md"
 
@@ -55,3 +66,40 @@ def test_score_table_without_paper_values() -> None:
     zero = pd.DataFrame({"month": ["2030-01"], "samples": [10], "forecast_zero_pct": [50.0], "synthetic_zero_pct": [25.0]})
     mean = pd.DataFrame({"month": ["2030-01"], "forecast_mean": [0.5], "synthetic_mean": [0.25]})
     assert "| 2030-01 | 10 | 50.0 % | 25.0 % | 0.500 | 0.250 |" in score_markdown(zero, mean, {})
+
+
+def _tables(tmp_path):  # noqa: ANN001, ANN202
+    root = _run(tmp_path)
+    pd.DataFrame({"month": ["2023-01", "2023-07"], "counted_twr50_mean": [0.40625, 0.9904]}).to_csv(
+        root / "tables" / "twr50.csv", index=False)
+    return root
+
+
+def test_the_artefact_map_quotes_todays_values_beside_the_papers(tmp_path) -> None:  # noqa: ANN001
+    block = artefact_block(_tables(tmp_path), "fff0000", "2026-12-22")
+    assert block.startswith(MAP_BEGIN) and block.endswith(MAP_END) and "at commit `abc1234`" in block
+    lines = block.splitlines()
+    # Table 5: the run's counted TWR50 per month, the paper's for the same months
+    t5 = next(line for line in lines if line.startswith("| Table 5 |"))
+    assert "`results/tables/twr50.csv`" in t5 and "| 0.406 / 0.990 | 0.20 / 0.51 |" in t5
+    t3 = next(line for line in lines if line.startswith("| Table 3 |"))
+    assert "| 1.2 | 8.56 |" in t3
+    assert "| Table 6 (appendix) |" in block and "not built" not in t5
+    assert all(f"| {a.paper} |" in block for a in ARTEFACTS)
+
+
+def test_the_artefact_map_says_what_is_not_built(tmp_path) -> None:  # noqa: ANN001
+    text = artefact_markdown(tmp_path, {})
+    assert "| `results/tables/twr50.csv` | not built |" in text
+
+
+def test_a_stale_value_cannot_survive_regeneration(tmp_path) -> None:  # noqa: ANN001
+    root = _tables(tmp_path)
+    text = f"top\n{MAP_BEGIN}\n| Table 5 | ... | 0.111 / 0.222 |\n{MAP_END}\nbottom\n"
+    new = replace_block(text, artefact_block(root, "x", "2026-12-22"), "R.md", MAP_BEGIN, MAP_END)
+    assert "0.111" not in new and "0.406 / 0.990" in new and new.startswith("top\n") and new.endswith("bottom\n")
+
+
+def test_the_readme_has_one_artefact_block() -> None:
+    text = REPO_README.read_text()
+    assert text.count(MAP_BEGIN) == 1 and text.count(MAP_END) == 1
