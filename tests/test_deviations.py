@@ -1,5 +1,7 @@
-"""The deviation toggles (each a valid config change of one element, laid out with what it reuses) and
-the record they measure (deviations.csv and the block of docs/deviations.md written from it)."""
+"""The deviation toggles (each a valid config change of one element, laid out with what it reuses), the
+record file they are read from, the record they measure (deviations.csv and the block of
+docs/deviations.md written from it, `hab.report.deviations`), and the `hab deviations` runner, which
+decides by exit status and output files."""
 
 from __future__ import annotations
 
@@ -14,21 +16,21 @@ import yaml
 
 from hab.core.config import deep_merge, from_dict, load_config
 from hab.experiments.deviations import (
-    DOC_BEGIN,
-    DOC_END,
     ELEMENTS,
     TOGGLE_BY_NAME,
     TOGGLES,
     Toggle,
-    doc_block,
     effect_interval,
+    load_elements,
     measured_at,
     prepare,
     read_record,
+    record_outcome,
     record_run,
-    splice_block,
+    run_failure,
     write_record,
 )
+from hab.report.deviations import DOC_BEGIN, DOC_END, doc_block, splice_block
 
 
 def test_every_toggle_is_a_valid_config_that_changes_something():
@@ -65,7 +67,7 @@ NUMBER = re.compile(r"[+-]?\d+\.\d+")
 
 
 def test_every_element_has_a_toggle_or_a_reason_and_every_toggle_an_element():
-    names = [e.toggle for e in ELEMENTS if e.toggle]
+    names = [e.toggle.name for e in ELEMENTS if e.toggle]
     assert len(set(names)) == len(names) and set(names) == set(TOGGLE_BY_NAME)
     for e in ELEMENTS:
         assert e.paper and e.authors and e.hab and e.why, e.element
@@ -158,7 +160,7 @@ def test_committed_doc_block_is_the_csv():
     block = text[text.index(DOC_BEGIN):text.index(DOC_END) + len(DOC_END)]
     table = read_record(RESULTS_CSV)
     months = sorted({c.removeprefix("effect_") for c in table if re.fullmatch(r"effect_\d{4}-\d{2}", c)})
-    assert block == doc_block(table, months), "docs/deviations.md is stale: python -m hab.experiments.deviations --table-only --doc docs/deviations.md"
+    assert block == doc_block(table, months), "docs/deviations.md is stale: hab deviations --table-only --doc docs/deviations.md"
 
 
 def test_a_rerun_that_builds_more_adds_its_commit(tmp_path):
@@ -169,12 +171,154 @@ def test_a_rerun_that_builds_more_adds_its_commit(tmp_path):
 
 
 def test_a_failed_run_is_recorded_as_failed_with_its_error(tmp_path):
-    from hab.experiments.deviations import run_failure
-
     work = tmp_path / "threshold_authors"
     work.mkdir()
-    (work / "snakemake.log").write_text("Building DAG\nValueError: no episode above 0.8\nWorkflowError:\n"
-                                        "Exiting because a job execution failed. Look above for error messages\n")
+    assert run_failure(work) == ""  # never ran
+    record_outcome(work, 1, "ValueError: no episode above 0.8")
     assert run_failure(work) == "ValueError: no episode above 0.8"
-    (work / "snakemake.log").write_text("Nothing to be done\n")
+    record_outcome(work, 2)
+    assert run_failure(work) == "exit status 2; see its snakemake.log"
+    record_outcome(work, 0)
     assert run_failure(work) == ""
+
+
+# -- the record file: package data, validated ------------------------------------------------------
+
+
+def test_the_record_file_is_package_data_and_validated(tmp_path):
+    import fnmatch
+    import tomllib
+
+    from hab.experiments.deviations import RECORD, RECORD_SCHEMA
+
+    globs = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["tool"]["setuptools"][
+        "package-data"]["hab"]
+    for path in (RECORD, RECORD_SCHEMA):
+        assert any(fnmatch.fnmatch(f"data/{path.name}", g) for g in globs), path
+    assert load_elements() == ELEMENTS and len(ELEMENTS) > 20
+    entries = yaml.safe_load(RECORD.read_text())["elements"]
+
+    def bad(change, match):
+        data = {"elements": [dict(e) for e in entries]}
+        change(data["elements"])
+        path = tmp_path / "record.yaml"
+        path.write_text(yaml.safe_dump(data))
+        with pytest.raises(ValueError, match=match):
+            load_elements(path)
+
+    bad(lambda es: es[0].pop("why"), r"record.yaml: elements/0: 'why' is a required property")
+    bad(lambda es: es[0].update(not_toggled="both"), r"elements/0: .* is valid under each of")
+    bad(lambda es: es[0].update(toggle={**es[0]["toggle"], "scope": "everything"}), r"elements/0/toggle/scope")
+    bad(lambda es: es[1].update(toggle=es[0]["toggle"]), r"toggle name\(s\) \['control_interval_paper'\]")
+
+
+# -- the runner: exit status and output files, never the log's text ---------------------------------
+
+
+def _base(tmp_path: Path) -> Path:
+    base = tmp_path / "base"
+    for d in ("data", "results/winds", "results/models"):
+        (base / d).mkdir(parents=True)
+    return base
+
+
+def _snakemake(rc: int = 0, writes: bool = True, log: str = ""):
+    """A stand-in for the Snakemake subprocess: writes the targets named on its command line (or not),
+    prints `log` and exits `rc`."""
+    calls = []
+
+    def run(cmd, stdout, stderr, env):  # noqa: ANN001, ANN202
+        calls.append(cmd)
+        work = Path(cmd[cmd.index("--directory") + 1])
+        if writes:
+            for target in (c for c in cmd if c.startswith("results/tables/")):
+                (work / target).parent.mkdir(parents=True, exist_ok=True)
+                (work / target).write_text(f"built by call {len(calls)}\n")
+        stdout.write(log)
+        return __import__("subprocess").CompletedProcess(cmd, rc)
+
+    run.calls = calls
+    return run
+
+
+def test_the_runner_records_a_commit_only_when_the_tables_changed(tmp_path, monkeypatch):
+    from hab.commands import deviations as C
+    from hab.experiments import deviations as D
+
+    base, root = _base(tmp_path), tmp_path / "base/results/deviations"
+    t = TOGGLE_BY_NAME["arena_300"]
+    extra = {"train": {"seeds": 2}, "eval": {"policies": ["dqn"]}}
+    files = [tmp_path / "config.yaml", tmp_path / "overlay.yaml"]
+    commits = iter(["aaa1111", "bbb2222", "ccc3333"])
+    monkeypatch.setattr(D, "git_commit", lambda: next(commits))
+    # "Nothing to be done" in the log of a run that built the tables must not matter
+    first = _snakemake(log="Nothing to be done (all requested files are present and up to date).\n")
+    assert C.run_toggle(t, base, root, extra, 1, files, runner=first)
+    cmd = first.calls[0]
+    assert cmd[cmd.index("--configfile") + 1:cmd.index("--configfile") + 4] == [
+        str(files[0]), str(files[1]), str(root / "arena_300" / "overlay.yaml")]
+    assert measured_at(root / "arena_300") == "aaa1111" and run_failure(root / "arena_300") == ""
+    # a rerun that rebuilt nothing leaves the record; one that rebuilt adds its commit
+    assert C.run_toggle(t, base, root, extra, 1, files, runner=_snakemake(writes=False))
+    assert measured_at(root / "arena_300") == "aaa1111"
+    assert C.run_toggle(t, base, root, extra, 1, files, runner=_snakemake())
+    assert measured_at(root / "arena_300") == "aaa1111, ccc3333"
+
+
+def test_the_runner_reads_a_failure_from_the_exit_status(tmp_path, monkeypatch):
+    from hab.commands import deviations as C
+    from hab.experiments import deviations as D
+
+    monkeypatch.setattr(D, "git_commit", lambda: "aaa1111")
+    base, root = _base(tmp_path), tmp_path / "base/results/deviations"
+    t, extra = TOGGLE_BY_NAME["threshold_authors"], {"train": {"seeds": 1}, "eval": {"policies": ["dqn"]}}
+    log = "Building DAG\nValueError: no episode above 0.8\nWorkflowError:\n"
+    assert not C.run_toggle(t, base, root, extra, 1, [], runner=_snakemake(rc=1, writes=False, log=log))
+    assert run_failure(root / t.name) == "ValueError: no episode above 0.8"
+    assert not (root / t.name / "run.json").exists()
+    # exit 0 but a target missing: a failure too, whatever the log says
+    assert not C.run_toggle(t, base, root, extra, 1, [], runner=_snakemake(writes=False, log="Finished job 0.\n"))
+    assert "without ['results/tables/policies.csv'" in run_failure(root / t.name)
+
+
+# -- the base run's config: quick mode and the record's months ----------------------------------------
+
+
+def test_quick_scores_uses_the_base_runs_config(tmp_path, monkeypatch):
+    """The base run's months and score settings, not the packaged defaults (which name four months
+    whose score files this base run does not have)."""
+    import hab.score.tables as S
+    import hab.winds.cube as W
+    from hab.experiments.quick_toggles import quick_scores
+
+    cfg = from_dict(deep_merge(load_config().to_dict(), {"months": ["2023-07"], "score": {"table_filter": "forecast"}}))
+    results = tmp_path / "results"
+    fs = np.array([0.0, 0.2, 0.4, 0.0, 0.6])
+    scores = pd.DataFrame({"lat": 32.0, "lon": -111.0, "start_time": pd.date_range("2023-07-01", periods=5, tz="UTC"),
+                           "fs_forecast": fs, "fs_synthetic": [0.1, 0.0, 0.5, 0.3, 0.7]})
+    S.write_scores(scores, results / "score" / "2023-07.csv")
+    seen = []
+    monkeypatch.setattr(S, "score_month", lambda fc, syn, c, rng: seen.append(c) or scores.assign(fs_forecast=fs / 2))
+    monkeypatch.setattr(W, "open_cube", lambda path, kind: type("Cube", (), {"load": lambda self: None})())
+    table = quick_scores(results, cfg).set_index("toggle")
+    assert list(table["month"]) == ["2023-07"] * 3
+    # the base run's own Table 4 filter (forecast > 0) for the default and the lookups toggle
+    assert table.loc["default", "synthetic_mean"] == pytest.approx(np.mean([0.0, 0.5, 0.7]))
+    assert table.loc["table4_filter", "synthetic_mean"] == pytest.approx(np.mean([0.0, 0.5, 0.7]))
+    assert table.loc["fs_lookups", "forecast_mean"] == pytest.approx(np.mean([0.1, 0.2, 0.3]))
+    (c,) = seen  # scored again only for the lookups toggle, with the base config under its overlay
+    assert c.months == ("2023-07",) and tuple(c.score.lookup_hours) == (0, 6, 12, 18)
+
+
+def test_the_record_has_the_base_configs_months(tmp_path):
+    from hab.cli import main
+    from hab.core.config import DEFAULT_CONFIG
+
+    overlay = tmp_path / "two_months.yaml"
+    overlay.write_text(yaml.safe_dump({"months": list(MONTHS)}))
+    out = tmp_path / "again.csv"
+    rc = main(["deviations", "--base", str(tmp_path / "base_unused"), "--table-only", "--out", str(out),
+               "--config", str(DEFAULT_CONFIG), "--config", str(overlay)])
+    assert rc == 0
+    months = sorted({c.removeprefix("effect_") for c in read_record(out) if re.fullmatch(r"effect_\d{4}-\d{2}", c)})
+    assert months == list(MONTHS)
