@@ -18,7 +18,7 @@ REAL_MANIFEST = "data/real_winds/soundings/{month}/manifest.csv"
 REAL_TABLE = "real_twr50" if REAL_MODE == "persistence" else f"real_twr50_{REAL_MODE}"
 REAL_BASELINES = [p for p in CFG.eval.policies if p not in LEARNED and p not in ENSEMBLES]
 REAL_POLICIES = ["dqn", *(p for p in CFG.eval.policies if p != "dqn")]
-SECTION_REAL = "7 Real winds"
+SECTION_REAL_WINDS = "7 Real winds: station keeping"
 
 
 rule real_soundings:
@@ -171,10 +171,11 @@ rule real_twr50_table:
         lambda wc: [p for row in evaluation_files(CFG, REAL_LAYOUT, SEEDS, REAL_POLICIES, REAL_PAGES)
                     for p in row[-1]],
     output:
-        table=report(str(LAYOUT.table(REAL_TABLE)), caption="../report/real_winds.rst", category=SECTION_REAL,
+        table=report(str(LAYOUT.table(REAL_TABLE)), caption="../report/real_winds.rst",
+                     category=SECTION_REAL_WINDS,
                      labels={"table": REAL_TABLE}),
         ordering=str(LAYOUT.table(f"{REAL_TABLE}_ordering")),
-        figure=report(str(LAYOUT.figure(REAL_TABLE)), caption="../report/real_winds.rst", category=SECTION_REAL,
+        figure=report(str(LAYOUT.figure(REAL_TABLE)), caption="../report/real_winds.rst", category=SECTION_REAL_WINDS,
                       labels={"figure": REAL_TABLE}),
     params:
         files=lambda wc: evaluation_files(CFG, REAL_LAYOUT, SEEDS, REAL_POLICIES, REAL_PAGES),
