@@ -2,13 +2,12 @@
 model of a learned policy (one output file per seed, in one job), or every seed's models as one
 ensemble."""
 
-import contextlib
-
 from hab.core.config import from_dict
+from hab.core.joblog import job_log
 from hab.evaluation import registry
 from hab.evaluation.episodes import run_evaluate_each
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     policy = snakemake.wildcards.get("policy", "dqn")
     models = list(snakemake.input.get("models", []))
     if registry.get(policy).per_seed:  # each seed's model to its own file

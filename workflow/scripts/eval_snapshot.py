@@ -1,11 +1,10 @@
 """Snakemake: the simulator's Figure-1 view of the best DQN evaluation episode (rule simulator_snapshot)."""
 
-import contextlib
-
 from hab.core.config import from_dict
+from hab.core.joblog import job_log
 from hab.report.plots.results import run_snapshot
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     tr = run_snapshot(
         snakemake.params.months,
         list(snakemake.input.evals),

@@ -1,8 +1,7 @@
 """Snakemake: the README's results table from policies.csv (rule summary)."""
 
-import contextlib
-
+from hab.core.joblog import job_log
 from hab.evaluation.tables import run_summary
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     print(run_summary(snakemake.input[0], snakemake.output[0], snakemake.config["source"]))

@@ -1,11 +1,10 @@
 """Snakemake: rerun and draw the DQN flights with the highest TWR50 per month (paper Fig. 7)."""
 
-import contextlib
-
 from hab.core.config import from_dict
+from hab.core.joblog import job_log
 from hab.report.plots.results import run_trajectories
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     flights = run_trajectories(
         snakemake.params.months,
         list(snakemake.input.evals),

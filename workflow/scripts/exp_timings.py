@@ -1,8 +1,7 @@
 """Snakemake: seconds per experiment part from the benchmark files (rule exp_timings)."""
 
-import contextlib
-
+from hab.core.joblog import job_log
 from hab.experiments.stages import run_benchmark_summary
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     print(run_benchmark_summary(snakemake.params.files, snakemake.output[0]).to_string(index=False))

@@ -1,15 +1,13 @@
 """Snakemake: train one month's model of one seed under an experiment variant's config (rule exp_train)."""
 
-import contextlib
 import dataclasses
-import logging
 
 from hab.agents.train import train_month
 from hab.core.config import from_dict
+from hab.core.joblog import job_log
 from hab.experiments.stages import variant_config
 
-with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-    logging.basicConfig(stream=log, level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", force=True)
+with job_log(snakemake.log[0], append=True, log_format="timed"):
     cfg = variant_config(from_dict(snakemake.config), snakemake.wildcards.variant)
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, torch_threads=snakemake.threads))
     train_month(

@@ -1,8 +1,7 @@
 """Snakemake: one results table as the report's HTML page (hab.report.html.render_table)."""
 
-import contextlib
-
+from hab.core.joblog import job_log
 from hab.report.html import render_table
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     render_table(snakemake.input[0], snakemake.output[0], snakemake.params.title)

@@ -1,11 +1,10 @@
 """Snakemake: score one month's random windows in the forecast and synthetic cubes."""
 
-import contextlib
-
 from hab.core.config import from_dict
+from hab.core.joblog import job_log
 from hab.score.tables import run_score_month
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     df = run_score_month(
         snakemake.input.forecast,
         snakemake.input.synthetic,

@@ -1,15 +1,13 @@
 """Snakemake: train (or resume) one month's model of one training seed (rules train, and train_tuned
 with the study's best parameters over the config)."""
 
-import contextlib
 import dataclasses
-import logging
 
 from hab.agents.train import train_month
 from hab.core.config import from_dict
+from hab.core.joblog import job_log
 
-with open(snakemake.log[0], "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-    logging.basicConfig(stream=log, level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", force=True)
+with job_log(snakemake.log[0], append=True, log_format="timed"):
     cfg = from_dict(snakemake.config)
     if "best" in snakemake.input.keys():
         from hab.agents.tune import tuned_config

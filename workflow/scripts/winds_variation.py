@@ -1,10 +1,9 @@
 """Snakemake (rule model_variation): ERA5-vs-synthetic differences by month and pressure level."""
 
-import contextlib
-
+from hab.core.joblog import job_log
 from hab.winds.variation import model_variation_table, write_table
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+with job_log(snakemake.log[0]):
     table = model_variation_table(
         list(snakemake.params.months), list(snakemake.input.synthetic), list(snakemake.input.forecast)
     )
