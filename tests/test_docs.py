@@ -16,8 +16,9 @@ What README.md and docs/*.md (and CONTRIBUTING.md, config/README.md for commands
   config/config.yaml's.
 - quoted results: a three-decimal figure `0.ddd` (a TWR50, a score) outside a generated block
   (`<!-- name:begin -->` ... `<!-- name:end -->`) and outside docs/history.md must sit in a
-  paragraph (or the paragraph just before it, a table's caption) that names the run which makes it:
-  a `make ...` or `snakemake ...` command. Commit hashes appear only in generated blocks and
+  paragraph that names the run which makes it:
+  a `make ...` or `snakemake ...` command, or the test that measures it (a table may name it in
+  the paragraph just before it, its caption). Commit hashes appear only in generated blocks and
   docs/history.md.
 
 Placeholders the docs use for "your value" are substituted before parsing (`PLACEHOLDERS`).
@@ -299,8 +300,9 @@ def check_hab(words: list[str], inline: bool = False) -> str | None:
     if not inline:
         return _parse(words[1:])
     parser, rest = _subparser(words[1:])
-    if parser.prog == "hab" and rest and not rest[0].startswith("-"):
-        return f"hab has no subcommand {rest[0]}"
+    has_subcommands = any(isinstance(a, argparse._SubParsersAction) for a in parser._actions)
+    if has_subcommands and rest and not rest[0].startswith("-"):
+        return f"{parser.prog} has no subcommand {rest[0]}"
     options = {o for a in parser._actions for o in a.option_strings}
     unknown = [o for o in re.findall(r"(?<![\w-])(--?[A-Za-z][\w-]*)", " ".join(rest)) if o not in options]
     return f"{parser.prog} has no option {unknown[0]}" if unknown else None
@@ -505,7 +507,8 @@ def check_figures(text: str, name: str) -> list[str]:
     errors = []
     paras = _paragraphs(_outside_generated(text))
     for i, para in enumerate(paras):
-        named = _names_a_run(para) or (i > 0 and _names_a_run(paras[i - 1]))
+        table = para[0][1].lstrip().startswith("|")
+        named = _names_a_run(para) or (table and i > 0 and _names_a_run(paras[i - 1]))
         for n, line in para:
             if not named and FIGURE.search(line):
                 errors.append(f"{name}:{n}: the figure {FIGURE.search(line).group(0)} names no run "
@@ -559,6 +562,8 @@ def test_a_broken_hab_command_fails_and_a_good_one_parses() -> None:
     assert check_command(Command(("hab", "tune"), "D.md:5", inline=True), targets) is None
     assert check_command(Command(("hab", "train", "--steps", "0"), "D.md:6", inline=True), targets) is None
     assert "no subcommand tunes" in check_command(Command(("hab", "tunes"), "D.md:7", inline=True), targets)
+    assert "hab soundings has no subcommand imports" in check_command(
+        Command(("hab", "soundings", "imports"), "D.md:9", inline=True), targets)
     assert "no option --stepz" in check_command(Command(("hab", "train", "[--stepz", "N]"), "D.md:8", inline=True),
                                                 targets)
 
@@ -610,6 +615,9 @@ def test_a_quoted_result_must_name_its_run_and_hashes_stay_in_history() -> None:
     errors = check_figures(text, "F.md")
     assert len(errors) == 2, errors
     assert errors[0].startswith("F.md:1: the figure 0.406 names no run")
+    # a paragraph after one that names a run must name its own (only a table leans on its caption)
+    after = check_figures("`make demo` makes it.\n\nThe DQN reaches 0.406.\n", "G.md")
+    assert len(after) == 1 and after[0].startswith("G.md:3: the figure 0.406")
     assert errors[1].startswith("F.md:13: commit e230cfa")
 
 
