@@ -87,7 +87,7 @@ def test_integration_config_runs_end_to_end(tmp_path):
 
 TARGETS = ("results/tables/twr50.csv", "results/tables/policies.csv", "results/tables/forecast_score_mean.csv",
            "results/tables/model_variation.csv", "results/figures/twr50_vs_forecast_score.png")
-_EVAL_ALL = {"evaluate_baseline": 4, "evaluate_learned": 1, "evaluate_ensemble": 1, "policies_table": 1,
+_EVAL_ALL = {"evaluate_baseline": 5, "evaluate_learned": 1, "evaluate_ensemble": 1, "policies_table": 1,
              "twr50_heatmaps": 1, "twr50_table": 1}
 _TRAIN_EVAL = {"train": 2, **_EVAL_ALL}
 # (key, overlay on .test/config.yaml, {rule: jobs} that `snakemake -n` lists for TARGETS)
@@ -112,6 +112,8 @@ RERUNS = [
       "twr50_table": 1}),
     ("eval.episodes", {"eval": {"episodes": 40}}, _EVAL_ALL),
     ("eval.oracle.candidates", {"eval": {"oracle": {"candidates": 5}}}, {"evaluate_baseline": 1, "policies_table": 1}),
+    ("eval.forecast_planner.candidates", {"eval": {"forecast_planner": {"candidates": 5}}},
+     {"evaluate_baseline": 1, "policies_table": 1}),
     ("eval.heatmap_bins", {"eval": {"heatmap_bins": 5}}, {"twr50_heatmaps": 1}),
     ("tune.trials", {"tune": {"trials": 3}}, {}),
     # another region's settings never touch the home region's jobs
