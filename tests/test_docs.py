@@ -302,7 +302,11 @@ def check_hab(words: list[str], inline: bool = False) -> str | None:
     parser, rest = _subparser(words[1:])
     has_subcommands = any(isinstance(a, argparse._SubParsersAction) for a in parser._actions)
     if has_subcommands and rest and not rest[0].startswith("-"):
-        return f"{parser.prog} has no subcommand {rest[0]}"
+        subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        wrong = [w for w in rest[0].split("|") if w not in subs.choices]  # a synopsis's `run|tables`
+        if wrong or "|" not in rest[0]:
+            return f"{parser.prog} has no subcommand {(wrong or [rest[0]])[0]}"
+        rest = rest[1:]
     options = {o for a in parser._actions for o in a.option_strings}
     unknown = [o for o in re.findall(r"(?<![\w-])(--?[A-Za-z][\w-]*)", " ".join(rest)) if o not in options]
     return f"{parser.prog} has no option {unknown[0]}" if unknown else None
@@ -525,7 +529,8 @@ def check_figures(text: str, name: str) -> list[str]:
 
 
 def test_a_wrong_snakemake_target_fails_naming_its_line(tmp_path) -> None:  # noqa: ANN001
-    text = "intro\n\n```bash\nsnakemake -c2 results/tables/twr50.csv\nsnakemake -c2 results/tables/twr05.csv  # typo\n```\n"
+    text = ("intro\n\n```bash\nsnakemake -c2 results/tables/twr50.csv\n"
+            "snakemake -c2 results/tables/twr05.csv  # typo\n```\n")
     errors = check_snakemake(extract_commands(text, "X.md"), tmp_path)
     assert len(errors) == 1 and errors[0].startswith("X.md:5: `snakemake -c2 results/tables/twr05.csv`")
     assert "twr05" in errors[0]
@@ -533,8 +538,8 @@ def test_a_wrong_snakemake_target_fails_naming_its_line(tmp_path) -> None:  # no
 
 
 def test_a_missing_configfile_or_profile_fails() -> None:
-    cmds = extract_commands("`snakemake -c2 all --configfile config/papr.yaml` and "
-                            "`snakemake --profile profiles/slurmm -n all`", "Y.md")
+    cmds = extract_commands("`snakemake --report r.html --configfile config/papr.yaml` and "
+                            "`snakemake --profile profiles/slurmm --lint`", "Y.md")
     errors = check_snakemake(cmds, Path("/nonexistent"))
     assert any("config/papr.yaml" in e for e in errors) and any("profiles/slurmm" in e for e in errors)
 
@@ -562,6 +567,9 @@ def test_a_broken_hab_command_fails_and_a_good_one_parses() -> None:
     assert check_command(Command(("hab", "tune"), "D.md:5", inline=True), targets) is None
     assert check_command(Command(("hab", "train", "--steps", "0"), "D.md:6", inline=True), targets) is None
     assert "no subcommand tunes" in check_command(Command(("hab", "tunes"), "D.md:7", inline=True), targets)
+    assert check_command(Command(("hab", "evaluate", "run|tables"), "D.md:10", inline=True), targets) is None
+    assert "no subcommand tabels" in check_command(Command(("hab", "evaluate", "run|tabels"), "D.md:11", inline=True),
+                                                   targets)
     assert "hab soundings has no subcommand imports" in check_command(
         Command(("hab", "soundings", "imports"), "D.md:9", inline=True), targets)
     assert "no option --stepz" in check_command(Command(("hab", "train", "[--stepz", "N]"), "D.md:8", inline=True),

@@ -15,7 +15,8 @@ STATIONS = ["TUS", "ABQ", "EPZ", "FGZ", "VEF", "NKX", "OAK", "VBG", "EDW", "DRA"
 MONTHS = ["2023-01", "2023-04", "2023-07", "2023-10"]
 
 
-def qc_table(rng: np.random.Generator, stations=STATIONS, months=MONTHS) -> tuple[pd.DataFrame, pd.DataFrame]:  # noqa: ANN001
+def qc_table(rng: np.random.Generator, stations: list[str] = STATIONS,
+             months: list[str] = MONTHS) -> tuple[pd.DataFrame, pd.DataFrame]:
     """A QC table and top heights of the demo's size (20 stations x 4 months, 62 ascents each)."""
     rows, tops = [], []
     for m in months:

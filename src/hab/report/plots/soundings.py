@@ -49,10 +49,11 @@ def plot_soundings_qc(table: pd.DataFrame, tops: pd.DataFrame, layer_m: tuple[fl
     lost = np.divide(g["rejected"] + g["missing"], g["ascents"], out=np.full_like(g["ascents"], np.nan),
                      where=g["ascents"] > 0)
     top_lo = np.nanmin(g["top_km"]) if np.isfinite(g["top_km"]).any() else layer_m[1] / 1000.0
+    lost_hi = max(0.2, float(np.nanmax(lost))) if np.isfinite(lost).any() else 0.2
     panels = [
         ("usable ascents (ok / all)", g["usable"], "RdYlGn", (0.0, 1.0),
          lambda i, j: f"{g['ok'][i, j]:.0f}/{g['ascents'][i, j]:.0f}"),
-        ("rejected / missing", lost, "Reds", (0.0, max(0.2, float(np.nanmax(lost)) if np.isfinite(lost).any() else 0.2)),
+        ("rejected / missing", lost, "Reds", (0.0, lost_hi),
          lambda i, j: f"{g['rejected'][i, j]:.0f}/{g['missing'][i, j]:.0f}"),
         ("median top of the ok ascents (km)", g["top_km"], "viridis",
          (min(top_lo, layer_m[1] / 1000.0), max(np.nanmax(g["top_km"]) if np.isfinite(g["top_km"]).any() else 30.0,
