@@ -131,13 +131,15 @@ rule real_evaluate_dqn:
         forecast=str(REAL_LAYOUT.cube("forecast", "{month}")),
         models=lambda wc: model_paths(REAL_LAYOUT, wc.month, SEEDS),
     output:
-        [str(REAL_LAYOUT.evaluation("{month}", "dqn", k)) for k in SEEDS],
+        [str(REAL_LAYOUT.evaluation("{month}", "{policy}", k, learned=True)) for k in SEEDS],
+    wildcard_constraints:
+        policy="dqn",
     params:
         config=config_keys(*EVAL_KEYS, *POLICY_KEYS.get("dqn", ())),
     log:
-        f"logs/real_winds/{REAL_MODE}/eval/{{month}}/dqn.log",
+        f"logs/real_winds/{REAL_MODE}/eval/{{month}}/{{policy}}.log",
     benchmark:
-        f"results/benchmarks/rules/real_winds/{REAL_MODE}/eval/{{month}}/dqn.tsv"
+        f"results/benchmarks/rules/real_winds/{REAL_MODE}/eval/{{month}}/{{policy}}.tsv"
     threads: 1
     conda:
         "../envs/hab.yaml"
@@ -152,11 +154,13 @@ rule real_evaluate_ensemble:
         forecast=str(REAL_LAYOUT.cube("forecast", "{month}")),
         models=lambda wc: model_paths(REAL_LAYOUT, wc.month, SEEDS),
     output:
-        str(REAL_LAYOUT.evaluation("{month}", "dqn_ensemble")),
+        str(REAL_LAYOUT.evaluation("{month}", "{policy}", learned=False)),
+    wildcard_constraints:
+        policy="dqn_ensemble",
     params:
         config=config_keys(*EVAL_KEYS, *POLICY_KEYS.get("dqn_ensemble", ())),
     log:
-        f"logs/real_winds/{REAL_MODE}/eval/{{month}}/dqn_ensemble.log",
+        f"logs/real_winds/{REAL_MODE}/eval/{{month}}/{{policy}}.log",
     threads: 1
     conda:
         "../envs/hab.yaml"
