@@ -40,10 +40,11 @@ train:
   n_envs: 100
   # Sec. 2.6 "only done on forecasts with decent wind diversity" gives no number; so RL-HAB
   # env/train-DQN.py's ForecastScoreDecayCallback(initial 0.8, final 0.01) over all of training
-  score_threshold: 0.8  # RL-HAB env/train-DQN.py (Sec. 2.6: no number); validation draws above it too
+  score_threshold: 0.8  # RL-HAB env/train-DQN.py (Sec. 2.6: no number); validation draws above the final 0.01
   # (offline, only July's forecasts clear 0.8 often: of the demo's 10 000 score samples at e230cfa,
   # 40 % in July, 0.4 % in January, 0.14 % in April, none in October (best 0.548); a month whose
-  # training pool has none stops with an error naming the threshold and the pool's best score)
+  # training pool has none starts on its n_envs best windows until the falling threshold passes
+  # below them: hab.agents.pool.curriculum_ceiling, where the authors' reset redraws until one clears it)
   curriculum_final_threshold: 0.01  # RL-HAB env/train-DQN.py (ForecastScoreDecayCallback final 0.01)
   curriculum_fraction: 1.0  # RL-HAB callbacks/ForecastScoreDecayCallback.py: linear over total_timesteps
   # Sec. 4.2 "best-performing ... model": the best-validating checkpoint

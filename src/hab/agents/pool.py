@@ -94,8 +94,9 @@ def build_pool(
     return EpisodePool(episodes, score_episodes(forecast, episodes, cfg), name=f"{month} {key} pool")
 
 
-def threshold_at(train_cfg: TrainConfig, progress: float) -> float:
-    """The score threshold at `progress` (0 at the start of training, 1 at the end).
+def threshold_at(train_cfg: TrainConfig, progress: float, ceiling: float = np.inf) -> float:
+    """The score threshold at `progress` (0 at the start of training, 1 at the end), at most `ceiling`
+    (`curriculum_ceiling`).
 
     Without a curriculum it is `score_threshold`; with one it falls linearly from
     `score_threshold` to `curriculum_final_threshold` over `curriculum_fraction` of training.
@@ -104,7 +105,25 @@ def threshold_at(train_cfg: TrainConfig, progress: float) -> float:
     if final is None:
         return train_cfg.score_threshold
     frac = min(max(progress, 0.0) / train_cfg.curriculum_fraction, 1.0)
-    return train_cfg.score_threshold + (final - train_cfg.score_threshold) * frac
+    return min(train_cfg.score_threshold + (final - train_cfg.score_threshold) * frac, ceiling)
+
+
+def curriculum_ceiling(train_cfg: TrainConfig, pool: EpisodePool) -> float:
+    """The highest threshold a curriculum uses on `pool`: no limit (inf) when a candidate clears its
+    starting threshold, or without a curriculum (a fixed threshold no candidate clears stays an error).
+
+    The fallback: when no candidate clears the start (the authors' reset redraws windows until one
+    does; a finite pool may hold none, e.g. the paper profile's 0.8 in an offline April), just below
+    the `train.n_envs`-th best score, so training starts on the pool's `n_envs` best windows until
+    the falling threshold passes below them (never below `curriculum_final_threshold`)."""
+    final = train_cfg.curriculum_final_threshold
+    if final is None or pool.mask(threshold_at(train_cfg, 0.0)).any():
+        return float("inf")
+    best = np.sort(pool.scores[np.isfinite(pool.scores)])[::-1]
+    if best.size == 0:
+        return float("inf")
+    kth = float(best[min(train_cfg.n_envs, best.size) - 1])
+    return max(float(np.nextafter(kth, -np.inf)), final)
 
 
 def lowest_threshold(train_cfg: TrainConfig) -> float:

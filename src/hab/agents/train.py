@@ -241,12 +241,16 @@ def set_env_episodes(env: VecEnv, episodes: Any) -> None:
 
 
 class CurriculumCallback(BaseCallback):
-    """Lower the pool's score threshold during training (`hab.agents.pool.threshold_at`)."""
+    """Lower the pool's score threshold during training (`hab.agents.pool.threshold_at`, at most
+    `curriculum_ceiling`)."""
 
     def __init__(self, pool: Any, cfg: Config, every_steps: int) -> None:
+        from hab.agents.pool import curriculum_ceiling
+
         super().__init__()
         self.pool = pool
         self.train_cfg = cfg.train
+        self.ceiling = curriculum_ceiling(cfg.train, pool)
         self.every_steps = max(int(every_steps), 1)
         self.threshold: float | None = None
         self._next = 0
@@ -261,7 +265,7 @@ class CurriculumCallback(BaseCallback):
         self._next = self.num_timesteps + self.every_steps
         from hab.agents.pool import threshold_at
 
-        threshold = threshold_at(self.train_cfg, self.num_timesteps / self.train_cfg.total_timesteps)
+        threshold = threshold_at(self.train_cfg, self.num_timesteps / self.train_cfg.total_timesteps, self.ceiling)
         if threshold != self.threshold:
             self.threshold = threshold
             set_env_episodes(self.training_env, self.pool.above(threshold))
@@ -295,7 +299,7 @@ def train_month(
     curriculum when configured); the pool, with each episode's forecast score, is written
     beside the learning curve as `episode_pool.csv`.
     """
-    from hab.agents.pool import build_pool, lowest_threshold, threshold_at
+    from hab.agents.pool import build_pool, curriculum_ceiling, lowest_threshold, threshold_at
 
     data = load_month(month, results_dir, cfg, cubes)
     winds = (data.synthetic, data.forecast)
@@ -304,9 +308,9 @@ def train_month(
     frame = pool.to_frame()
     with atomic_path(Path(curve_csv).parent / "episode_pool.csv") as tmp:
         frame.to_csv(tmp, index=False)
-    first = pool.above(threshold_at(cfg.train, 0.0))
-    log.info("%s: %d of %d candidate episodes score above %.3f", month, len(first), len(pool),
-             threshold_at(cfg.train, 0.0))
+    start = threshold_at(cfg.train, 0.0, curriculum_ceiling(cfg.train, pool))
+    first = pool.above(start)
+    log.info("%s: %d of %d candidate episodes score above %.3f", month, len(first), len(pool), start)
     cbs = list(callbacks)
     if cfg.train.curriculum_final_threshold is not None:
         cbs.append(CurriculumCallback(pool, cfg, every_steps=cfg.train.curve_every_steps))

@@ -67,9 +67,10 @@ elements:
   paper: no number (Sec. 2.6, as above)
   authors: a decay 0.8 -> 0.01 over training (`env/train-DQN.py` @ e601c923)
   hab: 'config/paper.yaml: `train.score_threshold: 0.8` falling to 0.01 over training (the authors'')'
-  why: the text gives no number, so the profile takes the authors'; hab's validation episodes (best-checkpoint selection)
-    are drawn above `train.score_threshold`, i.e. above 0.8, where the authors have no validation; a month with
-    no candidate window above 0.8 stops training (the authors' reset would redraw until one)
+  why: the text gives no number, so the profile takes the authors'; hab's validation episodes (best-checkpoint selection,
+    where the authors have none) are drawn above the final 0.01, the episodes training ends on; a month whose pool
+    holds no window above 0.8 starts on its `train.n_envs` best windows until the falling threshold passes below them
+    (`hab.agents.pool.curriculum_ceiling`; the authors' reset would redraw until a window clears 0.8)
   not_toggled: a paper-scale setting (150 M steps per model); the demo's own threshold is the row above
 
 - element: Reported DQN
