@@ -76,6 +76,16 @@ def twr50_table(frames: Mapping[str, Sequence[pd.DataFrame]]) -> pd.DataFrame:
     return widen(twr50_long(frames), ["month"])
 
 
+def _gap_cells(key: Mapping[str, Any], which: str, frames: Sequence[pd.DataFrame], greedy: Sequence[pd.DataFrame],
+               top: Sequence[pd.DataFrame], mean: float, metric: str, rng: np.random.Generator) -> list[dict[str, Any]]:
+    """Long rows of the share of the greedy-to-`top` TWR50 gap that `frames` (mean TWR50 `mean`) close,
+    with its bootstrap interval drawn from `rng` (`top`: the oracle, or the forecast planner)."""
+    g = float(seed_means(greedy, "twr50", which).mean())
+    t = float(seed_means(top, "twr50", which).mean())
+    lo, hi = gap_closed_interval(frames, greedy[0], top[0], which, rng)
+    return cells(key, which, metric, value=gap_closed(mean, g, t), ci_lo=lo, ci_hi=hi)
+
+
 def policies_long(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame:
     """Per (month, policy), long: per episode set, mean, SD and CI of TWR25/50/75, mean total reward
     and final distance (km), and (where greedy and the oracle were run) the paired TWR50
@@ -103,24 +113,17 @@ def policies_long(frames: Mapping[Key, Sequence[pd.DataFrame]]) -> pd.DataFrame:
             for metric in ("total_reward", "final_distance_km"):
                 rows += cells(key, which, metric, mean=float(np.mean(seed_means(fr, metric, which))))
             if greedy is not None:
-                d = paired_difference(fr, greedy, "twr50", which, pairing="episode")
-                rows += interval_cells(key, which, "twr50_minus_greedy", d)
+                rows += interval_cells(key, which, "twr50_minus_greedy",
+                                       paired_difference(fr, greedy, "twr50", which, pairing="episode"))
                 if oracle is not None:
-                    g = float(seed_means(greedy, "twr50", which).mean())
-                    o = float(seed_means(oracle, "twr50", which).mean())
-                    lo, hi = gap_closed_interval(fr, greedy[0], oracle[0], which,
-                                                 generator(0, "gap closed", month, policy, which))
-                    rows += cells(key, which, "gap_closed", value=gap_closed(mean, g, o), ci_lo=lo, ci_hi=hi)
+                    rows += _gap_cells(key, which, fr, greedy, oracle, mean, "gap_closed",
+                                       generator(0, "gap closed", month, policy, which))
             if planner is not None:
-                d = paired_difference(fr, planner, "twr50", which, pairing="episode")
-                rows += interval_cells(key, which, "twr50_minus_forecast_planner", d)
+                rows += interval_cells(key, which, "twr50_minus_forecast_planner",
+                                       paired_difference(fr, planner, "twr50", which, pairing="episode"))
                 if greedy is not None:
-                    g = float(seed_means(greedy, "twr50", which).mean())
-                    p = float(seed_means(planner, "twr50", which).mean())
-                    lo, hi = gap_closed_interval(fr, greedy[0], planner[0], which,
-                                                 generator(0, "gap closed", month, policy, which, "forecast_planner"))
-                    rows += cells(key, which, "gap_closed_forecast_planner", value=gap_closed(mean, g, p),
-                                  ci_lo=lo, ci_hi=hi)
+                    rows += _gap_cells(key, which, fr, greedy, planner, mean, "gap_closed_forecast_planner",
+                                       generator(0, "gap closed", month, policy, which, "forecast_planner"))
             if policy == "dqn_tuned" and default is not None:
                 d = paired_difference(fr, default, "twr50", which, pairing="seed")
                 rows += interval_cells(key, which, "twr50_minus_dqn", d)
