@@ -246,7 +246,8 @@ def effect_interval(default: np.ndarray, toggled: np.ndarray, paired: bool,
 
 TEXT_COLUMNS = ("element", "paper", "authors", "hab_default", "why", "toggle", "toggle_name", "metric", "status",
                 "measured_at")
-MONTH_STATISTICS = ("default", "toggled", "effect", "effect_lo", "effect_hi")
+# the per-month numbers of a row, (metric, statistic) in the order of their columns
+MONTH_STATISTICS = (("default", "value"), ("toggled", "value"), ("effect", "value"), ("effect", "lo"), ("effect", "hi"))
 
 
 def element_long(e: Element, out_root: Path, months: Sequence[str]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -292,7 +293,7 @@ def element_long(e: Element, out_root: Path, months: Sequence[str]) -> tuple[dic
 def element_table(out_root: Path, months: Sequence[str]) -> pd.DataFrame:
     """deviations.csv: one row per element, measured from the toggle folders under `out_root`; the
     per-month numbers widened from the long rows as `<statistic>_<month>` (`stats.column_name`)."""
-    from hab.evaluation.stats import long_frame, widen
+    from hab.evaluation.stats import column_name, long_frame, widen
 
     texts, long = [], []
     for e in ELEMENTS:
@@ -301,7 +302,7 @@ def element_table(out_root: Path, months: Sequence[str]) -> pd.DataFrame:
         long += rows
     numbers = widen(long_frame(long, ["element", "month"]), ["element"], suffix="month")
     # the old column order: every month's default, toggled, effect, effect_lo, effect_hi
-    order = [f"{s}_{m}" for m in months for s in MONTH_STATISTICS]
+    order = [column_name("", metric, statistic, m) for m in months for metric, statistic in MONTH_STATISTICS]
     return pd.concat([pd.DataFrame(texts), numbers[order]], axis=1)
 
 
