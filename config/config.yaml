@@ -76,8 +76,8 @@ offline:
   anomaly_scale_ms: 4.0
   era5_bias_ms: 0.5
   n_modes: 64                        # random streamfunction modes of the anomalies
-  era5_error_ms: 1.0                 # RMS of ERA5's own large-scale analysis error (m/s)
-  era5_vertical_cutoff_m: 4000.0     # ERA5 keeps little of the structure below this vertical wavelength
+  era5_error_ms: 3.5                 # RMS of ERA5's own large-scale analysis error (m/s), fitted to SLC 2023
+  era5_vertical_cutoff_m: 6000.0     # ERA5 keeps little of the structure below this vertical wavelength (SLC 2023)
   era5_horizontal_cutoff_km: 500.0   # ... and below this horizontal wavelength
   sounding_noise_ms: 0.7             # radiosonde wind measurement noise per component (m/s)
   ascent_rate_ms: 5.0                # mean balloon ascent rate (m/s)

@@ -57,15 +57,17 @@ def natures(cfg):
 
 
 def test_seasonality_of_opposing_winds(natures):
+    """The calibrated climatology (docs/real-data.md): July, with its easterlies over the summer
+    jet, has opposing winds in the flight layer most often; every month has them in a good share
+    of its columns, as Tucson's real 2016-2019 soundings do (43-86 % of the columns per month)."""
     share = {m: has_opposing_winds(*_columns(nr)).mean() for m, nr in natures.items()}
     jan, apr, jul, octo = (share[m] for m in MONTHS)
-    assert jan < 0.65 and octo < 0.45, share
-    assert jul > 0.9, share
-    assert max(jan, octo) + 0.1 < apr < jul - 0.05, share
+    assert jul > 0.85 and jul > max(jan, apr, octo) + 0.1, share
+    assert min(jan, apr, octo) > 0.3, share
 
 
 def test_era5_view_has_few_but_some_opposing_winds_in_winter(cfg):
-    """At the 7 ERA5 levels: July nearly always, January and October rarely, but not never
+    """At the 7 ERA5 levels: July nearly always, the other months less often, but not never
     (the forecast score of later stages must find some diverse windows in every month)."""
     rng = np.random.default_rng(3)
     n = 600
@@ -75,7 +77,7 @@ def test_era5_view_has_few_but_some_opposing_winds_in_winter(cfg):
         era = offline.era5_view(cfg, month)
         zeta = era.climate.zeta_of_pressure(np.array(cfg.era5.pressure_levels_hpa, dtype=float))[None, :]
         share[month] = has_opposing_winds(*era.wind(zeta, lat, lon, t)).mean()
-    assert 0.01 < share["2023-10"] < share["2023-04"] and 0.01 < share["2023-01"] < share["2023-04"], share
+    assert all(0.01 < share[m] < share["2023-07"] for m in ("2023-01", "2023-04", "2023-10")), share
     assert share["2023-07"] > 0.8, share
 
 
@@ -86,11 +88,12 @@ def test_seasonal_mean_winds(natures):
         _, st = natures[month].at_heights(np.full(500, z_m), lat, lon, t)
         return st.u.mean()
 
+    # as Tucson's real 2016-2019 monthly means (resources/real/tucson), moved over the region:
     for month in ("2023-01", "2023-10"):
-        assert mean_u(month, 20000) > 5 and mean_u(month, 24000) > 5
-    assert mean_u("2023-07", 24000) < -5  # summer stratospheric easterlies ...
+        assert 0 < mean_u(month, 20000) < 10 and mean_u(month, 28000) > 2  # weak lower stratosphere, westerlies aloft
+    assert mean_u("2023-07", 24000) < -10  # summer stratospheric easterlies ...
     assert mean_u("2023-07", 16000) > 0  # ... over weak westerlies below
-    assert mean_u("2023-01", 11500) > 25 and mean_u("2023-01", 11500) > mean_u("2023-07", 11500) + 10  # jet
+    assert mean_u("2023-01", 11500) > 20 and mean_u("2023-01", 11500) > mean_u("2023-07", 11500) + 10  # jet
 
 
 @pytest.mark.parametrize("month", MONTHS)
@@ -169,7 +172,7 @@ def test_era5_geopotential_heights(small_cfg, month):
     assert 16000 < float(h.sel(pressure_level=100)) < 17000
     assert 13500 < float(h.sel(pressure_level=150)) < 14500
     spread = (ds.z / G0).sel(pressure_level=50).std("latitude").mean()
-    assert 5 < float(spread) < 200  # a few degrees of latitude: tens of metres
+    assert 1 < float(spread) < 200  # the jet's slope over a few degrees of latitude: metres to tens of metres
 
 
 def test_era5_is_smoother_than_truth_but_close(cfg):
@@ -180,7 +183,7 @@ def test_era5_is_smoother_than_truth_but_close(cfg):
     zeta = np.arange(15000.0, 25001.0, 250.0)[None, :]
     a, b = truth.state(zeta, lat, lon, t), era.state(zeta, lat, lon, t)
     rms = np.sqrt(np.mean((a.u - b.u) ** 2 + (a.v - b.v) ** 2))
-    assert 0.7 < rms < 5.0, rms
+    assert 0.7 < rms < 7.0, rms  # the analysis error fitted to SLC's 2023 ERA5-radiosonde differences: 3.5 m/s a component
     assert np.corrcoef(a.u.ravel(), b.u.ravel())[0, 1] > 0.8
     curvature = lambda x: np.mean(np.diff(x, 2, axis=1) ** 2)  # noqa: E731
     assert curvature(b.u) + curvature(b.v) < 0.5 * (curvature(a.u) + curvature(a.v))

@@ -102,8 +102,8 @@ class OfflineConfig:
     anomaly_scale_ms: float = 4.0
     era5_bias_ms: float = 0.5
     n_modes: int = 64
-    era5_error_ms: float = 1.0
-    era5_vertical_cutoff_m: float = 4000.0
+    era5_error_ms: float = 3.5
+    era5_vertical_cutoff_m: float = 6000.0
     era5_horizontal_cutoff_km: float = 500.0
     sounding_noise_ms: float = 0.7
     ascent_rate_ms: float = 5.0

@@ -84,21 +84,26 @@ SOUTHWEST = ClimateTables(
     name="southwest",
     ref_lat=35.0,
     coriolis_lat=35.0,
-    # zonal wind u (m/s) at 35 N
+    # zonal wind u (m/s) at 35 N. January, April, July and October: fitted to the real Tucson
+    # (72274, 32.2 N) soundings of 2016-2019 (resources/real/tucson): their mean u at each knot,
+    # moved to 35 N with du/dlat below; September: the TUS 2019-09 fixture (docs/offline-source.md)
     u_ms=np.array([
-        [3, 10, 20, 31, 37, 38, 30, 20, 12, 7, 5, 6, 8, 11, 15],  # January
-        [3, 8, 15, 24, 28, 28, 22, 15, 10, 6, 4, 2, 0, -2, -4],  # April
-        [1, 3, 6, 10, 13, 14, 12, 7, 2, -3, -7, -11, -14, -17, -20],  # July
+        [-0.2, 5.5, 15.1, 21.3, 26.4, 28.0, 26.3, 21.2, 12.4, 4.8, 0.9, -0.3, 1.2, 4.3, 8.4],  # January
+        [2.1, 5.4, 14.1, 21.4, 27.1, 29.3, 27.5, 21.8, 12.5, 5.6, 2.3, 2.0, 3.1, 6.0, 10.4],  # April
+        [0.9, 1.1, -1.1, 2.5, 4.9, 6.2, 5.9, 2.2, -3.4, -9.0, -12.3, -14.9, -15.9, -17.5, -18.9],  # July
         [0, 2, 4, 8, 13, 15, 15, 10, 2, -4, -8, -11, -13, -14, -14],  # September
-        [2, 6, 13, 21, 25, 26, 21, 14, 10, 7, 6, 6, 7, 8, 9],  # October
+        [-0.6, 4.1, 11.3, 17.4, 22.6, 24.6, 24.5, 17.7, 8.3, 4.1, 1.3, 0.2, 0.7, 3.3, 6.1],  # October
     ], dtype=float),
-    # du/dlat (m/s per deg, positive: more westerly to the north)
+    # du/dlat (m/s per deg, positive: more westerly to the north). Above 16 km in January, July and
+    # October: fitted to Salt Lake City's (40.8 N) 2023 radiosonde directions, their opposing-wind
+    # score and ERA5's direction agreement (a weak, opposing lower stratosphere in January, the
+    # summer jet still westerly at 15-18 km in July, coherent westerlies aloft in October)
     dudlat_ms_per_deg=np.array([
-        [0, 0, 0, -0.5, -1.0, -1.0, -0.5, 0, 0.3, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
+        [0, 0, 0, -0.5, -1.0, -1.0, -0.5, -0.3, -0.3, -0.3, -0.2, 0, 0.3, 0.6, 1.0],
         [0, 0, 0.2, 0.3, 0.3, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+        [0, 0.2, 0.5, 0.8, 1.0, 1.2, 1.4, 1.3, 0.8, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
         [0, 0.2, 0.5, 0.8, 1.0, 1.0, 0.8, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
-        [0, 0.2, 0.5, 0.8, 1.0, 1.0, 0.8, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3],
-        [0, 0.1, 0.3, 0.4, 0.4, 0.4, 0.3, 0.2, 0.2, 0.2, 0.2, 0.3, 0.3, 0.3, 0.3],
+        [0, 0.1, 0.3, 0.4, 0.4, 0.4, 0.3, 0.2, 0.3, 0.5, 0.5, 0.6, 0.6, 0.6, 0.6],
     ]),
     # T0, z_trop_km, T_trop, T20, T25, T30 at 35 N
     temperature=np.array([
@@ -109,8 +114,10 @@ SOUTHWEST = ClimateTables(
         [294.0, 15.0, 205.0, 212.0, 219.0, 226.0],  # October
     ]),
     envelope=np.array([0.5, 0.8, 1.1, 1.5, 1.7, 1.7, 1.4, 1.1, 1.0, 1.0, 1.0, 1.05, 1.1, 1.2, 1.3]),
-    season_factor=np.array([1.0, 0.9, 0.8, 0.8, 0.7]),  # the winter stratosphere most disturbed
-    planetary_factor=np.array([1.6, 0.9, 0.3, 0.3, 1.1]),
+    # fitted to the real Tucson 2016-2019 wind speeds at 20-28 km and opposing shares per band:
+    # less small-scale structure than first assumed, the winter's variability mostly in deep modes
+    season_factor=np.array([0.4, 0.6, 0.8, 0.8, 0.45]),
+    planetary_factor=np.array([1.2, 0.9, 0.3, 0.3, 0.9]),
     planetary_envelope=np.array([0.3, 0.4, 0.5, 0.5, 0.5, 0.5, 0.6, 0.7, 0.8, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5]),
     planetary_horizontal_km=(2500.0, 8000.0),
     planetary_vertical_m=(10000.0, 30000.0),
