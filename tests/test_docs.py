@@ -682,7 +682,6 @@ def test_config_readme_matches_schema_and_defaults() -> None:
 HISTORY_INLINE = {
     "docs/evaluation.md": "its measurement sections (oracle convergence, other years, region transfer) "
                           "name commits and figures inline; its owner moves them to docs/history.md",
-    "docs/real-data.md": "names the commit of its measured run in prose; its owner moves it",
 }
 
 
