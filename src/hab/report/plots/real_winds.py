@@ -25,7 +25,7 @@ def plot_seasonal_ordering(table: pd.DataFrame, path: str | Path, forecast: str 
     policies = [p for p in ORDERING_POLICIES if p in set(table["policy"])]
     keys = sorted(set(table["calendar_month"]))
     x = np.arange(len(keys))
-    fig, axes = plt.subplots(1, len(policies), figsize=(3.6 * len(policies), 3.6), squeeze=False, sharey=True,
+    fig, axes = plt.subplots(1, len(policies), figsize=(3.6 * len(policies), 4.0), squeeze=False, sharey=True,
                              layout="constrained")
     for ax, policy in zip(axes.ravel(), policies, strict=True):
         sub = table[table["policy"] == policy]
@@ -45,6 +45,7 @@ def plot_seasonal_ordering(table: pd.DataFrame, path: str | Path, forecast: str 
         ax.set_ylim(0, 1)
         ax.grid(alpha=0.3)
     axes.ravel()[0].set_ylabel("TWR50 (counted episodes)")
-    axes.ravel()[-1].legend(fontsize=7, loc="upper right")
+    handles, labels = axes.ravel()[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(f"Tucson radiosonde winds (one station: horizontally uniform), forecast: {forecast}", fontsize=9)
     _save(fig, path)
