@@ -85,6 +85,35 @@ def shift_episodes(episodes: Any, offset_s: float) -> Any:
     return Episodes(episodes.target_lat, episodes.target_lon, episodes.t0_s + float(offset_s), episodes.alt0_m)
 
 
+def joined_pool(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Path]], pool_csv: str | Path,
+                what: str) -> tuple[dict, object, object, object]:
+    """The months of `cubes` (month -> (synthetic, forecast) paths) loaded and joined along time
+    (`pooled_winds`), and their training pool: each month's pool of the main pipeline
+    (`hab.agents.pool.build_pool`, above `train.score_threshold`) shifted by the month's offset, so
+    no episode crosses a junction. The joined pool (each episode's score, month and offset) is
+    written to `pool_csv`. Returns (month -> MonthData, synthetic, forecast, Episodes); `what` names
+    the training in the log (no curriculum: a warning if one is configured)."""
+    from hab.agents.pool import build_pool
+    from hab.core.io import atomic_path
+    from hab.sim.episodes import Episodes
+    from hab.winds.month import MonthData
+
+    if cfg.train.curriculum_final_threshold is not None:
+        log.warning("%s training ignores the curriculum (train.curriculum_final_threshold)", what)
+    datas = {m: MonthData.load(m, *p, time_interpolation=cfg.winds.time_interpolation) for m, p in cubes.items()}
+    syn, fc, offsets = pooled_winds({m: (d.synthetic, d.forecast) for m, d in datas.items()})
+    parts, frames = [], []
+    for m, d in datas.items():
+        pool = build_pool(cfg, m, (d.synthetic, d.forecast), d.forecast_ds)
+        parts.append(shift_episodes(pool.above(cfg.train.score_threshold), offsets[m]))
+        frames.append(pool.to_frame()[pool.mask(cfg.train.score_threshold)].assign(month=m, offset_s=offsets[m]))
+    episodes = Episodes.concat(parts)
+    with atomic_path(pool_csv) as tmp:
+        pd.concat(frames, ignore_index=True).to_csv(tmp, index=False)
+    log.info("%s %s: %d training episodes", what, "+".join(cubes), len(episodes))
+    return datas, syn, fc, episodes
+
+
 def train_pooled(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Path]], out_model: str | Path,
                  curve_csv: str | Path, checkpoint_dir: str | Path, *, seed_index: int = 0,
                  progress: bool = True) -> Path:
@@ -98,29 +127,12 @@ def train_pooled(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Path]]
     """
     import dataclasses
 
-    from hab.agents.pool import build_pool
     from hab.agents.train import train
-    from hab.core.io import atomic_path
     from hab.core.rng import generator
-    from hab.sim.episodes import Episodes
     from hab.sim.gym_vector import build_simulator
     from hab.sim.vec_env import HabVecEnv
-    from hab.winds.month import MonthData
 
-    if cfg.train.curriculum_final_threshold is not None:
-        log.warning("pooled training ignores the curriculum (train.curriculum_final_threshold)")
-    datas = {m: MonthData.load(m, *p, time_interpolation=cfg.winds.time_interpolation) for m, p in cubes.items()}
-    syn, fc, offsets = pooled_winds({m: (d.synthetic, d.forecast) for m, d in datas.items()})
-    parts, frames = [], []
-    for m, d in datas.items():
-        pool = build_pool(cfg, m, (d.synthetic, d.forecast), d.forecast_ds)
-        keep = pool.mask(cfg.train.score_threshold)
-        parts.append(shift_episodes(pool.above(cfg.train.score_threshold), offsets[m]))
-        frames.append(pool.to_frame()[keep].assign(month=m, offset_s=offsets[m]))
-    episodes = Episodes.concat(parts)
-    with atomic_path(Path(curve_csv).parent / "episode_pool.csv") as tmp:
-        pd.concat(frames, ignore_index=True).to_csv(tmp, index=False)
-    log.info("pooled %s: %d training episodes", "+".join(cubes), len(episodes))
+    _datas, syn, fc, episodes = joined_pool(cfg, cubes, Path(curve_csv).parent / "episode_pool.csv", "pooled")
     tcfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, select_best=False))
     run_key = f"{POOLED}-seed{seed_index}"
 

@@ -21,12 +21,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from hab.core.config import Config
 from hab.core.errors import ConfigError
 from hab.core.layout import Layout
-from hab.experiments.pooled import pooled_winds, shift_episodes
+from hab.experiments.pooled import joined_pool
 
 log = logging.getLogger(__name__)
 
@@ -88,29 +87,13 @@ def train_past_years(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Pa
     `train.validation_episodes` validation episodes spread evenly over the training years (their
     mean TWR50). The joined pool (each year's episodes, score and offset) is written beside the curve.
     No curriculum (a warning if one is configured)."""
-    from hab.agents.pool import build_pool
     from hab.agents.train import train
     from hab.agents.validation import validation_objective
-    from hab.core.io import atomic_path
     from hab.core.rng import generator
-    from hab.sim.episodes import Episodes
     from hab.sim.gym_vector import build_simulator
     from hab.sim.vec_env import HabVecEnv
-    from hab.winds.month import MonthData
 
-    if cfg.train.curriculum_final_threshold is not None:
-        log.warning("real-winds training ignores the curriculum (train.curriculum_final_threshold)")
-    datas = {m: MonthData.load(m, *p, time_interpolation=cfg.winds.time_interpolation) for m, p in cubes.items()}
-    syn, fc, offsets = pooled_winds({m: (d.synthetic, d.forecast) for m, d in datas.items()})
-    parts, frames = [], []
-    for m, d in datas.items():
-        pool = build_pool(cfg, m, (d.synthetic, d.forecast), d.forecast_ds)
-        parts.append(shift_episodes(pool.above(cfg.train.score_threshold), offsets[m]))
-        frames.append(pool.to_frame()[pool.mask(cfg.train.score_threshold)].assign(month=m, offset_s=offsets[m]))
-    episodes = Episodes.concat(parts)
-    with atomic_path(Path(curve_csv).parent / "episode_pool.csv") as tmp:
-        pd.concat(frames, ignore_index=True).to_csv(tmp, index=False)
-    log.info("past years %s: %d training episodes", "+".join(cubes), len(episodes))
+    datas, syn, fc, episodes = joined_pool(cfg, cubes, Path(curve_csv).parent / "episode_pool.csv", "real-winds")
     validate = None
     if cfg.train.select_best:
         n = validation_split(cfg.train.validation_episodes, len(datas))
