@@ -144,10 +144,11 @@ def test_two_workers_fill_one_postgres_study_exactly(cfg, tmp_path):
     n = 6
     results = tmp_path / "results"
     write_toy_cubes(results)
-    # trials of 2 400 env steps (a few seconds each): long enough that the poll below sees worker 0
-    # in its second trial before it finishes all of them (at the toy config's 480 a trial took 0.3-0.7 s)
+    # trials of 4 800 env steps (several seconds each): long enough that the poll below sees worker 0
+    # in its second trial before it finishes all of them (at the toy config's 480 a trial took 0.3-0.7 s;
+    # at 2 400, with another job on the cores, worker 0 once finished its trials between two polls)
     data = deep_merge(small_tune_cfg(cfg).to_dict(), {"tune": {"startup_trials": n, "storage": PG_URL,
-                                                               "timesteps_per_trial": 2400},
+                                                               "timesteps_per_trial": 4800},
                                                       "experiments": {"tuning_trials": n}})
     conf = tmp_path / "tune.yaml"
     conf.write_text(yaml.safe_dump(data))

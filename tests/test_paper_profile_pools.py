@@ -73,7 +73,9 @@ def test_every_month_starts_training_and_validates_under_the_paper_thresholds(pa
     pool = build_pool(cfg, month, (data.synthetic, data.forecast), data.forecast_ds)
     start = threshold_at(cfg.train, 0.0, curriculum_ceiling(cfg.train, pool))
     first = pool.above(start)  # the step that stopped the paper profile in a month without a window above 0.8
-    assert len(first) >= min(cfg.train.n_envs, int(np.isfinite(pool.scores).sum()))
+    assert len(first) >= 1
     assert start <= 0.8 and (start == 0.8) == bool(pool.mask(0.8).any())
+    if start < 0.8:  # no window clears 0.8: the curriculum starts on the pool's n_envs best windows
+        assert len(first) >= min(cfg.train.n_envs, int(np.isfinite(pool.scores).sum()))
     # best-model selection: the validation episodes, above the curriculum's final threshold
     assert callable(validation_objective(cfg, month, data, cfg.train.validation_episodes, stream="validation"))
