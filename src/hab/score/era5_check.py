@@ -178,33 +178,23 @@ def offline_tables(cfg: Config, station: Station, months: list[str], like: tuple
     table's heights over the station. An ascent the offline source leaves missing or the QC
     rejects is missing from both tables, as in the real ones.
     """
-    from hab.sources.offline import era5_view, sounding_csv_text
-    from hab.sources.soundings import RejectedAscent
-    from hab.sources.uwyo import parse_csv_text
+    from hab.core.geo import wind_direction_from_deg
+    from hab.core.months import month_times
+    from hab.sources.offline import ascent_frames, era5_view
 
     rs_like, era5_like = like
+    z = era5_like.heights_m
     times, rs_rows, era5_rows = [], [], []
     for month in months:
         view = era5_view(cfg, month)
-        start = pd.Timestamp(f"{month}-01")
-        for day in pd.date_range(start, start + pd.offsets.MonthEnd(0), freq="D"):
-            for hour in cfg.soundings.hours_utc:
-                t = day + pd.Timedelta(hours=int(hour))
-                text = sounding_csv_text(cfg, station, t)
-                if text is None:
-                    continue
-                try:
-                    df = parse_csv_text(text, station, t)
-                except RejectedAscent:
-                    continue
-                rs_rows.append(bin_directions(df["height_m"].to_numpy(float), df["direction_deg"].to_numpy(float),
-                                              rs_like.heights_m))
-                z = era5_like.heights_m
-                n = z.size
-                _zeta, st = view.at_heights(z, np.full(n, station.lat), np.full(n, station.lon),
-                                            np.full(n, view.seconds(t)[0]))
-                era5_rows.append(np.degrees(np.arctan2(-st.u, -st.v)) % 360.0)
-                times.append(t)
+        for df in ascent_frames(cfg, station, month_times(month, cfg.soundings.hours_utc)):
+            t = pd.Timestamp(df["time"].iloc[0])
+            rs_rows.append(bin_directions(df["height_m"].to_numpy(float), df["direction_deg"].to_numpy(float),
+                                          rs_like.heights_m))
+            _zeta, st = view.at_heights(z, np.full(z.size, station.lat), np.full(z.size, station.lon),
+                                        np.full(z.size, view.seconds(t)[0]))
+            era5_rows.append(wind_direction_from_deg(st.u, st.v))
+            times.append(t)
     index = pd.DatetimeIndex(times)
     src = f"offline source at {station.id}"
     return (DirectionTable(station.id, "radiosonde", src, index, rs_like.heights_m, np.vstack(rs_rows)),

@@ -23,8 +23,10 @@ import pandas as pd
 from tqdm import tqdm
 
 from hab.core.config import Config, Station
+from hab.core.months import month_times
 from hab.score import climatology, era5_check
 from hab.sources import radiowinds
+from hab.sources.offline import ascent_frames
 
 PAGE_SUFFIXES = (".txt", ".txt.gz", ".html", ".html.gz")
 PAGE_COLUMNS = ["page", "station", "month", "ascents", "used", "rejected", "rejected_reasons", "skipped",
@@ -71,9 +73,8 @@ def read_pages(folder: str | Path, cfg: Config) -> RealPages:
             t = pd.Timestamp(df["time"].iloc[0])
             (used if t.hour in hours and t == t.floor("h") else skipped).append(df)
         frames.extend(used)
-        every = parsed + []
-        stations = sorted({str(df["station"].iloc[0]) for df in every} | {str(e.station) for e in rejected})
-        months = sorted({f"{pd.Timestamp(df['time'].iloc[0]):%Y-%m}" for df in every}
+        stations = sorted({str(df["station"].iloc[0]) for df in parsed} | {str(e.station) for e in rejected})
+        months = sorted({f"{pd.Timestamp(df['time'].iloc[0]):%Y-%m}" for df in parsed}
                         | {f"{e.time:%Y-%m}" for e in rejected if e.time is not None})
         reasons = pd.Series([e.reason for e in rejected], dtype=str).value_counts()
         rows.append({
@@ -89,41 +90,14 @@ def read_pages(folder: str | Path, cfg: Config) -> RealPages:
 
 def _station_of(frames: Sequence[pd.DataFrame], station_id: str, cfg: Config) -> Station:
     """The config station `station_id`, else one from the first ascent's reported coordinates."""
-    for s in cfg.stations:
-        if s.id == station_id:
-            return s
+    from hab.sources.stations import find_station
+
+    found = find_station(cfg.stations, station_id)
+    if found is not None:
+        return found
     df = next(f for f in frames if str(f["station"].iloc[0]) == station_id)
     return Station(id=station_id, wmo=int(df["wmo"].iloc[0]) if pd.notna(df["wmo"].iloc[0]) else 0, name="",
                    lat=float(df["latitude"].iloc[0]), lon=float(df["longitude"].iloc[0]), elevation_m=float("nan"))
-
-
-def offline_frames(cfg: Config, station: Station, times: Sequence[pd.Timestamp]) -> list[pd.DataFrame]:
-    """The offline source's ascents of `station` at `times` (UTC), through the same parser and QC;
-    ascents it leaves missing or the QC rejects are left out."""
-    from hab.sources.offline import sounding_csv_text
-    from hab.sources.soundings import RejectedAscent
-    from hab.sources.uwyo import parse_csv_text
-
-    out = []
-    for t in tqdm(times, desc=f"offline soundings {station.id}", unit="ascent", leave=False):
-        text = sounding_csv_text(cfg, station, t)
-        if text is None:
-            continue
-        try:
-            out.append(parse_csv_text(text, station, t))
-        except RejectedAscent:
-            continue
-    return out
-
-
-def month_times(months: Sequence[str], hours: Sequence[int]) -> list[pd.Timestamp]:
-    """Every day of `months` (YYYY-MM) at `hours` (UTC)."""
-    out = []
-    for m in months:
-        start = pd.Timestamp(f"{m}-01")
-        for day in pd.date_range(start, start + pd.offsets.MonthEnd(0), freq="D"):
-            out.extend(day + pd.Timedelta(hours=int(h)) for h in sorted(hours))
-    return out
 
 
 def climatology_tables(pages: RealPages, cfg: Config) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -135,7 +109,9 @@ def climatology_tables(pages: RealPages, cfg: Config) -> tuple[pd.DataFrame, pd.
         station = _station_of(pages.frames, station_id, cfg)
         months = sorted({f"{pd.Timestamp(df['time'].iloc[0]):%Y-%m}" for df in pages.frames
                          if str(df["station"].iloc[0]) == station_id})
-        frames = offline_frames(cfg, station, month_times(months, cfg.soundings.hours_utc))
+        times = [t for m in months for t in month_times(m, cfg.soundings.hours_utc)]
+        frames = ascent_frames(cfg, station, tqdm(times, desc=f"offline soundings {station_id}", unit="ascent",
+                                                  leave=False))
         offline_all.append(climatology.month_statistics(frames, cfg))
         pooled.append(climatology.offline_pooled(frames, cfg))
     offline = pd.concat(offline_all, ignore_index=True)

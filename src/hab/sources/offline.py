@@ -20,6 +20,7 @@ format over several modules.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -390,3 +391,22 @@ def sounding_csv_text(cfg: Config, station: Station, time: pd.Timestamp) -> str 
     quirk_rng = generator(cfg.seed, "sounding quirk", station.id, time.isoformat())
     kind = sounding_quirk(cfg.offline.sounding_quirk_rate, quirk_rng)
     return text if kind is None else add_quirk(text, kind, quirk_rng)
+
+
+def ascent_frames(cfg: Config, station: Station, times: Sequence[pd.Timestamp]) -> list[pd.DataFrame]:
+    """The offline ascents of `station` at nominal `times` (UTC) as canonical frames, through the same
+    parser and level QC as a downloaded response (`hab.sources.uwyo.parse_csv_text`); the ascents the
+    source leaves missing or the QC rejects are left out."""
+    from hab.sources.soundings import RejectedAscent
+    from hab.sources.uwyo import parse_csv_text
+
+    out = []
+    for t in times:
+        text = sounding_csv_text(cfg, station, t)
+        if text is None:
+            continue
+        try:
+            out.append(parse_csv_text(text, station, t))
+        except RejectedAscent:
+            continue
+    return out
