@@ -107,14 +107,16 @@ def column_statistics(u: NDArray, v: NDArray, levels_m: NDArray, cfg: Config) ->
     return {k: out[k] for k in STATISTICS}
 
 
-def month_statistics(frames: Sequence[pd.DataFrame], cfg: Config) -> pd.DataFrame:
-    """A long table (station, year, month, statistic, value, n) of canonical ascents of any
-    stations and months, one group per (station, year, calendar month)."""
+def month_statistics(frames: Sequence[pd.DataFrame], cfg: Config, by_year: bool = True) -> pd.DataFrame:
+    """A long table (station, year, month, statistic, value, n, ascents) of canonical ascents of any
+    stations and months, one group per (station, year, calendar month); with ``by_year=False`` one
+    group per (station, calendar month), the years pooled (year -1), as the offline value of
+    `compare_with_real`."""
     levels = lattice_m(cfg)
     groups: dict[tuple[str, int, int], list[pd.DataFrame]] = {}
     for df in frames:
         t = pd.Timestamp(df["time"].iloc[0])
-        groups.setdefault((str(df["station"].iloc[0]), t.year, t.month), []).append(df)
+        groups.setdefault((str(df["station"].iloc[0]), t.year if by_year else -1, t.month), []).append(df)
     rows = []
     for (station, year, month), group in sorted(groups.items()):
         u, v = binned_columns(group, levels)
@@ -127,7 +129,7 @@ def month_statistics(frames: Sequence[pd.DataFrame], cfg: Config) -> pd.DataFram
 def compare_with_real(real: pd.DataFrame, offline: pd.DataFrame) -> pd.DataFrame:
     """Per (station, calendar month, statistic): the real values' min, median and max over the years,
     the years, the offline value (its ascents pooled over the years it was made for, as one sample:
-    see `offline_pooled`), and whether the offline value lies inside the real range."""
+    `month_statistics` with ``by_year=False``), and whether the offline value lies inside the real range."""
     g = real.dropna(subset=["value"]).groupby(["station", "month", "statistic"], sort=False)["value"]
     spread = g.agg(real_min="min", real_median="median", real_max="max", real_years="count").reset_index()
     out = spread.merge(offline.rename(columns={"value": "offline", "n": "offline_n"})[
@@ -137,18 +139,3 @@ def compare_with_real(real: pd.DataFrame, offline: pd.DataFrame) -> pd.DataFrame
     out = out.sort_values(["station", "month", "statistic"], key=lambda c: c.map(order) if c.name == "statistic" else c)
     return out.reset_index(drop=True)
 
-
-def offline_pooled(frames: Sequence[pd.DataFrame], cfg: Config) -> pd.DataFrame:
-    """The statistics of ascents pooled over years per (station, calendar month): one offline value
-    per statistic (columns station, month, statistic, value, n)."""
-    levels = lattice_m(cfg)
-    groups: dict[tuple[str, int], list[pd.DataFrame]] = {}
-    for df in frames:
-        t = pd.Timestamp(df["time"].iloc[0])
-        groups.setdefault((str(df["station"].iloc[0]), t.month), []).append(df)
-    rows = []
-    for (station, month), group in sorted(groups.items()):
-        u, v = binned_columns(group, levels)
-        for name, (value, n) in column_statistics(u, v, levels, cfg).items():
-            rows.append({"station": station, "month": month, "statistic": name, "value": value, "n": n})
-    return pd.DataFrame(rows, columns=["station", "month", "statistic", "value", "n"])

@@ -113,7 +113,7 @@ def climatology_tables(pages: RealPages, cfg: Config) -> tuple[pd.DataFrame, pd.
         frames = ascent_frames(cfg, station, tqdm(times, desc=f"offline soundings {station_id}", unit="ascent",
                                                   leave=False))
         offline_all.append(climatology.month_statistics(frames, cfg))
-        pooled.append(climatology.offline_pooled(frames, cfg))
+        pooled.append(climatology.month_statistics(frames, cfg, by_year=False))
     offline = pd.concat(offline_all, ignore_index=True)
     offline.insert(0, "source", "offline")
     per_year = pd.concat([real, offline], ignore_index=True)
