@@ -17,11 +17,15 @@ POLICY_KEYS = {p: registry.policy_config_keys(p) for p in registry.names()}
 EVAL_POLICIES = list(dict.fromkeys(["dqn", *CFG.eval.policies]))
 
 
+# One rule flies every kind of policy; the learned and the ensemble rules are it with their own policies
+# (and the learned one with one file per seed).
 rule evaluate_baseline:
     """Fly one baseline policy (stay, random, greedy, forecast_planner, oracle) on one month's evaluation set."""
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
         forecast=str(LAYOUT.cube("forecast", "{month}")),
+        # the models the policy flies (registry: every seed's for learned and ensemble, none for a baseline)
+        models=lambda wc: [str(p) for p in registry.get(wc.policy).models(LAYOUT, wc.month, SEEDS)],
     output:
         str(LAYOUT.evaluation("{month}", "{policy}")),
     wildcard_constraints:
@@ -42,59 +46,21 @@ rule evaluate_baseline:
         "../scripts/eval_policy.py"
 
 
-rule evaluate_learned:
+use rule evaluate_baseline as evaluate_learned with:
     """Fly each training seed's model of one month (dqn; dqn_tuned: the models trained with the
     month's study's best parameters) on the month's evaluation set, one file per seed, in one job
     (the cubes and torch load once)."""
-    input:
-        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
-        forecast=str(LAYOUT.cube("forecast", "{month}")),
-        models=lambda wc: [str(p) for p in registry.get(wc.policy).models(LAYOUT, wc.month, SEEDS)],
     output:
         [str(LAYOUT.evaluation("{month}", "{policy}", k, learned=True)) for k in SEEDS],
     wildcard_constraints:
         policy="|".join(LEARNED),
-    params:
-        config=lambda wc: config_keys(*EVAL_KEYS, *POLICY_KEYS[wc.policy]),
-    log:
-        "logs/eval/{month}/{policy}.log",
-    benchmark:
-        "results/benchmarks/rules/eval/{month}/{policy}.tsv"
-    threads: 1
-    resources:
-        mem_mb=3000,
-        runtime=30,
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/eval_policy.py"
 
 
-rule evaluate_ensemble:
+use rule evaluate_baseline as evaluate_ensemble with:
     """Fly all of one month's trained models (every training seed) as one controller, the mean of
     their action values (dqn_ensemble), on the month's evaluation set."""
-    input:
-        synthetic=str(LAYOUT.cube("synthetic", "{month}")),
-        forecast=str(LAYOUT.cube("forecast", "{month}")),
-        models=lambda wc: [str(p) for p in registry.get(wc.policy).models(LAYOUT, wc.month, SEEDS)],
-    output:
-        str(LAYOUT.evaluation("{month}", "{policy}", learned=False)),
     wildcard_constraints:
         policy="|".join(ENSEMBLES),
-    params:
-        config=lambda wc: config_keys(*EVAL_KEYS, *POLICY_KEYS[wc.policy]),
-    log:
-        "logs/eval/{month}/{policy}.log",
-    benchmark:
-        "results/benchmarks/rules/eval/{month}/{policy}.tsv"
-    threads: 1
-    resources:
-        mem_mb=3000,
-        runtime=30,
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/eval_policy.py"
 
 
 rule twr50_table:
@@ -253,7 +219,7 @@ rule evaluation:
 TUNED_POLICIES = list(dict.fromkeys([*EVAL_POLICIES, "dqn_tuned"]))
 
 
-rule policies_tuned_table:
+use rule policies_table as policies_tuned_table with:
     """The per-policy table with dqn_tuned (and its paired TWR50 difference to the default DQN)."""
     input:
         [f for m in MONTHS for p in TUNED_POLICIES for f in eval_files(p, m)],
@@ -264,10 +230,6 @@ rule policies_tuned_table:
         files=[[m, p, eval_files(p, m)] for m in MONTHS for p in TUNED_POLICIES],
     log:
         "logs/eval/policies_tuned_table.log",
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/eval_policies_table.py"
 
 
 rule tuned:
