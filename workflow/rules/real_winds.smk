@@ -102,11 +102,15 @@ rule real_train:
         "../scripts/real_winds_train.py"
 
 
+# One rule flies every policy; the DQN's and the ensemble's rules are it with their own policy (and the
+# DQN's with one file per seed).
 rule real_evaluate_baseline:
     """Fly one baseline on one real month's evaluation set."""
     input:
         synthetic=str(REAL_LAYOUT.cube("synthetic", "{month}")),
         forecast=str(REAL_LAYOUT.cube("forecast", "{month}")),
+        # every seed's past-years model of the month's calendar month (none for a baseline)
+        models=lambda wc: model_paths(REAL_LAYOUT, wc.month, SEEDS) if registry.get(wc.policy).needs_models else [],
     output:
         str(REAL_LAYOUT.evaluation("{month}", "{policy}", learned=False)),
     wildcard_constraints:
@@ -124,48 +128,18 @@ rule real_evaluate_baseline:
         "../scripts/eval_policy.py"
 
 
-rule real_evaluate_dqn:
+use rule real_evaluate_baseline as real_evaluate_dqn with:
     """Fly each seed's past-years model of the month's calendar month on the month's evaluation set."""
-    input:
-        synthetic=str(REAL_LAYOUT.cube("synthetic", "{month}")),
-        forecast=str(REAL_LAYOUT.cube("forecast", "{month}")),
-        models=lambda wc: model_paths(REAL_LAYOUT, wc.month, SEEDS),
     output:
         [str(REAL_LAYOUT.evaluation("{month}", "{policy}", k, learned=True)) for k in SEEDS],
     wildcard_constraints:
         policy="dqn",
-    params:
-        config=config_keys(*EVAL_KEYS, *POLICY_KEYS.get("dqn", ())),
-    log:
-        f"logs/real_winds/{REAL_MODE}/eval/{{month}}/{{policy}}.log",
-    benchmark:
-        f"results/benchmarks/rules/real_winds/{REAL_MODE}/eval/{{month}}/{{policy}}.tsv"
-    threads: 1
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/eval_policy.py"
 
 
-rule real_evaluate_ensemble:
+use rule real_evaluate_baseline as real_evaluate_ensemble with:
     """Fly every seed's past-years model of the month's calendar month as one controller."""
-    input:
-        synthetic=str(REAL_LAYOUT.cube("synthetic", "{month}")),
-        forecast=str(REAL_LAYOUT.cube("forecast", "{month}")),
-        models=lambda wc: model_paths(REAL_LAYOUT, wc.month, SEEDS),
-    output:
-        str(REAL_LAYOUT.evaluation("{month}", "{policy}", learned=False)),
     wildcard_constraints:
         policy="dqn_ensemble",
-    params:
-        config=config_keys(*EVAL_KEYS, *POLICY_KEYS.get("dqn_ensemble", ())),
-    log:
-        f"logs/real_winds/{REAL_MODE}/eval/{{month}}/{{policy}}.log",
-    threads: 1
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/eval_policy.py"
 
 
 rule real_twr50_table:
