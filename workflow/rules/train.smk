@@ -91,7 +91,7 @@ rule tune:
         "../scripts/train_tune.py"
 
 
-rule train_tuned:
+use rule train as train_tuned with:
     """Train one month's model of one training seed with the month's study's best parameters (policy dqn_tuned)."""
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
@@ -100,22 +100,7 @@ rule train_tuned:
     output:
         model=str(LAYOUT.model("{month}", "{seed}", tuned=True)),
         curve=str(LAYOUT.curve("{month}", "{seed}", tuned=True)),
-    wildcard_constraints:
-        seed=r"\d+",
-    params:
-        checkpoints=beside_curve("checkpoints"),
-        tensorboard=beside_curve("tb"),
-        config=config_keys(*TRAIN_KEYS),
     log:
         "logs/train/{month}/tuned/seed{seed}.log",
     benchmark:
         "results/benchmarks/rules/train/{month}/tuned/seed{seed}.tsv"
-    threads: CFG.train.torch_threads
-    resources:
-        mem_mb=4000,
-        runtime=60,
-        gpu=1 if CFG.train.device != "cpu" else 0,
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/train_month.py"
