@@ -101,7 +101,7 @@ rule exp_evaluate:
         "../scripts/exp_evaluate.py"
 
 
-rule exp_transfer_evaluate:
+use rule exp_evaluate as exp_transfer_evaluate with:
     """Fly month `source`'s main models (every training seed) on another month's evaluation set."""
     input:
         synthetic=str(LAYOUT.cube("synthetic", "{month}")),
@@ -113,19 +113,10 @@ rule exp_transfer_evaluate:
         source=r"\d{4}-\d{2}",
     params:
         variant="main",
-        config=config_keys(*EVAL_KEYS),
     log:
         "logs/experiments/transfer/{source}/{month}.log",
     benchmark:
         "results/benchmarks/rules/experiments/transfer/{source}/{month}.tsv"
-    threads: 1
-    resources:
-        mem_mb=3000,
-        runtime=30,
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/exp_evaluate.py"
 
 
 rule exp_tune:

@@ -29,7 +29,7 @@ for _region in CFG.regions:
     use rule * from REGION_MODULE exclude all, region_transfer_evaluate, region_transfer_table, region_transfer as REGION_ALIAS*
 
 
-rule region_transfer_evaluate:
+use rule exp_transfer_evaluate as region_transfer_evaluate with:
     """Fly region `trained`'s models of one month (every training seed) on region `flown`'s evaluation
     set of that month (the flown region's config: its cubes, episodes and forecast scores)."""
     input:
@@ -42,21 +42,12 @@ rule region_transfer_evaluate:
         trained="|".join(REGIONS),
         flown="|".join(REGIONS),
     params:
-        variant="main",
         region=lambda wc: wc.flown,
         config=config_keys(*EVAL_KEYS, *POLICY_KEYS["dqn"]),
     log:
         "logs/regions/transfer/{trained}/{flown}/{month}.log",
     benchmark:
         "results/benchmarks/rules/regions/transfer/{trained}/{flown}/{month}.tsv"
-    threads: 1
-    resources:
-        mem_mb=3000,
-        runtime=30,
-    conda:
-        "../envs/hab.yaml"
-    script:
-        "../scripts/exp_evaluate.py"
 
 
 REGION_TRANSFER_FILES = region_transfer_files(REGION_LAYOUT)
