@@ -4,13 +4,12 @@
 # evaluation file per training seed, all seeds flown in one job per month; only their jobs wait
 # for training.
 
-# The evaluation set's keys (every policy reads them); the learned controller's own sim keys (its
-# observation and decision interval) are the policies' that read them (registry.LEARNED_SIM_KEYS).
-EVAL_KEYS = (
-    "seed", *(f"sim.{k}" for k in CFG.to_dict()["sim"] if f"sim.{k}" not in registry.LEARNED_SIM_KEYS),
-    "score.n_bins", "score.min_speed_ms", "score.lookup_hours", "winds.time_interpolation",
-    "eval.episodes", "eval.score_threshold", "eval.all_episodes", "eval.batch_size",
-)
+from hab.core.config import keys_with
+
+# The evaluation set's keys (every policy reads them: the `episodes` role of hab.core.config.ROLES); the
+# learned controller's own sim keys (its observation and decision interval) are the policies' that read
+# them (registry.LEARNED_SIM_KEYS).
+EVAL_KEYS = keys_with("episodes")
 # What only one policy reads (its registry entry's config keys).
 POLICY_KEYS = {p: registry.policy_config_keys(p) for p in registry.names()}
 # The tables and figures need the DQN, so it is always evaluated.

@@ -19,14 +19,14 @@ from stable_baselines3 import DQN
 
 from hab.agents.callbacks import LearningCurve
 from hab.agents.studies import model_keys
-from hab.core.config import Config
+from hab.core.config import Config, keys_with
 from hab.core.errors import HabError
 from hab.core.io import atomic_path, write_text_atomic
 
 log = logging.getLogger(__name__)
 
 # Model keys that may change between a checkpoint and its resumption (how often to save and log).
-_RESUMABLE_KEYS = ("train.checkpoint_every_steps", "train.curve_every_steps")
+_RESUMABLE_KEYS = keys_with("resumable")
 
 
 def training_fingerprint(cfg: Config, month: str) -> str:

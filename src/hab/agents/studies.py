@@ -14,17 +14,17 @@ from __future__ import annotations
 import hashlib
 import json
 
-from hab.core.config import Config
+from hab.core.config import Config, keys_with
 
-# Train settings that are not what a seed's model is: how many seeds, where and how fast it runs.
-NOT_MODEL_TRAIN_KEYS = ("seeds", "device", "torch_threads")
+# The keys of the `model` and `study` roles (hab.core.config.ROLES, on the config's fields).
+MODEL_KEYS = keys_with("model")
+_STUDY_KEYS = keys_with("study")
 
 
 def model_keys(cfg: Config) -> tuple[str, ...]:
-    """The config keys (sections or dotted keys, `Config.values`) a trained model depends on."""
-    return ("seed", "source", "sim", "score.n_bins", "score.min_speed_ms", "score.lookup_hours",
-            "winds.time_interpolation",
-            *(f"train.{k}" for k in cfg.to_dict()["train"] if k not in NOT_MODEL_TRAIN_KEYS))
+    """The config keys (sections or dotted keys, `Config.values`) a trained model depends on: those of
+    the `model` role (`MODEL_KEYS`, the same under every `cfg`)."""
+    return MODEL_KEYS
 
 
 # The named networks a study chooses from (train.dqn.net_arch).
@@ -45,10 +45,10 @@ SEARCH_SPACE: dict[str, tuple] = {
     "target_update_interval": ("categorical", (1000, 4000, 10000, 30000)),
 }
 
-# What a trial's result depends on: these sections, less the study's size and storage and the
-# settings of how fast (not what) training runs.
-STUDY_SECTIONS = ("source", "seed", "region", "stations", "offline", "winds", "score", "sim", "train", "tune")
-NOT_IN_STUDY = {"tune": ("trials", "storage"), "train": ("seeds", "device", "torch_threads"), "sim": ("threads",)}
+# What a trial's result depends on: the sections holding keys of the `study` role, less their keys
+# without it (the study's size and storage, the training seeds, how fast training runs).
+STUDY_SECTIONS = tuple(dict.fromkeys(k.split(".")[0] for k in _STUDY_KEYS))
+NOT_IN_STUDY = tuple(k for k in keys_with("study", False) if k.split(".")[0] in STUDY_SECTIONS)
 
 
 def study_name(cfg: Config, month: str, prefix: str = "hab-dqn") -> str:
@@ -56,11 +56,11 @@ def study_name(cfg: Config, month: str, prefix: str = "hab-dqn") -> str:
     trial's result depends on (`STUDY_SECTIONS` less `NOT_IN_STUDY`, and `SEARCH_SPACE`). A changed setting starts a new
     study instead of continuing one whose trials ran under the old one; more `tune.trials`
     continue the same study."""
-    data = cfg.to_dict()
+    data = cfg.values()
     kept: dict = {k: data[k] for k in STUDY_SECTIONS}
-    for section, keys in NOT_IN_STUDY.items():
-        for key in keys:
-            kept[section].pop(key, None)
+    for key in NOT_IN_STUDY:
+        section, name = key.split(".", 1)
+        kept[section].pop(name)
     kept["search_space"] = SEARCH_SPACE
     blob = json.dumps(kept, sort_keys=True, separators=(",", ":")).encode()
     return f"{prefix}-{month}-{hashlib.sha256(blob).hexdigest()[:12]}"

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
+from hab.core.config import keys_with
 from hab.core.layout import Layout
 from hab.core.rng import TEST_STREAM, generator
 
@@ -32,8 +33,9 @@ if TYPE_CHECKING:
 Kind = Literal["baseline", "learned", "ensemble"]
 KINDS: tuple[str, ...] = ("baseline", "learned", "ensemble")
 
-# The learned controller's own sim keys (its observation and decision interval): not the baselines'.
-LEARNED_SIM_KEYS: tuple[str, ...] = ("sim.observation", "sim.history_steps", "sim.control_interval_steps")
+# The learned controller's own sim keys (its observation and decision interval): not the baselines'
+# (the `learned` role of hab.core.config.ROLES).
+LEARNED_SIM_KEYS: tuple[str, ...] = keys_with("learned")
 DQN_KEYS: tuple[str, ...] = ("eval.dqn_epsilon", "train.algorithm", *LEARNED_SIM_KEYS)
 
 ModelPaths = str | Path | Sequence[str | Path] | None  # one model, or every seed's for an ensemble
