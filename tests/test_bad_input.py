@@ -481,6 +481,22 @@ def test_a_yaml_error_names_the_file_line_and_column(tmp_path):
     no_traceback(proc)
 
 
+def test_a_bad_packaged_default_names_its_file_line_and_column_without_traceback(tmp_path):
+    """config/config.yaml holds every default of the dataclasses: a bad one there stops every command
+    with the file, line, column and key (here in a copy of the package, its config.yaml broken)."""
+    shutil.copytree(REPO / "src" / "hab", tmp_path / "hab", ignore=shutil.ignore_patterns("__pycache__", "*.nb*"))
+    packaged = tmp_path / "hab" / "data" / "config.yaml"
+    text = packaged.read_text()
+    packaged.write_text(text.replace("\n  steps: 1200\n", "\n  steps: 12OO\n"))
+    line = packaged.read_text().splitlines().index("  steps: 12OO") + 1
+    env = {**os.environ, "PYTHONWARNINGS": "ignore", "PYTHONPATH": str(tmp_path)}
+    proc = subprocess.run([sys.executable, "-m", "hab.cli", "config", "check"], cwd=tmp_path, capture_output=True,
+                          text=True, env=env, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip() == (f"hab: error: config file {packaged} at line {line}, column 10: sim.steps: "
+                                   "expected an integer, got '12OO'")
+
+
 def test_a_missing_or_directory_config_path_is_named_without_traceback(tmp_path):
     proc = hab("config", "check", str(tmp_path / "nope.yaml"))
     assert proc.returncode == 2 and proc.stderr.strip() == f"hab config: error: config file {tmp_path / 'nope.yaml'} does not exist"

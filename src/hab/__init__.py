@@ -19,7 +19,12 @@ def _register_envs() -> None:
         return
     if ENV_ID in gymnasium.registry:
         return
-    from hab.core.config import SimConfig
+    from hab.core.errors import ConfigError
+
+    try:
+        from hab.core.config import SimConfig
+    except ConfigError:  # a broken config/config.yaml: named where a command or stage loads the config
+        return
 
     gymnasium.register(
         id=ENV_ID,

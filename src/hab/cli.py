@@ -33,10 +33,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `hab` console script."""
-    from hab.core.config import ConfigError
-    from hab.core.errors import HabError
+    from hab.core.errors import ConfigError, HabError
 
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except ConfigError as exc:  # the packaged defaults (config/config.yaml), read when a command imports them
+        print(f"hab: error: {exc}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
