@@ -10,7 +10,6 @@ seconds, balloon-steps per second of the policy's own episodes, and mean TWR50.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
 from hab.core.config import load_config
@@ -28,11 +27,10 @@ def main() -> None:
     args = ap.parse_args()
     cfg = load_config()
     if args.episodes:
-        cfg = dataclasses.replace(cfg, eval=dataclasses.replace(cfg.eval, episodes=args.episodes))
+        cfg = cfg.with_("eval.episodes", args.episodes)
     data = MonthData.load(args.month, *cube_paths(args.month, args.results))
     model = Layout(args.results).model(args.month, 0)
-    warm = dataclasses.replace(cfg, eval=dataclasses.replace(cfg.eval, episodes=4, batch_size=4),
-                               sim=dataclasses.replace(cfg.sim, steps=300))
+    warm = cfg.with_("eval.episodes", 4, "eval.batch_size", 4, "sim.steps", 300)
     print(f"{'policy':8s} {'seconds':>8s} {'balloon-steps/s':>16s} {'TWR50':>6s}")
     for policy in args.policies.split(","):
         if policy == "dqn" and not model.is_file():

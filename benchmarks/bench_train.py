@@ -23,7 +23,6 @@ Timings on a shared machine are noisy: compare ratios from one run.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import time
 from pathlib import Path
@@ -49,9 +48,8 @@ def profile_config(cfg: Config, name: str) -> Config:
         # batch, update ratio, torch threads) over `cfg`; the pool stays `cfg`'s, since the offline
         # cubes hold few windows above the paper profile's training threshold
         paper = load_config(DEFAULT_CONFIG, PAPER_YAML)
-        train = dataclasses.replace(paper.train, score_threshold=cfg.train.score_threshold,
-                                    pool_candidates=cfg.train.pool_candidates, device=cfg.train.device)
-        return dataclasses.replace(cfg, sim=paper.sim, train=train)
+        return cfg.with_("sim", paper.sim, "train", paper.train, "train.score_threshold", cfg.train.score_threshold,
+                         "train.pool_candidates", cfg.train.pool_candidates, "train.device", cfg.train.device)
     raise ValueError(f"unknown profile {name!r} (demo, paper)")
 
 
@@ -67,7 +65,7 @@ def bench_profile(cfg: Config, month: str, data: Any, steps: int, device: str) -
     """End-to-end and component timings of one profile (seconds per vec step, env steps/s)."""
     from hab.agents.pool import build_pool
 
-    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, device=device))
+    cfg = cfg.with_("train.device", device)
     tc = cfg.train
     winds = (data.synthetic, data.forecast)
     pool = build_pool(cfg, month, winds, data.forecast_ds, n=min(tc.pool_candidates, 2048))
@@ -137,7 +135,7 @@ def main() -> None:
             for update in updates:
                 pcfg = profile_config(cfg, name)
                 if update is not None:
-                    pcfg = dataclasses.replace(pcfg, train=dataclasses.replace(pcfg.train, update=update))
+                    pcfg = pcfg.with_("train.update", update)
                 key = name if update is None else f"{name}:{update}"
                 r = bench_profile(pcfg, args.month, data, args.steps, args.device)
                 out[key] = r

@@ -13,7 +13,6 @@ one (`HabDQN.train`, `FlatReplayBuffer`, fused Adam; hab.agents.learners).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
 import torch
@@ -43,7 +42,7 @@ def main(argv: list[str] | None = None) -> None:
     for arch in (list(cfg.train.dqn["net_arch"]), [64, 64]):
         for update, extra in (("SB3", sb3), ("hab", {})):
             dqn = {**cfg.train.dqn, "net_arch": arch, "learning_starts": 100, **extra}
-            c = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, dqn=dqn))
+            c = cfg.with_("train.dqn", dqn)
             model = new_model(c, make_vec_env("2023-07", c.train.n_envs, config=c, seed=0, winds=winds), 0, None)
             model.learn(20_000)
             train = (lambda g, b, m=model: DQN.train(m, g, b)) if update == "SB3" else model.train

@@ -26,7 +26,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from hab.core.config import deep_merge, from_dict, load_config
+from hab.core.config import load_config
 from hab.core.io import atomic_path
 from hab.core.layout import Layout
 from hab.core.rng import VALIDATION_STREAM
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="results/tables/oracle_convergence.csv")
     args = p.parse_args(argv)
     base = load_config(*args.config)
-    base = dataclasses.replace(base, eval=dataclasses.replace(base.eval, episodes=args.episodes, all_episodes=False))
+    base = base.with_("eval.episodes", args.episodes, "eval.all_episodes", False)
     variants = {"default": {}}
     variants.update({n: yaml.safe_load(t) or {} for n, _, t in (v.partition("=") for v in args.variant)}
                     if args.variant else DOUBLINGS)
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         data = MonthData.load(month, *lay.cubes(month), time_interpolation=base.winds.time_interpolation)
         ref = None
         for name, overlay in variants.items():
-            cfg = from_dict(deep_merge(base.to_dict(), {"eval": {args.policy: overlay}}))
+            cfg = base.with_({"eval": {args.policy: overlay}}, validate=True)
             t0 = time.process_time()
             twr = evaluate_policy(args.policy, data, cfg, stream=VALIDATION_STREAM)["twr50"].to_numpy()
             cpu = time.process_time() - t0

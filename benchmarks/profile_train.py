@@ -28,7 +28,6 @@ exclusive (a timed call inside another is counted once, in the inner one):
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import functools
 import tempfile
 import time
@@ -117,8 +116,7 @@ def scaled(cfg: Config, decisions: int) -> Config:
     tc = cfg.train
     factor = decisions / tc.total_timesteps
     every = max(int(round(tc.checkpoint_every_steps * factor)), tc.n_envs)
-    return dataclasses.replace(cfg, train=dataclasses.replace(tc, total_timesteps=int(decisions),
-                                                               checkpoint_every_steps=every))
+    return cfg.with_("train.total_timesteps", int(decisions), "train.checkpoint_every_steps", every)
 
 
 def profile_training(cfg: Config, month: str, results_dir: str | Path, decisions: int) -> pd.DataFrame:

@@ -12,7 +12,6 @@ random cubes. Equal hashes: the same floats, bit for bit.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 
 import numpy as np
@@ -35,8 +34,7 @@ def stream_hash(observation: str, interval: int, steps: int) -> str:
     base = load_config()
     r = base.region
     winds = cubes.random(n_times=62, lat=(r.lat_min, r.lat_max), lon=(r.lon_min, r.lon_max))
-    cfg = dataclasses.replace(base, sim=dataclasses.replace(base.sim, observation=observation,
-                                                            control_interval_steps=interval, steps=steps))
+    cfg = base.with_("sim.observation", observation, "sim.control_interval_steps", interval, "sim.steps", steps)
     h = hashlib.sha256()
     sim = BatchSimulator(*winds, cfg.sim, 8, np.random.default_rng(1))
     h.update(sim.reset().tobytes())

@@ -30,7 +30,7 @@ import pandas as pd
 import yaml
 
 from hab.agents.train import train_month
-from hab.core.config import Config, deep_merge, from_dict, load_config
+from hab.core.config import Config, load_config
 from hab.core.io import atomic_path
 from hab.core.layout import Layout
 from hab.core.rng import VALIDATION_STREAM
@@ -63,7 +63,7 @@ def run_variants(base: Config, variants: Mapping[str, dict[str, Any]], months: S
     runs = lay.root / "experiments" / "train_variants"
     rows = []
     for name, overlay in variants.items():
-        cfg = from_dict(deep_merge(base.to_dict(), overlay))
+        cfg = base.with_(overlay, validate=True)
         root = runs / name
         baselines = runs / "baselines" / baseline_key(cfg)
         for month in months:

@@ -25,9 +25,6 @@ def fixtures_dir() -> Path:
 def cfg():
     """The tests' config: the packaged default (validated) with the learned controller deciding
     every simulator step (`sim.control_interval_steps: 1`), the unit the tests count in."""
-    import dataclasses
-
     from hab.core.config import load_config
 
-    base = load_config()
-    return dataclasses.replace(base, sim=dataclasses.replace(base.sim, control_interval_steps=1))
+    return load_config().with_("sim.control_interval_steps", 1)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from hab.sim import cubes
@@ -11,7 +9,7 @@ from hab.sim.benchmark import bench_sim, format_table
 
 
 def test_sim_table_has_the_vec_env_beside_the_kernel(cfg) -> None:  # noqa: ANN001
-    small = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=20, control_interval_steps=5))
+    small = cfg.with_("sim.steps", 20, "sim.control_interval_steps", 5)
     df = bench_sim(cubes.shear(n_times=12), small, sizes=(1, 8), repeats=1, min_s=0.01, threads=1)
     per_obs = ["BatchSimulator.step + obs", "BatchSimulator.step + obs", "HabVecEnv step_async + step_wait",
                "gymnasium.make env.step"]

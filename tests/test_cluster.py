@@ -138,7 +138,6 @@ def test_two_workers_fill_one_postgres_study_exactly(cfg, tmp_path):
     from test_train import write_toy_cubes
     from test_tune import small_tune_cfg
 
-    from hab.core.config import deep_merge
     from hab.experiments.importance import run_importance, run_importance_table
 
     n = 6
@@ -147,11 +146,10 @@ def test_two_workers_fill_one_postgres_study_exactly(cfg, tmp_path):
     # trials of 4 800 env steps (several seconds each): long enough that the poll below sees worker 0
     # in its second trial before it finishes all of them (at the toy config's 480 a trial took 0.3-0.7 s;
     # at 2 400, with another job on the cores, worker 0 once finished its trials between two polls)
-    data = deep_merge(small_tune_cfg(cfg).to_dict(), {"tune": {"startup_trials": n, "storage": PG_URL,
-                                                               "timesteps_per_trial": 4800},
-                                                      "experiments": {"tuning_trials": n}})
+    icfg = small_tune_cfg(cfg).with_({"tune": {"startup_trials": n, "storage": PG_URL, "timesteps_per_trial": 4800},
+                                      "experiments": {"tuning_trials": n}})
     conf = tmp_path / "tune.yaml"
-    conf.write_text(yaml.safe_dump(data))
+    conf.write_text(yaml.safe_dump(icfg.to_dict()))
     study = f"test-two-workers-{os.getpid()}-{time.time_ns()}"
 
     def worker(i: int) -> subprocess.Popen:
@@ -209,9 +207,6 @@ def test_two_workers_fill_one_postgres_study_exactly(cfg, tmp_path):
     assert len({t.user_attrs["worker"] for t in finished}) == 2  # both workers finished trials
 
     # the importance table from this study (no new trial: it holds experiments.tuning_trials)
-    from hab.core.config import from_dict
-
-    icfg = from_dict(data)
     imp = tmp_path / "importance.csv"
     frame = run_importance(icfg, MONTH, (results / "winds/synthetic" / f"{MONTH}.zarr",
                                          results / "winds/forecast" / f"{MONTH}.zarr"), imp, study=study)

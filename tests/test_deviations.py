@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from hab.core.config import deep_merge, from_dict, load_config
+from hab.core.config import load_config
 from hab.experiments.deviations import (
     ELEMENTS,
     TOGGLE_BY_NAME,
@@ -34,13 +34,12 @@ from hab.report.deviations import DOC_BEGIN, DOC_END, doc_block, splice_block
 
 
 def test_every_toggle_is_a_valid_config_that_changes_something():
-    base = load_config().to_dict()
+    base = load_config()
     names = [t.name for t in TOGGLES]
     assert len(set(names)) == len(names)
     for t in TOGGLES:
         assert t.scope in ("score", "eval", "train", "winds"), t.name
-        cfg = from_dict(deep_merge(base, t.overlay))
-        assert cfg.to_dict() != base, f"toggle {t.name} changes nothing"
+        assert base.with_(t.overlay, validate=True) != base, f"toggle {t.name} changes nothing"
 
 
 def test_prepare_links_what_the_scope_reuses(tmp_path):
@@ -291,7 +290,7 @@ def test_quick_scores_uses_the_base_runs_config(tmp_path, monkeypatch):
     import hab.winds.cube as W
     from hab.experiments.quick_toggles import quick_scores
 
-    cfg = from_dict(deep_merge(load_config().to_dict(), {"months": ["2023-07"], "score": {"table_filter": "forecast"}}))
+    cfg = load_config().with_({"months": ["2023-07"], "score": {"table_filter": "forecast"}})
     results = tmp_path / "results"
     fs = np.array([0.0, 0.2, 0.4, 0.0, 0.6])
     scores = pd.DataFrame({"lat": 32.0, "lon": -111.0, "start_time": pd.date_range("2023-07-01", periods=5, tz="UTC"),

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import subprocess
 import sys
 import warnings
@@ -20,7 +19,7 @@ WINDS = cubes.shear(n_times=12)
 
 @pytest.fixture(scope="module")
 def small_cfg(cfg):  # noqa: ANN001, ANN201
-    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=40))
+    return cfg.with_("sim.steps", 40)
 
 
 def _make(cfg, **kw):  # noqa: ANN001, ANN003, ANN202

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 from pathlib import Path
 
@@ -25,7 +24,7 @@ def euroc(fixtures_dir) -> Path:
 
 
 def _fast(cfg, retries=3, backoff_s=1.5):
-    return dataclasses.replace(cfg, era5=dataclasses.replace(cfg.era5, retries=retries, backoff_s=backoff_s))
+    return cfg.with_("era5.retries", retries, "era5.backoff_s", backoff_s)
 
 
 def _leftovers(folder: Path) -> list[str]:

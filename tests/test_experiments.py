@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from test_experiment_tables import frame
 
-from hab.core.config import ConfigError, deep_merge, from_dict, load_config
+from hab.core.config import ConfigError, load_config
 from hab.experiments import stages as X
 from hab.experiments import tables as T
 from hab.experiments.importance import importance_frame
@@ -39,9 +39,9 @@ def test_variant_config_overlays_one_key_and_rejects_unknown_variants():
 def test_experiment_seeds_default_and_bounds():
     cfg = load_config()
     assert X.experiment_seeds(cfg) == list(range(cfg.experiments.seeds))
-    every = from_dict(deep_merge(cfg.to_dict(), {"experiments": {"seeds": None}}))
+    every = cfg.with_("experiments.seeds", None)
     assert X.experiment_seeds(every) == list(range(cfg.train.seeds))
-    many = from_dict(deep_merge(cfg.to_dict(), {"experiments": {"seeds": cfg.train.seeds + 1}}))
+    many = cfg.with_("experiments.seeds", cfg.train.seeds + 1)
     with pytest.raises(ConfigError, match="experiments.seeds"):
         X.experiment_seeds(many)
 
@@ -49,7 +49,7 @@ def test_experiment_seeds_default_and_bounds():
 def test_score_bins_must_ascend_in_unit_interval():
     cfg = load_config()
     assert X.score_bin_edges(cfg).tolist() == [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
-    bad = from_dict(deep_merge(cfg.to_dict(), {"experiments": {"score_bins": [0.0, 0.5, 0.4]}}))
+    bad = cfg.with_("experiments.score_bins", [0.0, 0.5, 0.4])
     with pytest.raises(ConfigError, match="experiments.score_bins"):
         X.score_bin_edges(bad)
 

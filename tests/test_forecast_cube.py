@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np
@@ -28,7 +27,7 @@ def era5_file(fixtures_dir):
 @pytest.fixture
 def ndrt_cfg(cfg):
     """A region inside the fixture (30..45 N, -100..-80 E)."""
-    return dataclasses.replace(cfg, region=Region(35.0, 40.0, -90.0, -80.0))
+    return cfg.with_("region", Region(35.0, 40.0, -90.0, -80.0))
 
 
 def fake_synthetic(cfg, real_times) -> xr.Dataset:
@@ -83,7 +82,7 @@ def test_missing_time_and_grid_are_errors(era5_file, ndrt_cfg):
     era5 = open_canonical(era5_file)
     with pytest.raises(ValueError, match=r"ERA5 lacks 1 time\(s\).*2020-02-24T04:00:00"):
         forecast_cube(era5, fake_synthetic(ndrt_cfg, [REAL + pd.Timedelta(hours=12)]), ndrt_cfg)
-    outside = dataclasses.replace(ndrt_cfg, region=Region(25.0, 30.0, -90.0, -80.0))
+    outside = ndrt_cfg.with_("region", Region(25.0, 30.0, -90.0, -80.0))
     with pytest.raises(ValueError, match=r"latitude\(s\) \[25.0"):
         forecast_cube(era5, fake_synthetic(outside, [REAL]), outside)
     few = era5.sel(level=[100.0, 50.0])

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pandas as pd
 import pytest
 import requests
@@ -19,7 +17,7 @@ OUN = Station(id="OUN", wmo=72357, name="Norman, OK", lat=35.18, lon=-97.44, ele
 
 @pytest.fixture
 def fast(cfg):
-    return dataclasses.replace(cfg.soundings, request_delay_s=0.0, retries=2, backoff_s=0.5)
+    return cfg.soundings.with_("request_delay_s", 0.0, "retries", 2, "backoff_s", 0.5)
 
 
 def _response(status: int, text: str = "") -> requests.Response:
@@ -79,7 +77,7 @@ def test_requests_are_spaced_by_the_configured_delay(fast):
         sleeps.append(s)
         now[0] += s
 
-    config = dataclasses.replace(fast, request_delay_s=2.0)
+    config = fast.with_("request_delay_s", 2.0)
     getter = SpacedGetter(config, session=FakeSession([_response(200)] * 3), sleep=sleep, clock=lambda: now[0])
     getter.get("http://x")
     now[0] += 0.5

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np
@@ -30,7 +29,7 @@ def replay(fixtures_dir):
 
 @pytest.fixture
 def fast(cfg):
-    return dataclasses.replace(cfg.soundings, request_delay_s=0.0, retries=1, backoff_s=0.0, service="iastate")
+    return cfg.soundings.with_("request_delay_s", 0.0, "retries", 1, "backoff_s", 0.0, "service", "iastate")
 
 
 def _body(fixtures_dir, name: str) -> str:
@@ -110,7 +109,7 @@ def test_a_body_that_is_not_the_service_json_is_an_error_naming_the_request():
 
 def test_a_month_through_the_pipeline_writes_the_uwyo_layout(cfg, replay, fast, tmp_path):
     """fetcher_for(service iastate) and build_soundings_month: same CSVs, manifest and markers as UWyo."""
-    one = dataclasses.replace(cfg, source="real", stations=(OUN,), soundings=fast, months=("1999-05",))
+    one = cfg.with_("source", "real", "stations", (OUN,), "soundings", fast, "months", ("1999-05",))
     with replay.use_cassette("iastate_sounding.yaml"):
         fetch = raw.fetcher_for(one)
         assert isinstance(fetch, iastate.IastateFetcher) and not fetch.bulk  # one station: its own request
@@ -124,7 +123,7 @@ def test_a_month_through_the_pipeline_writes_the_uwyo_layout(cfg, replay, fast, 
     assert manifest["dropped_incomplete"].iloc[0] == 1
     assert (tmp_path / "provenance.txt").read_text() == "real: Iowa State RAOB archive\n"
 
-    several = dataclasses.replace(one, stations=(OUN, BOI, NOWHERE))
+    several = one.with_("stations", (OUN, BOI, NOWHERE))
     out = tmp_path / "bulk"
     with replay.use_cassette("iastate_all_data_single_pressure.yaml"):
         fetch = iastate.IastateFetcher(fast, getter=SpacedGetter(fast), pressure_hpa=500)
@@ -136,7 +135,7 @@ def test_a_month_through_the_pipeline_writes_the_uwyo_layout(cfg, replay, fast, 
     assert "has no station ZZZ" in (out / "ZZZ" / "1999050400.missing").read_text()
     uwyo_dir = tmp_path / "uwyo"
     uwyo_dir.mkdir()
-    (uwyo_dir / "provenance.txt").write_text(raw.provenance(dataclasses.replace(one, soundings=dataclasses.replace(fast, service="uwyo"))))
+    (uwyo_dir / "provenance.txt").write_text(raw.provenance(one.with_("soundings", fast.with_("service", "uwyo"))))
     with pytest.raises(raw.SoundingFetchError, match="University of Wyoming.*not 'real: Iowa State RAOB archive'.*move it away"):
         raw.build_soundings_month(one, "1999-05", uwyo_dir, fetch, progress=False, times=[T_OUN])
 

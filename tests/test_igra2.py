@@ -30,7 +30,7 @@ def replay(fixtures_dir):
 
 @pytest.fixture
 def fast(cfg):
-    return dataclasses.replace(cfg.soundings, request_delay_s=0.0, retries=1, backoff_s=0.0, service="igra2")
+    return cfg.soundings.with_("request_delay_s", 0.0, "retries", 1, "backoff_s", 0.0, "service", "igra2")
 
 
 def _lines(fixtures_dir) -> list[str]:
@@ -78,8 +78,8 @@ def test_units_agree_with_siphon_on_the_recorded_ascent(replay, fixtures_dir):
 
 
 def test_a_month_is_one_download_kept_in_the_store(cfg, replay, fast, tmp_path):
-    one = dataclasses.replace(cfg, source="real", stations=(BRW,), months=("2010-06",),
-                              soundings=dataclasses.replace(fast, igra2_ids={}))
+    one = cfg.with_("source", "real", "stations", (BRW,), "months", ("2010-06",), "soundings", fast,
+                    "soundings.igra2_ids", {})
     out = tmp_path / "2010-06"
     store_root = tmp_path / "store"
     times = [T0, pd.Timestamp("2010-06-01 12:00"), pd.Timestamp("2010-06-03 00:00")]
@@ -107,7 +107,7 @@ def test_a_month_is_one_download_kept_in_the_store(cfg, replay, fast, tmp_path):
 
 def test_a_truncated_ascent_is_rejected_naming_it_and_the_month_completes(cfg, replay, fast, tmp_path):
     """The recorded zip is cut after the header of 2010-06-02 00Z (147 levels declared, none there)."""
-    one = dataclasses.replace(cfg, source="real", stations=(BRW,), soundings=fast)
+    one = cfg.with_("source", "real", "stations", (BRW,), "soundings", fast)
     with replay.use_cassette("igra2_sounding.yaml"):
         fetch = raw.fetcher_for(one, store_root=tmp_path / "store")
         manifest = raw.build_soundings_month(one, "2010-06", tmp_path / "m", fetch, progress=False,
@@ -119,7 +119,7 @@ def test_a_truncated_ascent_is_rejected_naming_it_and_the_month_completes(cfg, r
 
 
 def test_a_download_that_is_not_a_zip_stops_the_month_naming_it(cfg, fast, tmp_path):
-    one = dataclasses.replace(cfg, source="real", stations=(BRW,), soundings=fast)
+    one = cfg.with_("source", "real", "stations", (BRW,), "soundings", fast)
     fetch = raw.fetcher_for(one, store_root=tmp_path / "store")
     entry = fetch.entry("USM00070026")
     entry.parent.mkdir(parents=True)
@@ -138,7 +138,7 @@ def test_a_garbled_level_line_is_an_error_naming_ascent_and_level(fixtures_dir):
 
 
 def test_a_station_igra2_does_not_have_is_missing(replay, fast, tmp_path):
-    nosuch = dataclasses.replace(fast, igra2_ids={"NOS": "NOSUCHSTATION"})
+    nosuch = fast.with_("igra2_ids", {"NOS": "NOSUCHSTATION"})
     with replay.use_cassette("igra2_nodata.yaml"):
         fetch = igra2.Igra2Fetcher(nosuch, store_root=tmp_path)
         with pytest.raises(NoSounding, match=r"has no station NOSUCHSTATION \(HTTP 404"):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import io
 
 import numpy as np
@@ -28,11 +27,7 @@ MONTHS = ("2023-01", "2023-04", "2023-07", "2023-10")
 @pytest.fixture(scope="module")
 def small_cfg(cfg):
     """The default config on a small coarse region (fast ERA5 files)."""
-    return dataclasses.replace(
-        cfg,
-        region=Region(lat_min=31.0, lat_max=35.0, lon_min=-112.0, lon_max=-106.0),
-        era5=dataclasses.replace(cfg.era5, grid_deg=0.5),
-    )
+    return cfg.with_("region", Region(lat_min=31.0, lat_max=35.0, lon_min=-112.0, lon_max=-106.0), "era5.grid_deg", 0.5)
 
 
 SOUTHWEST_BOX = Region(lat_min=30.0, lat_max=45.0, lon_min=-125.0, lon_max=-100.0)
@@ -149,7 +144,7 @@ def test_era5_byte_identical_and_seed_dependent(small_cfg, tmp_path):
     paths = [tmp_path / f"{i}.nc" for i in range(3)]
     offline.write_era5_month(small_cfg, "2023-01", paths[0])
     offline.write_era5_month(small_cfg, "2023-01", paths[1])
-    offline.write_era5_month(dataclasses.replace(small_cfg, seed=small_cfg.seed + 1), "2023-01", paths[2])
+    offline.write_era5_month(small_cfg.with_("seed", small_cfg.seed + 1), "2023-01", paths[2])
     assert paths[0].read_bytes() == paths[1].read_bytes()
     assert paths[0].read_bytes() != paths[2].read_bytes()
 
@@ -198,7 +193,7 @@ def test_sounding_text_deterministic_and_seed_dependent(cfg):
     st, t = cfg.station("TUS"), pd.Timestamp("2023-07-15 12:00")
     a = offline.sounding_csv_text(cfg, st, t)
     assert a is not None and a == offline.sounding_csv_text(cfg, st, t)
-    assert a != offline.sounding_csv_text(dataclasses.replace(cfg, seed=cfg.seed + 1), st, t)
+    assert a != offline.sounding_csv_text(cfg.with_("seed", cfg.seed + 1), st, t)
     assert a != offline.sounding_csv_text(cfg, st, t + pd.Timedelta(hours=12))
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -48,9 +46,8 @@ def two_layer_cubes(speed_ms: float = 10.0, split_m: float = 20000.0) -> tuple[x
 
 def small_cfg(cfg, steps: int = 240):
     """The default config with short episodes and a small oracle (fast tests)."""
-    oracle = dataclasses.replace(cfg.eval.oracle, candidates=5, horizon_steps=60, replan_steps=20)
-    ev = dataclasses.replace(cfg.eval, episodes=24, batch_size=16, oracle=oracle)
-    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=steps), eval=ev)
+    return cfg.with_({"sim": {"steps": steps}, "eval": {"episodes": 24, "batch_size": 16,
+                                                        "oracle": {"candidates": 5, "horizon_steps": 60, "replan_steps": 20}}})
 
 
 def test_candidates_and_choice():
@@ -120,7 +117,7 @@ def _scattered_sim(d, c, n: int = 6, seed: int = 3):
 
 
 def _oracle(d, c, **keys):
-    return OraclePolicy(d.synthetic, d.forecast, c.sim, dataclasses.replace(c.eval.oracle, **keys))
+    return OraclePolicy(d.synthetic, d.forecast, c.sim, c.eval.oracle.with_(keys))
 
 
 def test_a_beam_that_keeps_every_plan_finds_the_best_pair_of_targets(two_layer_month, cfg):
@@ -173,8 +170,7 @@ def test_more_segments_never_plan_worse_than_one(two_layer_month, cfg):
     s1 = _oracle(d, c1).plan_full(sim)[2]
     one = evaluate_policy("oracle", d, c1)["twr50"].to_numpy()
     for segments in (2, 4):
-        c2 = dataclasses.replace(c1, eval=dataclasses.replace(c1.eval, oracle=dataclasses.replace(
-            c1.eval.oracle, segments=segments)))
+        c2 = c1.with_("eval.oracle.segments", segments)
         s2 = _oracle(d, c2).plan_full(sim)[2]
         assert (s2 >= s1 - 1e-9).all() and (s2 > s1 + 1e-6).any(), segments
         more = evaluate_policy("oracle", d, c2)["twr50"].to_numpy()
@@ -185,8 +181,7 @@ def test_the_oracle_flies_its_plan_segment_by_segment(two_layer_month, cfg):
     """With segments shorter than the replanning interval the controller switches to the next
     target at the step its segment starts, not at the next replan."""
     c = small_cfg(cfg)
-    c = dataclasses.replace(c, eval=dataclasses.replace(c.eval, oracle=dataclasses.replace(
-        c.eval.oracle, segments=4, replan_steps=40, horizon_steps=60)))
+    c = c.with_("eval.oracle.segments", 4, "eval.oracle.replan_steps", 40, "eval.oracle.horizon_steps", 60)
     d = two_layer_month
     sim = _scattered_sim(d, c, n=12)
     oracle = _oracle(d, c)

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 import subprocess
 import sys
 import sysconfig
-import typing
 from pathlib import Path
 
 import pytest
@@ -19,42 +17,13 @@ from hab.core import config as C
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _defaults(tp: type, data: dict, where: str = "") -> list[tuple[str, object, object]]:
-    """(key, dataclass default, packaged value) for every leaf where both exist."""
-    out = []
-    hints = typing.get_type_hints(tp)
-    for f in dataclasses.fields(tp):
-        if f.name not in data:
-            continue
-        key = f"{where}{f.name}"
-        if f.default is not dataclasses.MISSING:
-            default = f.default
-        elif f.default_factory is not dataclasses.MISSING:
-            default = f.default_factory()
-        else:
-            default = dataclasses.MISSING
-        if dataclasses.is_dataclass(hints[f.name]) and isinstance(data[f.name], dict):
-            out += _defaults(hints[f.name], data[f.name], key + ".")
-        elif default is not dataclasses.MISSING and default != {}:
-            # an empty mapping default means "none of its own": the packaged config supplies it
-            out.append((key, default, C._build(hints[f.name], data[f.name], key)))
-    return out
-
-
-def test_dataclass_defaults_equal_the_packaged_config() -> None:
-    data = yaml.safe_load(C.DEFAULT_CONFIG.read_text())
-    pairs = _defaults(C.Config, data)
-    assert len(pairs) > 60  # every section is compared, leaf by leaf
-    assert [k for k, default, packaged in pairs if default != packaged] == []
-
-
 def test_from_dict_with_only_required_keys_gives_the_pipelines_defaults() -> None:
     data = yaml.safe_load(C.DEFAULT_CONFIG.read_text())
     required = yaml.safe_load(C.SCHEMA.read_text())["required"]
     cfg = C.from_dict({k: data[k] for k in required})
     assert cfg.train.dqn == data["train"]["dqn"]  # the pipeline's DQN settings, not SB3's defaults
     # every default but the other regions, which a config must list itself (its own regions' configs have none)
-    assert cfg == dataclasses.replace(C.load_config(), regions={}) and not cfg.regions
+    assert cfg == C.load_config().with_("regions", {}) and not cfg.regions
     with pytest.raises(C.ConfigError, match="stations"):
         C.from_dict({k: data[k] for k in required if k != "stations"})
 

@@ -4,7 +4,6 @@ window above 0.8; the curriculum then starts on the pool's best windows (`curric
 
 from __future__ import annotations
 
-import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -29,8 +28,8 @@ def _pool(scores) -> EpisodePool:  # noqa: ANN001
 
 
 def test_the_curriculum_starts_on_the_best_windows_only_when_none_clears_its_start():
-    train = dataclasses.replace(load_config().train, score_threshold=0.8, curriculum_final_threshold=0.01,
-                                curriculum_fraction=1.0, n_envs=2)
+    train = load_config().train.with_({"score_threshold": 0.8, "curriculum_final_threshold": 0.01,
+                                       "curriculum_fraction": 1.0, "n_envs": 2})
     low = _pool([0.3, 0.55, np.nan, 0.5, 0.1])
     ceiling = curriculum_ceiling(train, low)
     assert 0.5 - 1e-12 < ceiling < 0.5  # just below the 2nd best: the two best windows
@@ -39,7 +38,7 @@ def test_the_curriculum_starts_on_the_best_windows_only_when_none_clears_its_sta
     assert threshold_at(train, 0.9, ceiling) == pytest.approx(threshold_at(train, 0.9))
     # a pool with one window above the start, or no curriculum: nothing changes
     assert curriculum_ceiling(train, _pool([0.3, 0.81])) == np.inf
-    assert curriculum_ceiling(dataclasses.replace(train, curriculum_final_threshold=None), low) == np.inf
+    assert curriculum_ceiling(train.with_("curriculum_final_threshold", None), low) == np.inf
     # never below the final threshold (the pool then has nothing to train on, and says so)
     assert curriculum_ceiling(train, _pool([0.0, 0.0, 0.005])) == 0.01
 

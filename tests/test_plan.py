@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pandas as pd
 
 from hab.cli import main
@@ -11,7 +9,7 @@ from hab.sources import plan, raw, soundings
 
 
 def test_request_counts_and_sizes_of_the_default_config(cfg, tmp_path):
-    cfg = dataclasses.replace(cfg, source="real")
+    cfg = cfg.with_("source", "real")
     p = plan.raw_plan(cfg, tmp_path)
     assert p.months == ["2023-01", "2023-04", "2023-07", "2023-10"] and p.stations == 20
     jan = p.era5[0]
@@ -35,8 +33,7 @@ def test_what_is_on_disk_is_counted(cfg, tmp_path):
     soundings.missing_path(folder, tus.id, pd.Timestamp("2023-07-01 12:00")).write_text("none\n")
     (tmp_path / "data/raw/era5").mkdir(parents=True)
     (tmp_path / "data/raw/era5/2023-01.nc").write_bytes(b"x")
-    real = dataclasses.replace(cfg, source="real",
-                               era5=dataclasses.replace(cfg.era5, files={"2023-10": "/data/era5-2023-10.nc"}))
+    real = cfg.with_("source", "real", "era5.files", {"2023-10": "/data/era5-2023-10.nc"})
     entry = raw.era5_store_entry(real, "2023-04", tmp_path / "data/raw/store")
     entry.parent.mkdir(parents=True)
     entry.write_bytes(b"x")
@@ -54,8 +51,7 @@ def test_what_is_on_disk_is_counted(cfg, tmp_path):
 
 
 def test_a_request_over_the_cds_limit_is_flagged(cfg, tmp_path):
-    many = dataclasses.replace(cfg, era5=dataclasses.replace(cfg.era5, pressure_levels_hpa=tuple(range(1, 1001, 3))),
-                               soundings=dataclasses.replace(cfg.soundings, hours_utc=tuple(range(24))))
+    many = cfg.with_("era5.pressure_levels_hpa", tuple(range(1, 1001, 3)), "soundings.hours_utc", tuple(range(24)))
     p = plan.raw_plan(many, tmp_path)
     assert p.era5[0].fields == 334 * 3 * 24 * 31 > plan.CDS_FIELD_LIMIT
     assert "OVER THE LIMIT: split the request" in plan.format_plan(p)

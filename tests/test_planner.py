@@ -3,8 +3,6 @@ reads the true winds beyond what the balloon measured."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from test_oracle import small_cfg, two_layer_cubes
@@ -16,9 +14,8 @@ def planner_cfg(cfg, **keys):
     """`small_cfg` with a forecast planner as small as its oracle (and `keys` over it)."""
     c = small_cfg(cfg)
     o = c.eval.oracle
-    fp = dataclasses.replace(c.eval.forecast_planner, candidates=o.candidates, horizon_steps=o.horizon_steps,
-                             replan_steps=o.replan_steps, **keys)
-    return dataclasses.replace(c, eval=dataclasses.replace(c.eval, forecast_planner=fp))
+    same = {"candidates": o.candidates, "horizon_steps": o.horizon_steps, "replan_steps": o.replan_steps}
+    return c.with_({"eval": {"forecast_planner": {**same, **keys}}})
 
 
 def _forecast(level_alt, u, v):

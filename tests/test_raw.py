@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import shutil
@@ -25,7 +24,7 @@ MONTH = "2023-02"  # 28 days x 2 hours = 56 ascents per station
 
 @pytest.fixture
 def small(cfg):
-    return dataclasses.replace(cfg, stations=cfg.stations[:2], months=(MONTH,))
+    return cfg.with_("stations", cfg.stations[:2], "months", (MONTH,))
 
 
 def _ascent(station, time) -> pd.DataFrame:
@@ -160,11 +159,11 @@ def test_a_scaled_ascent_is_rejected_wrong_unit_and_a_spiky_one_kept_the_month_g
 
 def test_offline_ascents_made_with_another_seed_are_rebuilt(small, tmp_path):
     raw.build_soundings_month(small, MONTH, tmp_path, Fetch(), progress=False)
-    other = dataclasses.replace(small, seed=small.seed + 1)
+    other = small.with_("seed", small.seed + 1)
     fetch = Fetch()
     raw.build_soundings_month(other, MONTH, tmp_path, fetch, progress=False)
     assert len(fetch.calls) == 112
-    real = dataclasses.replace(small, source="real")
+    real = small.with_("source", "real")
     with pytest.raises(raw.SoundingFetchError, match="move it away"):
         raw.build_soundings_month(real, MONTH, tmp_path, Fetch(), progress=False)
 
@@ -244,7 +243,7 @@ class CopyingCds:
 
 def test_a_download_survives_a_changed_seed_and_a_rerun_with_a_failing_service(small, fixtures_dir, tmp_path):
     """The store keeps the CDS file; the declared output is re-derived, the CDS not asked again."""
-    real = dataclasses.replace(small, source="real")
+    real = small.with_("source", "real")
     euroc = fixtures_dir / "era5/euroc_2022_all_windows.nc"
     out = tmp_path / "data/raw/era5" / f"{MONTH}.nc"
     store_root = tmp_path / "data/raw/store"
@@ -257,8 +256,7 @@ def test_a_download_survives_a_changed_seed_and_a_rerun_with_a_failing_service(s
     data = entry.read_bytes()
 
     # what Snakemake does on a rerun (changed params, "Code has changed", --forcerun): delete the output
-    reseeded = dataclasses.replace(real, seed=real.seed + 1,
-                                   soundings=dataclasses.replace(real.soundings, request_delay_s=9.0))
+    reseeded = real.with_("seed", real.seed + 1, "soundings.request_delay_s", 9.0)
     assert raw.era5_params(reseeded, MONTH) == raw.era5_params(real, MONTH)  # the rule would not even rerun
     out.unlink()
     down = CopyingCds(euroc, fail=True)
@@ -268,9 +266,9 @@ def test_a_download_survives_a_changed_seed_and_a_rerun_with_a_failing_service(s
     assert down.calls == [] and os.path.samefile(entry, out)
 
     # a different request is a new entry; when its download fails nothing is left under any name
-    fewer = dataclasses.replace(real, era5=dataclasses.replace(real.era5, pressure_levels_hpa=(20, 30)))
+    fewer = real.with_("era5.pressure_levels_hpa", (20, 30))
     assert raw.era5_params(fewer, MONTH) != raw.era5_params(real, MONTH)
-    fast_fail = dataclasses.replace(fewer, era5=dataclasses.replace(fewer.era5, retries=0))
+    fast_fail = fewer.with_("era5.retries", 0)
     with pytest.raises(DownloadError, match="ERA5 2023-02 from the CDS: giving up .*the CDS is unreachable"):
         raw.build_era5_month(fast_fail, MONTH, tmp_path / "other.nc", client=down, store_root=store_root)
     assert sorted(p.name for p in (store_root / "era5").iterdir() if p.suffix != ".lock") == sorted([entry.name, entry.name + ".request.json",
@@ -279,12 +277,12 @@ def test_a_download_survives_a_changed_seed_and_a_rerun_with_a_failing_service(s
 
 
 def test_soundings_params_ignore_spacing_and_seed_for_real_data(small):
-    real = dataclasses.replace(small, source="real")
-    slower = dataclasses.replace(real, seed=1, soundings=dataclasses.replace(real.soundings, request_delay_s=5.0, retries=9))
+    real = small.with_("source", "real")
+    slower = real.with_("seed", 1, "soundings.request_delay_s", 5.0, "soundings.retries", 9)
     assert raw.soundings_params(slower) == raw.soundings_params(real)
-    other = dataclasses.replace(real, soundings=dataclasses.replace(real.soundings, service="iastate"))
+    other = real.with_("soundings.service", "iastate")
     assert raw.soundings_params(other) != raw.soundings_params(real)
-    assert raw.soundings_params(small) != raw.soundings_params(dataclasses.replace(small, seed=1))  # offline: an input
+    assert raw.soundings_params(small) != raw.soundings_params(small.with_("seed", 1))  # offline: an input
 
 
 def _complete_month(path, month="2020-02", hours=(0, 12), levels=(150, 125, 100, 70, 50, 30, 20), seed=7):
@@ -307,15 +305,15 @@ def _complete_month(path, month="2020-02", hours=(0, 12), levels=(150, 125, 100,
 
 @pytest.fixture
 def held_cfg(small):
-    region = dataclasses.replace(small.region, lat_min=35.0, lat_max=36.0, lon_min=-110.0, lon_max=-109.0)
-    return dataclasses.replace(small, source="real", region=region, months=("2020-02",))
+    region = small.region.with_("lat_min", 35.0, "lat_max", 36.0, "lon_min", -110.0, "lon_max", -109.0)
+    return small.with_("source", "real", "region", region, "months", ("2020-02",))
 
 
 def test_a_held_complete_file_is_used_not_downloaded(held_cfg, tmp_path):
     held = tmp_path / "mine.nc"
     _complete_month(held)
     before = held.read_bytes()
-    cfg = dataclasses.replace(held_cfg, era5=dataclasses.replace(held_cfg.era5, files={"2020-02": str(held)}))
+    cfg = held_cfg.with_("era5.files", {"2020-02": str(held)})
     out = tmp_path / "data/raw/era5/2020-02.nc"
     never = CopyingCds(held, fail=True)
     raw.build_era5_month(cfg, "2020-02", out, client=never, store_root=tmp_path / "store")
@@ -326,7 +324,7 @@ def test_a_held_complete_file_is_used_not_downloaded(held_cfg, tmp_path):
 
 
 def _held_error(cfg, path, month, tmp_path):
-    cfg = dataclasses.replace(cfg, months=(month,), era5=dataclasses.replace(cfg.era5, files={month: str(path)}))
+    cfg = cfg.with_("months", (month,), "era5.files", {month: str(path)})
     out = tmp_path / f"out-{month}.nc"
     with pytest.raises(Era5Error) as info:
         raw.build_era5_month(cfg, month, out)
@@ -352,15 +350,15 @@ def test_a_held_file_that_misses_a_level_a_day_or_an_hour_says_exactly_what(held
 def test_the_recorded_era5_files_are_clear_missing_cases(held_cfg, fixtures_dir, tmp_path):
     """euroc: hourly windows on 2022-10-13..17 (12Z each day, no 00Z), 5x5 points at 39-40 N, 9-8 W; ndrt: 2020-02-23 16Z, 30-45 N, 100-80 W (the tests' subset)."""
     euroc = fixtures_dir / "era5/euroc_2022_all_windows.nc"
-    wide = dataclasses.replace(held_cfg.region, lat_min=38.0, lat_max=41.0, lon_min=-10.0, lon_max=-6.0)
-    msg = _held_error(dataclasses.replace(held_cfg, region=wide), euroc, "2022-10", tmp_path)
+    wide = held_cfg.region.with_("lat_min", 38.0, "lat_max", 41.0, "lon_min", -10.0, "lon_max", -6.0)
+    msg = _held_error(held_cfg.with_("region", wide), euroc, "2022-10", tmp_path)
     assert ("times: 26 of 31 days: 2022-10-01..12, 2022-10-18..31; 2022-10-13 at 00Z; 2022-10-14 at 00Z; "
             "2022-10-15 at 00Z; 2022-10-16 at 00Z; 2022-10-17 at 00Z") in msg
     assert ("region: north of 40 N (region to 41 N); south of 39 N (region from 38 N); "
             "west of -9 E (region from -10 E); east of -8 E (region to -6 E)") in msg
     ndrt = fixtures_dir / "era5/ndrt_2020_weather_data_ERA5_new.nc"
-    west = dataclasses.replace(held_cfg.region, lat_min=30.0, lat_max=45.0, lon_min=-125.0, lon_max=-100.0)
-    msg = _held_error(dataclasses.replace(held_cfg, region=west), ndrt, "2020-02", tmp_path)
+    west = held_cfg.region.with_("lat_min", 30.0, "lat_max", 45.0, "lon_min", -125.0, "lon_max", -100.0)
+    msg = _held_error(held_cfg.with_("region", west), ndrt, "2020-02", tmp_path)
     assert "times: 29 of 29 days: 2020-02-01..29" in msg and "west of -100 E (region from -125 E)" in msg
     assert "levels" not in msg  # 37 levels, the configured seven among them
 
@@ -379,8 +377,8 @@ def test_three_services_write_one_layout(small, fixtures_dir, tmp_path):
     layouts = {}
     for service, (station, when, cassette) in cases.items():
         t = pd.Timestamp(when)
-        cfg = dataclasses.replace(small, source="real", stations=(station,),
-                                  soundings=dataclasses.replace(small.soundings, service=service, request_delay_s=0.0))
+        cfg = small.with_({"source": "real", "stations": (station,),
+                           "soundings": {"service": service, "request_delay_s": 0.0}})
         out = tmp_path / service / f"{t:%Y-%m}"
         with vcr.use_cassette(str(fixtures_dir / cassette), record_mode="none"):
             manifest = raw.build_soundings_month(cfg, f"{t:%Y-%m}", out, raw.fetcher_for(cfg, tmp_path / "store"),
@@ -415,7 +413,7 @@ def test_an_era5_file_from_before_the_store_is_adopted_then_never_downloaded(hel
     # a file that does not cover the request is refused, and nothing enters the store
     short = tmp_path / "short.nc"
     xr.open_dataset(entry).isel(time=slice(0, 10)).to_netcdf(short)
-    march = dataclasses.replace(held_cfg, months=("2020-03",))
+    march = held_cfg.with_("months", ("2020-03",))
     with pytest.raises(Era5Error, match="short.nc does not cover 2020-03"):
         raw.adopt_era5(march, "2020-03", short, store_root)
     assert not raw.era5_store_entry(march, "2020-03", store_root).exists()

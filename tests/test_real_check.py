@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import gzip
 import re
 import shutil
@@ -68,8 +67,7 @@ def test_the_check_reads_whatever_pages_and_tables_the_folders_hold(tmp_path: Pa
     for name in ("SLC-2023-radiosonde.csv", "SLC-2023-era5.csv"):
         text = (RADIOWINDS / name).read_text().splitlines()
         (tables / name).write_text("\n".join([text[0], *(line for line in text[1:] if line.startswith("2023-07"))]))
-    cfg = dataclasses.replace(cfg, real=dataclasses.replace(cfg.real, soundings_dir=str(pages),
-                                                            radiowinds_dir=str(tables)))
+    cfg = cfg.with_("real.soundings_dir", str(pages), "real.radiowinds_dir", str(tables))
     out = {k: tmp_path / f"{k}.csv" for k in ("pages", "clim", "compare", "era5")}
     real_check.run_real_check(cfg, out["pages"], out["clim"], out["compare"], out["era5"])
     compare = pd.read_csv(out["compare"])

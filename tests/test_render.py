@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from PIL import Image
@@ -17,7 +15,7 @@ WINDS = cubes.shear(n_times=12)
 
 @pytest.fixture(scope="module")
 def small_cfg(cfg):  # noqa: ANN001, ANN201
-    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=60))
+    return cfg.with_("sim.steps", 60)
 
 
 def test_png_of_an_episode(tmp_path, small_cfg) -> None:  # noqa: ANN001

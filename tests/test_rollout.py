@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from hab.agents.policies import DQNPolicy
@@ -31,8 +29,7 @@ def _policy(sim: BatchSimulator, interval: int) -> DQNPolicy:
 
 def test_held_decisions_fly_the_same_episodes_as_single_steps() -> None:
     # 23 steps at 5 per decision: the last decision is cut short by the episodes' end
-    cfg = dataclasses.replace(SimConfig(), steps=23, observation="history", history_steps=2,
-                              control_interval_steps=5)
+    cfg = SimConfig().with_("steps", 23, "observation", "history", "history_steps", 2, "control_interval_steps", 5)
     winds = cubes.random(n_times=12)
     ep = Episodes.sample(winds, cfg, 6, np.random.default_rng(0))
     a = BatchSimulator(*winds, cfg, 6, np.random.default_rng(1))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -216,7 +215,7 @@ def test_window_scores_match_brute_force_loop(cfg):
     np.testing.assert_allclose(got, want, rtol=1e-12)
     # same with the forecast layout, another window and a minimum speed
     ds = make_cube(rng, vertical="level", n_levels=7)
-    score_cfg = dataclasses.replace(cfg.score, min_speed_ms=8.0)
+    score_cfg = cfg.score.with_("min_speed_ms", 8.0)
     got = window_scores(ds, lat, lon, start, 7.0, score_cfg)
     want = [brute_window(ds, a, b, s, 7.0, min_speed=8.0) for a, b, s in zip(lat, lon, start)]
     np.testing.assert_allclose(got, want, rtol=1e-12)
@@ -252,8 +251,8 @@ def test_window_scores_reject_windows_outside_the_cube(cfg):
 
 
 def region_cfg(cfg, **score):
-    region = dataclasses.replace(cfg.region, lat_min=30.0, lat_max=33.0, lon_min=-112.0, lon_max=-109.0)
-    return dataclasses.replace(cfg, region=region, score=dataclasses.replace(cfg.score, **score))
+    return cfg.with_({"region": {"lat_min": 30.0, "lat_max": 33.0, "lon_min": -112.0, "lon_max": -109.0},
+                      "score": score})
 
 
 def test_samples_stay_inside_region_edges_and_time(cfg):
@@ -408,7 +407,7 @@ def test_four_lookups_differ_from_every_snapshot(cfg):
     every = episode_scores(ds, 30.0, -110.0, start, 20.0, cfg.score)
     # every snapshot at 0, 3, ..., 18 h (the one in effect at the end, 18 h): 1 of 7 scores 1
     assert every[0] == pytest.approx(1 / 7)
-    authors = dataclasses.replace(cfg.score, lookup_hours=(0.0, 6.0, 12.0, 18.0))
+    authors = cfg.score.with_("lookup_hours", (0.0, 6.0, 12.0, 18.0))
     four = episode_scores(ds, 30.0, -110.0, start, 20.0, authors)
     # lookups at 0, 6, 12, 18 h: one of four finds 7 opposing levels -> 7 / (7 x 4)
     assert four[0] == pytest.approx(7 / 28)

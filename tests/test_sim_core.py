@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -15,8 +13,7 @@ from hab.sim import BatchSimulator, cubes
 def test_a_held_step_equals_the_single_steps_it_holds(observation: str) -> None:
     """Same state, observation, column, summed reward and generator stream, including a hold cut
     short by an episode end (sim.steps 10 is not a multiple of the hold 4)."""
-    cfg = dataclasses.replace(SimConfig(), steps=10, observation=observation, history_steps=3,
-                              control_interval_steps=4)
+    cfg = SimConfig().with_("steps", 10, "observation", observation, "history_steps", 3, "control_interval_steps", 4)
     winds = cubes.random(n_times=12)
     held = BatchSimulator(*winds, cfg, 5, np.random.default_rng(7))
     single = BatchSimulator(*winds, cfg, 5, np.random.default_rng(7))
@@ -50,8 +47,7 @@ def test_a_held_step_equals_the_single_steps_it_holds(observation: str) -> None:
 
 
 def test_a_held_step_without_obs_composes_on_observe() -> None:
-    cfg = dataclasses.replace(SimConfig(), steps=40, observation="history", history_steps=2,
-                              control_interval_steps=3)
+    cfg = SimConfig().with_("steps", 40, "observation", "history", "history_steps", 2, "control_interval_steps", 3)
     winds = cubes.random(n_times=12)
     a = BatchSimulator(*winds, cfg, 3, np.random.default_rng(1))
     b = BatchSimulator(*winds, cfg, 3, np.random.default_rng(1))

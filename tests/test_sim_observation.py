@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numba
@@ -98,7 +97,7 @@ def _known_column(observe: str) -> np.ndarray:
     """A balloon 30 km north of its target; synthetic wind blowing south (home), forecast east."""
     syn, _ = cubes.uniform(0.0, -10.0)
     _, fc = cubes.uniform(12.0, 0.0)
-    cfg = dataclasses.replace(SimConfig(steps=10, observation="paper"), observe=observe)
+    cfg = SimConfig(steps=10, observation="paper").with_("observe", observe)
     sim = BatchSimulator(syn, fc, cfg, 1, np.random.default_rng(0))
     lat = 33.0 + 30.0 / KM_PER_DEG_LAT
     sim.reset(episodes=Episodes([lat], [-111.0], [0.0], [17500.0]))
@@ -153,8 +152,8 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
 
     cfg = load_config()
     k, interval = 3, 2
-    sim_cfg = dataclasses.replace(cfg.sim, steps=40, observation="history", history_steps=k,
-                                  control_interval_steps=interval)
+    sim_cfg = cfg.sim.with_({"steps": 40, "observation": "history", "history_steps": k,
+                             "control_interval_steps": interval})
     winds = cubes.uniform(6.0, 8.0)
     sim = BatchSimulator(*winds, sim_cfg, 2, np.random.default_rng(0))
     base = len(obs_names(sim.n_levels))
@@ -191,14 +190,14 @@ def test_history_observation_layout_and_both_env_checkers() -> None:
     np.testing.assert_array_equal(first, again)
     sim.set_state(state)
     # the paper's entries are unchanged by the extension
-    paper = BatchSimulator(*winds, dataclasses.replace(sim_cfg, observation="paper"), 2, np.random.default_rng(0))
+    paper = BatchSimulator(*winds, sim_cfg.with_("observation", "paper"), 2, np.random.default_rng(0))
     paper.reset(episodes=ep)
     for a in ([2, 0], [2, 0], [1, 0], [1, 0]):
         po, *_ = paper.step(np.array(a))
     np.testing.assert_array_equal(po, obs[:, :base])
     # a fresh reset clears the history
     assert np.all(sim.reset(idx=[0], episodes=ep.take([0]))[0, base:] == 0)
-    full = dataclasses.replace(cfg, sim=sim_cfg)
+    full = cfg.with_("sim", sim_cfg)
     env = gymnasium.make("hab/StationKeeping-v0", month="2023-07", config=full, winds=winds)
     assert env.observation_space.shape == (base + 6 * k,)
     with warnings.catch_warnings():
@@ -239,8 +238,8 @@ def test_kernel_history_equals_the_numpy_composition_at_every_decision(hold: int
     the numpy composition from a memory the test keeps itself, step by step and with the action
     held for a decision (`step(hold=)`), across episode ends and resets."""
     k, interval, n = 4, 4, 6
-    sim_cfg = dataclasses.replace(SimConfig(), steps=30, observation="history", history_steps=k,
-                                  control_interval_steps=interval)
+    sim_cfg = SimConfig().with_({"steps": 30, "observation": "history", "history_steps": k,
+                                 "control_interval_steps": interval})
     winds = cubes.random(n_times=12)
     sim = BatchSimulator(*winds, sim_cfg, n, np.random.default_rng(3))
     base = len(obs_names(sim.n_levels))

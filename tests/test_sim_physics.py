@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -95,7 +93,7 @@ def test_altitude_is_clamped() -> None:
 
 def test_episode_sampling_respects_the_margins(cfg) -> None:  # noqa: ANN001
     winds = cubes.shear()
-    c = dataclasses.replace(cfg.sim, steps=600)
+    c = cfg.sim.with_("steps", 600)
     ep = Episodes.sample(winds, c, 5000, np.random.default_rng(4))
     syn = winds[0]
     margin_lat = c.arena_km / 2 / KM_PER_DEG_LAT
@@ -108,9 +106,9 @@ def test_episode_sampling_respects_the_margins(cfg) -> None:  # noqa: ANN001
     assert list(ep.to_frame().columns) == ["target_lat", "target_lon", "t0_s", "alt0_m"]
     assert Episodes.from_frame(ep.to_frame()).take([3]).t0_s[0] == ep.t0_s[3]
     with pytest.raises(ValueError, match="less than one episode"):
-        Episodes.sample(winds, dataclasses.replace(c, steps=100000), 1, np.random.default_rng(0))
+        Episodes.sample(winds, c.with_("steps", 100000), 1, np.random.default_rng(0))
     with pytest.raises(ValueError, match="smaller than one arena"):
-        Episodes.sample(winds, dataclasses.replace(c, arena_km=2000.0), 1, np.random.default_rng(0))
+        Episodes.sample(winds, c.with_("arena_km", 2000.0), 1, np.random.default_rng(0))
 
 
 def test_same_seed_same_episode_and_trajectory() -> None:
@@ -184,7 +182,7 @@ def test_state_branching_replays_exactly() -> None:
 @pytest.mark.parametrize("observe", ["forecast", "synthetic"])
 def test_batched_core_equals_the_scalar_reference(observe: str) -> None:
     winds = (cubes.random(n_times=12)[0], cubes.random(seed=1, n_times=12)[1])  # a forecast unlike the truth
-    cfg = dataclasses.replace(CFG, observe=observe)
+    cfg = CFG.with_("observe", observe)
     sim = BatchSimulator(*winds, cfg, 1, np.random.default_rng(9))
     obs = sim.reset()
     ep = sim.episodes()
@@ -223,7 +221,7 @@ def test_parallel_kernel_gives_the_same_steps() -> None:
 def test_twr_counters_of_a_flight_due_north() -> None:
     """A meridian is a great circle: at 9.5 m/s north the balloon is 0.57 k km from its target after
     step k, so by hand it is within 25 km for k <= 43, 50 km for k <= 87, 75 km for k <= 131 of 150."""
-    cfg = dataclasses.replace(CFG, steps=150)
+    cfg = CFG.with_("steps", 150)
     sim = BatchSimulator(*cubes.uniform(0.0, 9.5), cfg, 2, np.random.default_rng(0))
     sim.reset(episodes=_episodes(2))
     for k in range(1, 151):
@@ -237,7 +235,7 @@ def test_twr_counters_of_a_flight_due_north() -> None:
 
 
 def test_a_hold_stops_at_the_end_of_one_balloons_episode() -> None:
-    sim = BatchSimulator(*cubes.uniform(0.0, 9.5), dataclasses.replace(CFG, steps=5), 1, np.random.default_rng(0))
+    sim = BatchSimulator(*cubes.uniform(0.0, 9.5), CFG.with_("steps", 5), 1, np.random.default_rng(0))
     sim.reset(episodes=_episodes(1))
     _, _, done, _ = sim.step(np.array([1]), hold=3)
     assert not done.any() and sim.steps.tolist() == [3]

@@ -4,7 +4,6 @@ the month builder, a multi-station bulk body with the flaws of real archives, th
 from __future__ import annotations
 
 import copy
-import dataclasses
 import json
 from pathlib import Path
 
@@ -130,8 +129,8 @@ def test_assess_rejects_an_ascent_without_wind_below_or_thin_in_the_flight_layer
 
 def _month_from_cassette(service, station, when, cassette, fixtures_dir, tmp_path, cfg) -> pd.DataFrame:
     t = pd.Timestamp(when)
-    one = dataclasses.replace(cfg, source="real", stations=(station,), soundings=dataclasses.replace(
-        cfg.soundings, service=service, request_delay_s=0.0, retries=0, backoff_s=0.0))
+    one = cfg.with_({"source": "real", "stations": (station,),
+                     "soundings": {"service": service, "request_delay_s": 0.0, "retries": 0, "backoff_s": 0.0}})
     out = tmp_path / service / f"{t:%Y-%m}"
     with vcr.use_cassette(str(fixtures_dir / cassette), record_mode="none"):
         return raw.build_soundings_month(one, f"{t:%Y-%m}", out, raw.fetcher_for(one, tmp_path / "store"),
@@ -149,7 +148,7 @@ def _month_from_import(path, cfg, tmp_path, station=None) -> tuple[pd.DataFrame,
     stations = tuple(s for s in (OUN, BOI, SANTAREM, TUS, ITO) if s.id in sites) or (station,)
     month = f"{pd.Timestamp(frames[0]['time'].iloc[0]):%Y-%m}"
     out = tmp_path / path.stem / month
-    one = dataclasses.replace(cfg, source="real", stations=stations)
+    one = cfg.with_("source", "real", "stations", stations)
     plan = sounding_import.plan_import([path], out, stations, one.soundings.hours_utc, station=station)
     sounding_import.run_import(plan)
     times = sorted({pd.Timestamp(df["time"].iloc[0]) for _, _, df in plan.writes} | {e.time for _, _, e in plan.rejected})
@@ -190,8 +189,8 @@ def test_the_recorded_bulk_body_completes_a_month_of_every_station_in_it(cfg, fi
     codes = [p["station"] for p in body["profiles"]]
     stations = tuple(Station(id=c, wmo=i + 1, name=c, lat=0.0, lon=0.0) for i, c in enumerate(codes))
     t = pd.Timestamp("1999-05-04 00:00")
-    many = dataclasses.replace(cfg, source="real", stations=stations,
-                               soundings=dataclasses.replace(cfg.soundings, service="iastate", request_delay_s=0.0))
+    many = cfg.with_({"source": "real", "stations": stations,
+                      "soundings": {"service": "iastate", "request_delay_s": 0.0}})
     with vcr.use_cassette(str(fixtures_dir / "iastate/iastate_all_data_single_pressure.yaml"), record_mode="none"):
         fetch = iastate.IastateFetcher(many.soundings, pressure_hpa=500)
         manifest = raw.build_soundings_month(many, "1999-05", tmp_path, fetch, progress=False, times=[t])
@@ -316,9 +315,8 @@ def _refused_cassette(fixtures_dir: Path, tmp_path: Path) -> Path:
 
 
 def _bulk_cfg(cfg):
-    return dataclasses.replace(cfg, source="real", stations=tuple(BULK.values()),
-                               soundings=dataclasses.replace(cfg.soundings, service="iastate", request_delay_s=0.0,
-                                                             retries=0, backoff_s=0.0))
+    return cfg.with_({"source": "real", "stations": tuple(BULK.values()),
+                      "soundings": {"service": "iastate", "request_delay_s": 0.0, "retries": 0, "backoff_s": 0.0}})
 
 
 def _independent_winds(profile: list[dict], kept: list[int]) -> pd.DataFrame:
@@ -384,8 +382,7 @@ def test_a_body_that_is_not_the_service_format_stops_the_month_naming_the_reques
 
 
 def _offline_text(cfg, rate, station, time):
-    return offline.sounding_csv_text(dataclasses.replace(cfg, offline=dataclasses.replace(
-        cfg.offline, sounding_quirk_rate=rate)), station, time)
+    return offline.sounding_csv_text(cfg.with_("offline.sounding_quirk_rate", rate), station, time)
 
 
 @pytest.mark.parametrize("kind", offline.QUIRKS)
@@ -432,8 +429,7 @@ def test_offline_quirks_come_at_their_rate_from_their_own_generator(cfg):
 
 def test_an_offline_month_with_quirks_reports_them_in_the_manifest_table_and_summary(cfg, tmp_path, capsys):
     month = "2023-07"
-    quirky = dataclasses.replace(cfg, stations=cfg.stations[:3], offline=dataclasses.replace(
-        cfg.offline, sounding_quirk_rate=0.5))
+    quirky = cfg.with_("stations", cfg.stations[:3], "offline.sounding_quirk_rate", 0.5)
     times = pd.date_range("2023-07-01", periods=12, freq="12h")
     manifest = raw.build_soundings_month(quirky, month, tmp_path, raw.fetcher_for(quirky), progress=False, times=times)
     ok = manifest["status"] == "ok"

@@ -3,7 +3,6 @@ canonical months written with the raw stage's own writers."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np
@@ -28,12 +27,8 @@ STATIONS = (
 @pytest.fixture
 def small_cfg(cfg):
     """Three stations, a 6 x 10 deg region, three days of February (00Z and 12Z)."""
-    return dataclasses.replace(
-        cfg,
-        region=Region(31.0, 37.0, -116.0, -106.0),
-        stations=STATIONS,
-        winds=dataclasses.replace(cfg.winds, altitude_min_m=15000.0, altitude_max_m=17000.0),
-    )
+    return cfg.with_("region", Region(31.0, 37.0, -116.0, -106.0), "stations", STATIONS,
+                     "winds.altitude_min_m", 15000.0, "winds.altitude_max_m", 17000.0)
 
 
 def profile(station_index: int, time_index: int, top_m: float = 30000.0):
@@ -114,7 +109,7 @@ def test_warped_times_spacing():
 
 
 def test_station_cell_takes_station_value_before_smoothing(small_cfg, tmp_path, restricted):
-    cfg = dataclasses.replace(small_cfg, winds=dataclasses.replace(small_cfg.winds, smoothing_sigma_km=0.0))
+    cfg = small_cfg.with_("winds.smoothing_sigma_km", 0.0)
     times = month_times(cfg)
     ds = build_synthetic_cube(write_month(tmp_path, times, STATIONS), MONTH, cfg, progress=False)
     levels = altitude_levels(cfg.winds)
@@ -136,7 +131,7 @@ def test_the_built_cube_is_the_unsmoothed_cube_gaussian_filtered(small_cfg, tmp_
     from scipy.ndimage import gaussian_filter
 
     month = write_month(tmp_path, month_times(small_cfg), STATIONS)
-    raw_cfg = dataclasses.replace(small_cfg, winds=dataclasses.replace(small_cfg.winds, smoothing_sigma_km=0.0))
+    raw_cfg = small_cfg.with_("winds.smoothing_sigma_km", 0.0)
     raw = build_synthetic_cube(month, MONTH, raw_cfg, progress=False)
     smooth = build_synthetic_cube(month, MONTH, small_cfg, progress=False)
     assert small_cfg.winds.smoothing_sigma_km == 60.0 and small_cfg.winds.grid_deg == 0.25
@@ -199,7 +194,7 @@ def test_levels_above_every_ascent_take_the_highest_level_and_are_recorded(small
     def low(si, ti):
         return profile(si, ti, top_m=16100.0)  # tops at 16 089 m: bins 16 250.. 17 000 m are above all
 
-    cfg = dataclasses.replace(small_cfg, winds=dataclasses.replace(small_cfg.winds, smoothing_sigma_km=0.0))
+    cfg = small_cfg.with_("winds.smoothing_sigma_km", 0.0)
     ds = build_synthetic_cube(write_month(tmp_path, month_times(cfg), STATIONS, make=low), MONTH, cfg,
                               progress=False)
     ext = json.loads(ds.attrs["levels_extrapolated"])

@@ -3,7 +3,6 @@ test stream of the Table 5 episodes."""
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import pkgutil
 from pathlib import Path
@@ -48,7 +47,7 @@ def small_variant_cfg(cfg):
 
     c = small_cfg(short_sim(tiny(cfg, total_timesteps=800, checkpoint_every_steps=400, pool_candidates=200,
                                  validation_episodes=16), steps=120), steps=120)
-    return dataclasses.replace(c, eval=dataclasses.replace(c.eval, episodes=16, batch_size=16))
+    return c.with_("eval.episodes", 16, "eval.batch_size", 16)
 
 
 def test_the_variant_runner_flies_validation_episodes_only(cfg, toy_results, streams):

@@ -4,7 +4,6 @@ independent parse of the page's fixed-width table."""
 
 from __future__ import annotations
 
-import dataclasses
 import gzip
 import re
 from collections import Counter
@@ -134,7 +133,7 @@ def test_every_ascent_of_the_real_page_is_accounted_for_and_its_winds_are_the_pa
         assert 0 <= lost <= dropped + counts["winds_blanked"], f"{path}: {lost} of {len(want)} wind levels lost"
         assert want["height_m"].max() - got["height_m"].max() < 1000.0
     # the month built from what was written: the ascents that cannot serve the flight layer are its rejected ones
-    tus = dataclasses.replace(cfg, stations=(cfg.station("TUS"),))
+    tus = cfg.with_("stations", (cfg.station("TUS"),))
     manifest = raw.build_soundings_month(tus, month, out, _not_on_page, progress=False)
     status = manifest["status"].value_counts().to_dict()
     assert status.get("ok", 0) == written - sum(unusable.values())

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import optuna
 import pytest
 import yaml
@@ -23,9 +21,8 @@ def toy_results(tmp_path_factory):
 
 def small_tune_cfg(cfg):
     cfg = short_sim(tiny(cfg, n_envs=16, pool_candidates=200), steps=120)  # 2 h: ~60 km of drift
-    tune = dataclasses.replace(cfg.tune, timesteps_per_trial=480, validation_episodes=16, reports_per_trial=2,
-                               startup_trials=1)
-    return dataclasses.replace(cfg, tune=tune)
+    return cfg.with_({"tune": {"timesteps_per_trial": 480, "validation_episodes": 16, "reports_per_trial": 2,
+                               "startup_trials": 1}})
 
 
 def test_suggested_params_round_trip_into_the_config(cfg):
@@ -70,17 +67,16 @@ def test_short_study_writes_best_yaml_and_resumes(cfg, toy_results, tmp_path):
 
 def test_validation_needs_enough_episodes(cfg, toy_results, tmp_path):
     cfg = small_tune_cfg(cfg)
-    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, score_threshold=1.0))
+    cfg = cfg.with_("train.score_threshold", 1.0)
     with pytest.raises(ValueError, match="validation"):
         tune_month(cfg, MONTH, f"sqlite:///{tmp_path / 'o.db'}", "x", 1, results_dir=toy_results)
 
 
 def test_study_name_follows_what_trials_depend_on(cfg):
     from hab.agents.studies import study_name
-    from hab.core.config import deep_merge, from_dict
 
     def changed(overlay):
-        return study_name(from_dict(deep_merge(cfg.to_dict(), overlay)), MONTH)
+        return study_name(cfg.with_(overlay), MONTH)
 
     name = study_name(cfg, MONTH)
     assert name.startswith(f"hab-dqn-{MONTH}-") and name == study_name(cfg, MONTH)
@@ -95,13 +91,12 @@ def test_study_name_follows_what_trials_depend_on(cfg):
 def test_every_choice_of_the_search_space_is_a_valid_config(cfg):
     """Each categorical choice and each float bound of SEARCH_SPACE makes a config the schema accepts."""
     from hab.agents.studies import SEARCH_SPACE
-    from hab.core.config import deep_merge, from_dict
 
     for name, (kind, *args) in SEARCH_SPACE.items():
         values = args[:2] if kind == "float" else list(args[0])
         for value in values:
             dqn = params_to_dqn({name: value})
-            from_dict(deep_merge(cfg.to_dict(), {"train": {"dqn": dqn}}))  # raises on a bad value
+            cfg.with_({"train": {"dqn": dqn}}, validate=True)  # raises on a bad value
 
 
 # A closed port on this host: connecting is refused at once.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 
@@ -39,7 +38,7 @@ def replay(fixtures_dir):
 
 @pytest.fixture
 def fast(cfg):
-    return dataclasses.replace(cfg.soundings, request_delay_s=0.0, retries=2, backoff_s=0.5)
+    return cfg.soundings.with_("request_delay_s", 0.0, "retries", 2, "backoff_s", 0.5)
 
 
 def _body(fixtures_dir: Path, name: str) -> str:
@@ -153,7 +152,7 @@ def test_after_the_last_retry_the_error_names_station_and_time(fast):
 
 def test_requests_are_spaced_by_the_configured_delay(fixtures_dir, fast):
     body = _body(fixtures_dir, "wyoming_sounding.csv")
-    config = dataclasses.replace(fast, request_delay_s=2.0)
+    config = fast.with_("request_delay_s", 2.0)
     now = [100.0]
     sleeps: list[float] = []
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -14,7 +12,7 @@ WINDS = cubes.shear(n_times=12)
 
 @pytest.fixture(scope="module")
 def small_cfg(cfg):  # noqa: ANN001, ANN201
-    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=30))
+    return cfg.with_("sim.steps", 30)
 
 
 def test_auto_reset_and_episode_infos(small_cfg) -> None:  # noqa: ANN001
@@ -82,7 +80,7 @@ def test_threads_give_the_same_trajectories(small_cfg) -> None:  # noqa: ANN001
 def test_threads_default_to_the_config(small_cfg) -> None:  # noqa: ANN001
     from hab.sim import dynamics
 
-    cfg = dataclasses.replace(small_cfg, sim=dataclasses.replace(small_cfg.sim, threads=2))
+    cfg = small_cfg.with_("sim.threads", 2)
     assert make_vec_env("2023-07", 4, config=cfg, winds=WINDS).sim._kernel is dynamics.step_kernel_parallel()
     assert make_vec_env("2023-07", 4, config=small_cfg, winds=WINDS).sim._kernel is dynamics.step_kernel
 
@@ -110,7 +108,7 @@ def test_control_interval_holds_the_action_and_sums_rewards(small_cfg) -> None: 
     from hab.sim import BatchSimulator
 
     k = 5
-    cfg = dataclasses.replace(small_cfg, sim=dataclasses.replace(small_cfg.sim, control_interval_steps=k))
+    cfg = small_cfg.with_("sim.control_interval_steps", k)
     env = make_vec_env("2023-07", 3, config=cfg, seed=4, winds=WINDS)
     env.reset()
     episodes = env.sim.episodes()

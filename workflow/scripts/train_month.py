@@ -1,8 +1,6 @@
 """Snakemake: train (or resume) one month's model of one training seed (rules train, and train_tuned
 with the study's best parameters over the config)."""
 
-import dataclasses
-
 from hab.agents.train import train_month
 from hab.core.config import from_dict
 from hab.core.joblog import job_log
@@ -13,7 +11,7 @@ with job_log(snakemake.log[0], append=True, log_format="timed"):
         from hab.agents.tune import tuned_config
 
         cfg = tuned_config(cfg, snakemake.input.best)
-    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, torch_threads=snakemake.threads))
+    cfg = cfg.with_("train.torch_threads", snakemake.threads)
     train_month(
         cfg,
         snakemake.wildcards.month,

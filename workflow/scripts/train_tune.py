@@ -1,14 +1,12 @@
 """Snakemake: an Optuna study of one month's DQN hyperparameters (rule tune)."""
 
-import dataclasses
-
 from hab.agents.tune import tune_month
 from hab.core.config import from_dict
 from hab.core.joblog import job_log
 
 with job_log(snakemake.log[0], append=True, log_format="timed"):
     cfg = from_dict(snakemake.config)
-    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, torch_threads=snakemake.threads))
+    cfg = cfg.with_("train.torch_threads", snakemake.threads)
     tune_month(
         cfg,
         snakemake.wildcards.month,

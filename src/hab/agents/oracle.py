@@ -49,7 +49,7 @@ def planner_sim_config(cfg: SimConfig, plan_dt_s: float) -> tuple[SimConfig, int
     """The look-ahead simulator's config (time step `plan_dt_s` rounded to a whole number of
     `cfg.dt_s` steps, s) and that number of simulator steps per planner step."""
     ratio = max(1, round(plan_dt_s / cfg.dt_s))
-    return dataclasses.replace(cfg, dt_s=cfg.dt_s * ratio), int(ratio)
+    return cfg.with_("dt_s", cfg.dt_s * ratio), int(ratio)
 
 
 def candidate_altitudes(alt_m: ArrayLike, k: int, alt_min_m: float, alt_max_m: float) -> NDArray[np.float64]:

@@ -21,7 +21,6 @@ parameters in the shape of the config's `train:` section, to be fed back with `-
 
 from __future__ import annotations
 
-import dataclasses
 import inspect
 import logging
 import os
@@ -74,9 +73,8 @@ def params_to_dqn(params: dict[str, Any]) -> dict[str, Any]:
 
 def trial_config(cfg: Config, dqn_overrides: dict[str, Any]) -> Config:
     """`cfg` with the trial's DQN arguments over train.dqn and the tuning budget as total_timesteps."""
-    dqn = {**cfg.train.dqn, **dqn_overrides}
-    train = dataclasses.replace(cfg.train, dqn=dqn, total_timesteps=cfg.tune.timesteps_per_trial)
-    return dataclasses.replace(cfg, train=train)
+    return cfg.with_("train.dqn", {**cfg.train.dqn, **dqn_overrides},
+                     "train.total_timesteps", cfg.tune.timesteps_per_trial)
 
 
 class ReportCallback(BaseCallback):
@@ -299,13 +297,13 @@ def write_best(study: optuna.Study, path: str | Path) -> None:
 
 def tuned_config(cfg: Config, best_yaml: str | Path) -> Config:
     """`cfg` with a study's best parameters (`write_best`'s `train:` overlay in `best_yaml`) over it."""
-    from hab.core.config import ConfigError, deep_merge, from_dict
+    from hab.core.config import ConfigError
 
     overlay = yaml.safe_load(Path(best_yaml).read_text())
     if not isinstance(overlay, dict) or set(overlay) != {"train"}:
         raise ConfigError(f"{best_yaml}: not a study's best parameters (a mapping with only a `train:` section)")
     try:
-        return from_dict(deep_merge(cfg.to_dict(), overlay))
+        return cfg.with_(overlay, validate=True)
     except ConfigError as exc:
         raise ConfigError(f"{best_yaml}: {exc}") from None
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hab.core.config import Config, deep_merge, from_dict
+from hab.core.config import Config
 from hab.evaluation.tables import write_table
 
 
@@ -32,9 +32,8 @@ def tuning_config(cfg: Config) -> Config:
     `experiments.tuning_timesteps` steps, all random-search start-up trials (so none is pruned and
     every trial's parameters are drawn independently, which the importance estimate needs)."""
     ex = cfg.experiments
-    return from_dict(deep_merge(cfg.to_dict(), {"tune": {"trials": ex.tuning_trials,
-                                                         "timesteps_per_trial": ex.tuning_timesteps,
-                                                         "startup_trials": ex.tuning_trials}}), validate=False)
+    return cfg.with_("tune.trials", ex.tuning_trials, "tune.timesteps_per_trial", ex.tuning_timesteps,
+                     "tune.startup_trials", ex.tuning_trials)
 
 
 def importance_study(cfg: Config, month: str) -> str:

@@ -125,15 +125,13 @@ def train_pooled(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Path]]
     junction. Same budget as a month's model (`train.total_timesteps`); no best-model selection
     (the written model is the last one) and no curriculum. The pool is written beside the curve.
     """
-    import dataclasses
-
     from hab.agents.train import train
     from hab.core.rng import generator
     from hab.sim.gym_vector import build_simulator
     from hab.sim.vec_env import HabVecEnv
 
     _datas, syn, fc, episodes = joined_pool(cfg, cubes, Path(curve_csv).parent / "episode_pool.csv", "pooled")
-    tcfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, select_best=False))
+    tcfg = cfg.with_("train.select_best", False)
     run_key = f"{POOLED}-seed{seed_index}"
 
     def make_env(seed: int) -> HabVecEnv:

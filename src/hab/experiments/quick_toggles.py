@@ -8,18 +8,17 @@ settings; `hab deviations --quick --config ...`), never the packaged defaults.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
 
 import pandas as pd
 
-from hab.core.config import Config, deep_merge, from_dict
+from hab.core.config import Config
 from hab.experiments.deviations import TOGGLES, Toggle
 
 
 def _toggled(cfg: Config, toggle: Toggle) -> Config:
-    return from_dict(deep_merge(cfg.to_dict(), toggle.overlay))
+    return cfg.with_(toggle.overlay)
 
 
 def quick_scores(base_results: Path, cfg: Config) -> pd.DataFrame:
@@ -36,7 +35,7 @@ def quick_scores(base_results: Path, cfg: Config) -> pd.DataFrame:
     for t in (Toggle("default", {}, "score"), *(t for t in TOGGLES if "score" in t.overlay)):
         t_cfg = _toggled(cfg, t)
         scores = default
-        if dataclasses.replace(t_cfg.score, table_filter=cfg.score.table_filter) != cfg.score:
+        if t_cfg.score.with_("table_filter", cfg.score.table_filter) != cfg.score:
             scores = {}
             for m in cfg.months:
                 syn, fc = lay.cubes(m)

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hab.core.config import Config, ConfigError, deep_merge, from_dict
+from hab.core.config import Config, ConfigError
 from hab.core.layout import Layout
 from hab.evaluation.tables import write_table
 from hab.experiments.pooled import POOLED
@@ -62,7 +62,7 @@ def variant_config(cfg: Config, variant: str) -> Config:
         return cfg
     if variant not in VARIANTS:
         raise ConfigError(f"unknown experiment variant {variant!r}; choose one of {sorted(VARIANTS)} or {POOLED}")
-    return from_dict(deep_merge(cfg.to_dict(), VARIANTS[variant]), validate=False)
+    return cfg.with_(VARIANTS[variant])
 
 
 def reward_variant(reward: str) -> str:

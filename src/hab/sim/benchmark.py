@@ -8,7 +8,6 @@ far less). Used by `hab bench` and `benchmarks/`.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -172,7 +171,7 @@ def bench_sim(winds: Winds, cfg: Config, sizes: tuple[int, ...] = SIM_SIZES, rep
     rows = [{"benchmark": "sim", "observation": "paper", "what": "scalar reference (scipy RGI per step)",
              "impl": "python", "n": 1, **_reference_rate(winds, cfg.sim, repeats, min_s), "interval": 1}]
     for obs in observations:
-        c = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, observation=obs))
+        c = cfg.with_("sim.observation", obs)
         for n in sizes:
             rows.append({"benchmark": "sim", "observation": obs, "what": "BatchSimulator.step + obs", "impl": "numba",
                          "n": n, **_core_rate(winds, c.sim, n, repeats, min_s), "interval": 1})

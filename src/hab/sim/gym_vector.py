@@ -7,7 +7,6 @@ imports torch.
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -60,7 +59,7 @@ class HabGymVectorEnv(VectorEnv):
         self.month = resolve_month(month, cfg)
         if max_episode_steps is not None and int(max_episode_steps) < cfg.sim.steps:
             # What gymnasium.make's TimeLimit does to the single env: the shorter limit wins.
-            cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, steps=int(max_episode_steps)))
+            cfg = cfg.with_("sim.steps", int(max_episode_steps))
         synthetic, forecast = winds if winds is not None else load_winds(self.month, cfg, results_dir)
         self.cfg = cfg
         self.sim = build_simulator(synthetic, forecast, cfg, num_envs, generator(seed, "vec_env", self.month),
