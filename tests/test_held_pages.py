@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from hab.core.config import from_dict, read_yaml
+from hab.core.config import load_config
 from hab.core.errors import ConfigError
 from hab.sources.held_pages import import_month_page, month_pages
 
@@ -19,9 +19,7 @@ PAGES = ROOT / "resources" / "real" / "tucson"
 
 def tucson_config():
     """The default config with the real-winds profile merged over it."""
-    from hab.core.config import deep_merge
-
-    return from_dict(deep_merge(read_yaml(ROOT / "config" / "config.yaml"), read_yaml(ROOT / "config" / "tucson.yaml")))
+    return load_config(ROOT / "config" / "config.yaml", ROOT / "config" / "tucson.yaml")
 
 
 def test_every_profile_month_has_its_page():

@@ -7,15 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from hab.core.config import ConfigError, deep_merge, from_dict, read_yaml
+from hab.core.config import ConfigError, from_dict, load_config, read_yaml
 from hab.experiments import real_winds as RW
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def profile(**overlay):
-    data = deep_merge(read_yaml(ROOT / "config" / "config.yaml"), read_yaml(ROOT / "config" / "tucson.yaml"))
-    return from_dict(deep_merge(data, overlay))
+    return load_config(ROOT / "config" / "config.yaml", ROOT / "config" / "tucson.yaml", overrides=overlay)
 
 
 def test_the_profile_trains_on_2016_to_2018_and_tests_on_2019():
