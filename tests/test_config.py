@@ -215,6 +215,16 @@ def test_a_bad_default_names_the_packaged_file_line_and_column(tmp_path, monkeyp
         C._packaged.cache_clear()
 
 
+def test_a_default_has_one_home():
+    """A default written in the code beside config.yaml's is refused, and so is a key that neither holds."""
+    from hab.core import config as C
+
+    with pytest.raises(TypeError, match=r"Sim\.steps: a default in the code and one in .*config\.yaml; keep one"):
+        C.section("sim")(type("Sim", (C.Settings,), {"__annotations__": {"steps": "int"}, "steps": 5}))
+    with pytest.raises(ConfigError, match=r"config\.yaml lacks sim\.stepz: each key the schema does not require"):
+        C.section("sim")(type("Sim", (C.Settings,), {"__annotations__": {"stepz": "int"}}))
+
+
 # ----------------------------------------------------------------------------- with_
 
 

@@ -256,19 +256,21 @@ def _take_defaults(cls: type, path: str) -> None:
     """Give each field of `cls` the packaged config's value at the dotted `path` ("": the top level's
     `packaged_defaults`) as its default: none for the keys the schema requires there, and a key the file
     lacks keeps the code's default (it must have one)."""
-    node: Any = _packaged() if path else packaged_defaults()
-    required = _schema()
+    packaged: Any = _packaged() if path else packaged_defaults()
+    schema = _schema()
     for part in filter(None, path.split(".")):
-        node = node.get(part) if isinstance(node, dict) else None
-        required = required.get("properties", {}).get(part, {})
-    packaged, required = node if isinstance(node, dict) else {}, set(required.get("required", ()))
+        packaged = packaged.get(part) if isinstance(packaged, dict) else None
+        schema = schema.get("properties", {}).get(part, {})
+    packaged, required = packaged if isinstance(packaged, dict) else {}, set(schema.get("required", ()))
     own = cls.__dict__["__annotations__"]
     inherited = getattr(cls, "__dataclass_fields__", {})
     for name, tp in _hints(cls).items():
         key = _join(path, name)
         attr = cls.__dict__.get(name, dataclasses.MISSING)
-        coded = attr is not dataclasses.MISSING and not (
-            isinstance(attr, dataclasses.Field) and attr.default is attr.default_factory is dataclasses.MISSING)
+        if isinstance(attr, dataclasses.Field):
+            coded = attr.default is not dataclasses.MISSING or attr.default_factory is not dataclasses.MISSING
+        else:
+            coded = attr is not dataclasses.MISSING
         if name in required:
             continue
         if name not in packaged:
