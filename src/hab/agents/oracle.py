@@ -35,7 +35,7 @@ one segment: 10 * 24 = 240 per 30 replanned steps, i.e. 8 times the episode's ow
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,6 +43,10 @@ from numpy.typing import ArrayLike, NDArray
 from hab.agents.policies import altitude_actions
 from hab.core.config import OracleConfig, SimConfig
 from hab.sim.dynamics import ALT, DIST
+
+if TYPE_CHECKING:
+    from hab.sim.core import BatchSimulator, SimState
+    from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
 
 def planner_sim_config(cfg: SimConfig, plan_dt_s: float) -> tuple[SimConfig, int]:
@@ -83,7 +87,7 @@ class RecedingHorizonSearch:
 
     name = "receding_horizon"
 
-    def __init__(self, winds: Any, forecast: Any, sim_cfg: SimConfig, cfg: OracleConfig) -> None:
+    def __init__(self, winds: SyntheticWinds, forecast: ForecastWinds, sim_cfg: SimConfig, cfg: OracleConfig) -> None:
         self.winds = winds
         self.forecast = forecast
         self.sim_cfg = sim_cfg
@@ -93,15 +97,15 @@ class RecedingHorizonSearch:
         self.plan_tolerance_m = max(cfg.tolerance_m, 0.5 * max_move_m)
         self.targets_m: NDArray[np.float64] | None = None  # (N, S): the plan's target per segment
         self.switch_steps: NDArray[np.int64] = np.zeros(1, dtype=np.int64)  # segment starts (simulator steps)
-        self._planners: dict[int, Any] = {}
+        self._planners: dict[int, BatchSimulator] = {}
         self._steps_taken = 0
 
-    def reset(self, sim: Any) -> None:
+    def reset(self, sim: BatchSimulator) -> None:
         """New batch: plan afresh at the first step."""
         self.targets_m = None
         self._steps_taken = 0
 
-    def _planner_for(self, n: int) -> Any:
+    def _planner_for(self, n: int) -> BatchSimulator:
         """The look-ahead simulator of `n` balloons (one per size the search uses, kept)."""
         from hab.sim import BatchSimulator
 
@@ -112,11 +116,11 @@ class RecedingHorizonSearch:
             )
         return self._planners[n]
 
-    def plan(self, sim: Any) -> NDArray[np.float64]:
+    def plan(self, sim: BatchSimulator) -> NDArray[np.float64]:
         """Best (first) target altitude (m) of every balloon of `sim` over the coming horizon."""
         return self.plan_full(sim)[0][:, 0]
 
-    def plan_full(self, sim: Any) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+    def plan_full(self, sim: BatchSimulator) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
         """Each balloon's best plan: its target per segment (N, S) (m), the simulator step (from
         now) at which each segment starts (S,), and its score (horizon reward, less the weighted
         final distance)."""
@@ -134,18 +138,19 @@ class RecedingHorizonSearch:
         targets = np.where(better[:, None], plans, first)
         return targets, bounds[:-1] * self.plan_ratio, np.where(better, beam_score, score)
 
-    def _measure(self, state: Any) -> None:
+    def _measure(self, state: SimState) -> None:
         """Hook at each replan, with the real simulator's state (`SimState`) of the balloons planned
         for: the oracle needs nothing (its look-ahead flies in the true winds)."""
 
-    def _adjust(self, planner: Any, n: int) -> None:
+    def _adjust(self, planner: BatchSimulator, n: int) -> None:
         """Hook after each look-ahead step of `planner` (a `BatchSimulator` of branches of the `n`
         balloons planned for, balloon-major): the oracle changes nothing."""
 
     def _candidates(self, alt_m: NDArray[np.float64]) -> NDArray[np.float64]:
         return candidate_altitudes(alt_m, self.cfg.candidates, self.sim_cfg.altitude_min_m, self.sim_cfg.altitude_max_m)
 
-    def _fly(self, state: Any, targets: NDArray[np.float64], steps: int, n: int) -> tuple[Any, NDArray[np.float64]]:
+    def _fly(self, state: SimState, targets: NDArray[np.float64], steps: int, n: int
+             ) -> tuple[BatchSimulator, NDArray[np.float64]]:
         """Fly the balloons of `state` (branches of `n` balloons, balloon-major) toward `targets` (m,
         one per balloon) for `steps` planner steps; the planner (its state at the end) and each
         balloon's reward (in simulator-step units)."""
@@ -159,7 +164,7 @@ class RecedingHorizonSearch:
             total += reward * self.plan_ratio
         return planner, total
 
-    def _beam(self, state: Any, bounds: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def _beam(self, state: SimState, bounds: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Best plan per balloon of the beam search over the segments [bounds[s], bounds[s + 1])
         (planner steps; see the module doc): its targets (N, S) (m) and score. One segment is the
         one-target search."""
@@ -183,7 +188,7 @@ class RecedingHorizonSearch:
         best = best_candidate(scores)
         return plans[rows, best], scores[rows, best]
 
-    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
         """Actions (N,) of the altitude controller toward the target of the plan's current segment,
         replanning every `replan_steps` steps."""
         since = self._steps_taken % self.cfg.replan_steps
@@ -199,19 +204,20 @@ class OraclePolicy(RecedingHorizonSearch):
 
     name = "oracle"
 
-    def __init__(self, synthetic: Any, forecast: Any, sim_cfg: SimConfig, cfg: OracleConfig) -> None:
+    def __init__(self, synthetic: SyntheticWinds, forecast: ForecastWinds, sim_cfg: SimConfig,
+                 cfg: OracleConfig) -> None:
         super().__init__(synthetic, forecast, sim_cfg, cfg)
         self.synthetic = synthetic
 
 
-def branch_state(state: Any, copies: int) -> Any:
+def branch_state(state: SimState, copies: int) -> SimState:
     """The simulator state (`hab.sim.core.SimState`) of N balloons repeated `copies` times each
     (balloon-major: copy j of balloon i at i * copies + j), for one batched rollout of all
     candidates. The generator state is kept as is (the planner is deterministic)."""
     return select_state(state, np.repeat(np.arange(state.n), copies))
 
 
-def select_state(state: Any, idx: NDArray[np.int64]) -> Any:
+def select_state(state: SimState, idx: NDArray[np.int64]) -> SimState:
     """The simulator state of the balloons `idx` of `state`, in that order (generator state kept)."""
     return dataclasses.replace(
         state,

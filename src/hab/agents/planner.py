@@ -25,7 +25,7 @@ flights are unchanged, where the oracle's change).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,6 +34,9 @@ from hab.agents.oracle import RecedingHorizonSearch
 from hab.core.config import ForecastPlannerConfig, SimConfig
 from hab.sim.dynamics import ALT, LAT, LON, T, WU, WV
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
+
+if TYPE_CHECKING:
+    from hab.sim.core import BatchSimulator, SimState
 
 GRID_STEP_M = 250.0  # altitude step of the forecast's winds on a grid (the synthetic cube's is 250 m)
 
@@ -72,7 +75,7 @@ def forecast_winds(forecast: ForecastWinds, alt_min_m: float, alt_max_m: float,
     return winds
 
 
-def measurements(state: Any, history_steps: int, interval_steps: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+def measurements(state: SimState, history_steps: int, interval_steps: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """What each balloon of a simulator state (`hab.sim.SimState`) has measured: altitude (m) and
     wind u, v (m/s) now, then at the end of each older decision its history observation holds
     (`history_steps` of them, `interval_steps` simulator steps apart), each (N, J); and which of
@@ -80,14 +83,15 @@ def measurements(state: Any, history_steps: int, interval_steps: int) -> tuple[N
     X = state.X
     alt, u, v, ok = [X[ALT]], [X[WU]], [X[WV]], [np.ones(state.n, dtype=bool)]
     past = state.history
-    for j in range(1, history_steps if past is not None else 0):
-        c = j * interval_steps
-        if c >= past.shape[2]:
-            break
-        ok.append(past[0, :, c] >= 0)
-        u.append(past[1, :, c])
-        v.append(past[2, :, c])
-        alt.append(past[3, :, c])
+    if past is not None:  # the history observation's memory (none with another observation)
+        for j in range(1, history_steps):
+            c = j * interval_steps
+            if c >= past.shape[2]:
+                break
+            ok.append(past[0, :, c] >= 0)
+            u.append(past[1, :, c])
+            v.append(past[2, :, c])
+            alt.append(past[3, :, c])
     return np.stack(alt, 1), np.stack(u, 1), np.stack(v, 1), np.stack(ok, 1)
 
 
@@ -121,7 +125,7 @@ class ForecastPlannerPolicy(RecedingHorizonSearch):
         self.history_steps = int(sim_cfg.history_steps) if sim_cfg.observation == "history" else 0
         self._meas: tuple[NDArray, ...] | None = None
 
-    def _measure(self, state: Any) -> None:
+    def _measure(self, state: SimState) -> None:
         """Keep each balloon's measurements and their offsets from the forecast (see the module doc)."""
         alt, u, v, ok = measurements(state, self.history_steps, int(self.sim_cfg.control_interval_steps))
         X = state.X
@@ -131,7 +135,7 @@ class ForecastPlannerPolicy(RecedingHorizonSearch):
         offset = np.stack([u - fu.reshape(shape), v - fv.reshape(shape)], axis=2)  # (N, J, 2)
         self._meas = (alt, offset, ok, X[T].copy())
 
-    def _adjust(self, planner: Any, n: int) -> None:
+    def _adjust(self, planner: BatchSimulator, n: int) -> None:
         """Add the measured correction to the wind each look-ahead balloon moves with next."""
         if self._meas is None:
             return

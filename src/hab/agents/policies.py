@@ -12,13 +12,23 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hab.core import geo
 from hab.sim.actions import N_ACTIONS, Action
+
+if TYPE_CHECKING:
+    from sb3_contrib import QRDQN
+    from stable_baselines3 import DQN
+
+    from hab.agents.learners import TrainedQNetwork
+    from hab.sim.core import BatchSimulator
+
+    # What `DQNPolicy` flies: a DQN's Q-network alone (`load_q_network`), or a whole SB3 DQN or QR-DQN.
+    FlownModel = DQN | QRDQN | TrainedQNetwork
 
 DESCEND, STAY, ASCEND = int(Action.DESCEND), int(Action.STAY), int(Action.ASCEND)
 
@@ -29,10 +39,10 @@ class Policy(Protocol):
 
     name: str
 
-    def reset(self, sim: Any) -> None:
+    def reset(self, sim: BatchSimulator) -> None:
         """Start a new batch of episodes on `sim` (already reset)."""
 
-    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
         """Actions (N,) in {0 descend, 1 stay, 2 ascend} for observations (N, obs_dim)."""
 
 
@@ -98,10 +108,10 @@ class StayPolicy:
 
     name = "stay"
 
-    def reset(self, sim: Any) -> None:
+    def reset(self, sim: BatchSimulator) -> None:
         """Nothing to reset."""
 
-    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
         """All-stay actions (N,)."""
         return np.full(len(obs), STAY, dtype=np.int64)
 
@@ -114,10 +124,10 @@ class RandomPolicy:
     def __init__(self, rng: np.random.Generator) -> None:
         self.rng = rng
 
-    def reset(self, sim: Any) -> None:
+    def reset(self, sim: BatchSimulator) -> None:
         """Nothing to reset (the generator's stream continues)."""
 
-    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
         """Actions (N,) drawn uniformly from {0, 1, 2}."""
         return self.rng.integers(0, N_ACTIONS, size=len(obs), dtype=np.int64)
 
@@ -139,16 +149,16 @@ class GreedyPolicy:
         self.alt_max_m = alt_max_m
         self.tolerance_m = tolerance_m
 
-    def reset(self, sim: Any) -> None:
+    def reset(self, sim: BatchSimulator) -> None:
         """Nothing to reset."""
 
-    def target_altitude(self, sim: Any) -> NDArray[np.float64]:
+    def target_altitude(self, sim: BatchSimulator) -> NDArray[np.float64]:
         """The greedy level's altitude (m) for every balloon of `sim`."""
         u, v, level_alt = sim.column()
         home = geo.bearing_deg(sim.lat, sim.lon, sim.target_lat, sim.target_lon)
         return greedy_target_altitude(u, v, level_alt, home, self.alt_min_m, self.alt_max_m)
 
-    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
         """Actions (N,) toward the greedy level."""
         return altitude_actions(sim.alt, self.target_altitude(sim), self.tolerance_m)
 
@@ -165,12 +175,12 @@ class DQNPolicy:
 
     def __init__(
         self,
-        model: Any,
+        model: FlownModel,
         source: str = "<model>",
         epsilon: float = 0.0,
         rng: np.random.Generator | None = None,
         interval_steps: int = 1,
-        members: Sequence[Any] = (),
+        members: Sequence[FlownModel] = (),
     ) -> None:
         if not 0.0 <= epsilon <= 1.0:
             raise ValueError(f"DQN policy {source}: epsilon must be in [0, 1], got {epsilon}")
@@ -231,19 +241,19 @@ class DQNPolicy:
         torch.set_num_threads(max(1, int(torch_threads)))
         try:
             # a DQN's Q-network alone (what flying reads); QR-DQN and unusual policies load whole
-            model = None if algorithm == "qrdqn" else load_q_network(path)
+            model: FlownModel | None = None if algorithm == "qrdqn" else load_q_network(path)
             if model is None:
                 model = (QRDQN if algorithm == "qrdqn" else DQN).load(path, device="cpu")
         except Exception as exc:  # noqa: BLE001 - name the file whatever SB3 raised
             raise ValueError(f"cannot load DQN model {path}: {exc}") from exc
         return cls(model, source=str(path))
 
-    def reset(self, sim: Any) -> None:
+    def reset(self, sim: BatchSimulator) -> None:
         """Start a new batch: the next step is a decision."""
         self._held = None
         self._steps = 0
 
-    def act(self, obs: NDArray[np.floating], sim: Any) -> NDArray[np.int64]:
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
         """Actions (N,): the network's at every `interval_steps`-th step, the held ones in between."""
         if self._held is not None and self._steps % self.interval_steps != 0:
             self._steps += 1

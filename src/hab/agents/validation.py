@@ -5,7 +5,6 @@ evaluation set."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 from stable_baselines3 import DQN
@@ -33,7 +32,8 @@ def validation_episodes(cfg: Config, pool: EpisodePool, n: int | None = None) ->
     return pool.episodes.take(keep[:n])
 
 
-def mean_twr50(model: DQN, make_sim: Callable[[int], Any], episodes: Episodes, interval_steps: int = 1) -> float:
+def mean_twr50(model: DQN, make_sim: Callable[[int], BatchSimulator], episodes: Episodes,
+               interval_steps: int = 1) -> float:
     """Mean TWR50 (0-1) of `model`'s greedy policy on `episodes`, flown as one batch.
 
     `make_sim(n)` builds a fresh BatchSimulator of n balloons (with a fixed seed).
@@ -59,7 +59,7 @@ def validation_objective(cfg: Config, month: str, data: MonthData, n: int, strea
         candidates = build_pool(cfg, month, winds, data.forecast_ds, key="validation")
     episodes = validation_episodes(cfg, candidates, n)
 
-    def make_sim(k: int) -> Any:
+    def make_sim(k: int) -> BatchSimulator:
         return BatchSimulator(data.synthetic, data.forecast, cfg.sim, k, generator(cfg.seed, stream, month, "sim"))
 
     return lambda model: mean_twr50(model, make_sim, episodes, cfg.sim.control_interval_steps)

@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -37,6 +37,9 @@ from hab.evaluation import registry
 from hab.evaluation.registry import FactoryContext, ModelPaths
 from hab.sim import Episodes
 from hab.winds.month import MonthData
+
+if TYPE_CHECKING:
+    from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
 __all__ = [
     "EVAL_COLUMNS", "EvaluationSet", "MonthData", "Tracks", "batch_slices", "episode_frame", "evaluate_policy",
@@ -83,7 +86,7 @@ class EvaluationSet:
     is each episode's position in the month's stream (its identity across policies and runs).
     """
 
-    episodes: Any
+    episodes: Episodes
     index: NDArray[np.int64]
     fs_forecast: NDArray[np.float64]
     fs_synthetic: NDArray[np.float64]
@@ -127,13 +130,13 @@ def evaluation_set(month: str, cfg: Config, data: MonthData, stream: str = TEST_
     return EvaluationSet(episodes, keep.astype(np.int64), fs_all[keep], fs_syn, ok[keep])
 
 
-def warped_start_times(episodes: Any, synthetic: Any) -> NDArray[np.datetime64]:
+def warped_start_times(episodes: Episodes, synthetic: SyntheticWinds) -> NDArray[np.datetime64]:
     """Episode starts on the cubes' (warped) time axis."""
     t0 = np.asarray(episodes.t0_s, dtype=np.float64)
     return synthetic.start_time + np.round(t0 * 1e9).astype("timedelta64[ns]")
 
 
-def episode_start_times(episodes: Any, synthetic: Any) -> NDArray[np.datetime64]:
+def episode_start_times(episodes: Episodes, synthetic: SyntheticWinds) -> NDArray[np.datetime64]:
     """Real UTC start of each episode where the cube has `real_time`, else the warped time."""
     if synthetic.real_time is None:
         return warped_start_times(episodes, synthetic)
@@ -141,7 +144,7 @@ def episode_start_times(episodes: Any, synthetic: Any) -> NDArray[np.datetime64]
 
 
 def episode_frame(
-    episodes: Any,
+    episodes: Episodes,
     metrics: Mapping[str, NDArray],
     start_time: ArrayLike,
     fs_forecast: ArrayLike,
@@ -185,8 +188,8 @@ def read_eval(path: str | Path) -> pd.DataFrame:
 
 
 def make_policy_factory(
-    name: str, month: str, cfg: Config, synthetic: Any, forecast: Any, model_path: ModelPaths = None,
-    stream: str = TEST_STREAM,
+    name: str, month: str, cfg: Config, synthetic: SyntheticWinds, forecast: ForecastWinds,
+    model_path: ModelPaths = None, stream: str = TEST_STREAM,
 ) -> PolicyFactory:
     """A `batch index -> policy` factory for the registered policy `name` (`hab.evaluation.registry`:
     its builder; a learned policy flies the model of `model_path`, an ensemble the list of every

@@ -20,15 +20,17 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 from hab.core.config import keys_with
 from hab.core.layout import Layout
 from hab.core.rng import TEST_STREAM, generator
 
 if TYPE_CHECKING:
+    from hab.agents.policies import DQNPolicy
     from hab.agents.rollout import PolicyFactory
     from hab.core.config import Config
+    from hab.winds.lookup import ForecastWinds, SyntheticWinds
 
 Kind = Literal["baseline", "learned", "ensemble"]
 KINDS: tuple[str, ...] = ("baseline", "learned", "ensemble")
@@ -50,8 +52,8 @@ class FactoryContext:
     name: str
     month: str
     cfg: Config
-    synthetic: Any
-    forecast: Any
+    synthetic: SyntheticWinds
+    forecast: ForecastWinds
     model_path: ModelPaths = None
     stream: str = TEST_STREAM
 
@@ -152,7 +154,7 @@ def eval_files(name: str, month: str, layout: Layout, seeds: Sequence[int]) -> l
 # ---------------------------------------------------------------------------------------------
 
 
-def load_learned(name: str, month: str, cfg: Config, model_path: ModelPaths) -> Any:
+def load_learned(name: str, month: str, cfg: Config, model_path: ModelPaths) -> DQNPolicy:
     """The DQN controller (`hab.agents.policies.DQNPolicy`) of learned or ensemble policy `name`
     (one model; an ensemble: the models of `model_path`, every seed's, as one), deciding every
     `sim.control_interval_steps`."""

@@ -11,12 +11,17 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
 from hab.core.config import Config
+
+if TYPE_CHECKING:
+    from hab.sim.episodes import Episodes
+    from hab.winds.lookup import ForecastWinds, SyntheticWinds
+    from hab.winds.month import MonthData
 
 log = logging.getLogger(__name__)
 
@@ -39,7 +44,8 @@ def pooled_offsets(durations_s: Sequence[float], steps_s: Sequence[float]) -> np
     return out
 
 
-def pooled_winds(parts: Mapping[str, tuple[Any, Any]]) -> tuple[Any, Any, dict[str, float]]:
+def pooled_winds(parts: Mapping[str, tuple[SyntheticWinds, ForecastWinds]]
+                 ) -> tuple[SyntheticWinds, ForecastWinds, dict[str, float]]:
     """The months' (synthetic, forecast) cubes (`SyntheticWinds`, `ForecastWinds`) as one pair along
     time, and each month's offset (s). The grids (altitudes, levels, latitudes, longitudes) must be
     equal: ValueError naming the month otherwise. For training only: the junctions hold no episode."""
@@ -78,7 +84,7 @@ def pooled_winds(parts: Mapping[str, tuple[Any, Any]]) -> tuple[Any, Any, dict[s
     return syn, fc, {m: float(o) for m, o in zip(months, offsets, strict=True)}
 
 
-def shift_episodes(episodes: Any, offset_s: float) -> Any:
+def shift_episodes(episodes: Episodes, offset_s: float) -> Episodes:
     """`episodes` (hab.sim.Episodes) with their start times moved by `offset_s` seconds."""
     from hab.sim.episodes import Episodes
 
@@ -86,7 +92,7 @@ def shift_episodes(episodes: Any, offset_s: float) -> Any:
 
 
 def joined_pool(cfg: Config, cubes: Mapping[str, tuple[str | Path, str | Path]], pool_csv: str | Path,
-                what: str) -> tuple[dict, object, object, object]:
+                what: str) -> tuple[dict[str, MonthData], SyntheticWinds, ForecastWinds, Episodes]:
     """The months of `cubes` (month -> (synthetic, forecast) paths) loaded and joined along time
     (`pooled_winds`), and their training pool: each month's pool of the main pipeline
     (`hab.agents.pool.build_pool`, above `train.score_threshold`) shifted by the month's offset, so

@@ -27,7 +27,7 @@ import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -38,6 +38,9 @@ from hab.evaluation.tables import write_table
 from hab.experiments.pooled import POOLED
 from hab.experiments.tables import MAIN_REWARD, rewards_table, score_bin_table, transfer_table
 from hab.report.timings import benchmark_summary
+
+if TYPE_CHECKING:
+    from hab.winds.month import MonthData
 
 log = logging.getLogger(__name__)
 
@@ -147,7 +150,7 @@ def flat_paths(paths: Mapping[str, Mapping[str, Sequence[str]]]) -> list[str]:
 # ---------------------------------------------------------------------------------------------
 
 
-def evaluate_models(data: Any, cfg: Config, models: Sequence[str | Path], out_paths: Sequence[str | Path]
+def evaluate_models(data: MonthData, cfg: Config, models: Sequence[str | Path], out_paths: Sequence[str | Path]
                     ) -> list[pd.DataFrame]:
     """Fly each DQN model on `data`'s month's evaluation set (built once) and write one
     per-episode frame each (the same frames `hab.evaluation.episodes.run_evaluate` writes for that model)."""
