@@ -12,13 +12,18 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Iterable, Iterator
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any, Generic, TypeVar
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
+
+T = TypeVar("T")  # what the progress iterates over
 
 
-class LineProgress:
+class LineProgress(Generic[T]):
     """tqdm's `update`/`close`/iteration interface, printing one plain line per `every_s` seconds."""
 
-    def __init__(self, iterable: Iterable[Any] | None = None, total: int | None = None, desc: str = "",
+    def __init__(self, iterable: Iterable[T] | None = None, total: int | None = None, desc: str = "",
                  unit: str = "it", initial: int = 0, every_s: float = 30.0, file: IO[str] | None = None) -> None:
         self.iterable = iterable
         if total is None and iterable is not None and hasattr(iterable, "__len__"):
@@ -56,7 +61,7 @@ class LineProgress:
             self._closed = True
             print(self.line(), file=self.file, flush=True)
 
-    def __iter__(self) -> Iterator[Any]:
+    def __iter__(self) -> Iterator[T]:
         if self.iterable is None:
             raise TypeError("LineProgress: nothing to iterate (give an iterable)")
         for item in self.iterable:
@@ -64,15 +69,16 @@ class LineProgress:
             self.update(1)
         self.close()
 
-    def __enter__(self) -> LineProgress:
+    def __enter__(self) -> LineProgress[T]:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def progress(iterable: Iterable[Any] | None = None, total: int | None = None, desc: str = "", unit: str = "it",
-             initial: int = 0, every_s: float = 30.0, tty: bool | None = None, **tqdm_kwargs: Any) -> Any:
+def progress(iterable: Iterable[T] | None = None, total: int | None = None, desc: str = "", unit: str = "it",
+             initial: int = 0, every_s: float = 30.0, tty: bool | None = None, **tqdm_kwargs: Any
+             ) -> tqdm[T] | LineProgress[T]:
     """A tqdm bar on a terminal, a `LineProgress` (a line every `every_s` s) otherwise.
 
     `tty` overrides the detection (`sys.stderr.isatty()`); `tqdm_kwargs` go to tqdm only.

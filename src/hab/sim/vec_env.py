@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -19,6 +19,9 @@ from hab.sim.episodes import Episodes
 from hab.sim.gym_vector import build_simulator
 from hab.sim.loading import ConfigArg, load_winds, resolve_config, resolve_month
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 class HabVecEnv(VecEnv):
@@ -46,7 +49,7 @@ class HabVecEnv(VecEnv):
         self.render_mode = render_mode
         self.render_envs = int(render_envs)
         self._tracks: list[list[tuple[float, float, float, float]]] = [[] for _ in range(self.render_envs)]
-        self._figures: list[Any] = []
+        self._figures: list[Figure] = []
         observation_space = gym.spaces.Box(sim.obs_low, sim.obs_high, dtype=np.float32)
         super().__init__(sim.n, observation_space, gym.spaces.Discrete(N_ACTIONS))
         self._actions = np.ones(sim.n, dtype=np.int64)

@@ -48,7 +48,7 @@ class CdsCredentialsError(ConfigError):
 class CdsClient(Protocol):
     """What we use of `cdsapi.Client`."""
 
-    def retrieve(self, name: str, request: dict[str, Any], target: str | None = None) -> Any: ...
+    def retrieve(self, name: str, request: dict[str, Any], target: str | None = None) -> object: ...
 
 
 # --------------------------------------------------------------------------- request and download

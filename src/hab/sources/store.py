@@ -41,7 +41,7 @@ def entry_path(kind: str, key: str, suffix: str, root: str | Path = STORE_DIR) -
     return Path(root) / kind / f"{key}{suffix}"
 
 
-def fetch_once(path: str | Path, write: Callable[[Path], Any], request: Any | None = None) -> tuple[Path, bool]:
+def fetch_once(path: str | Path, write: Callable[[Path], object], request: Any | None = None) -> tuple[Path, bool]:
     """The store entry `path`, made by ``write(tmp)`` only when it does not exist yet.
 
     `write` must write the complete file to the temporary path it is given (any exception
