@@ -679,10 +679,7 @@ def test_config_readme_matches_schema_and_defaults() -> None:
 
 # Pages whose measured figures and commits still stand inline, with who moves them into docs/history.md.
 # Strict: once a page passes, its entry must go.
-HISTORY_INLINE = {
-    "docs/evaluation.md": "its measurement sections (oracle convergence, other years, region transfer) "
-                          "name commits and figures inline; its owner moves them to docs/history.md",
-}
+HISTORY_INLINE: dict[str, str] = {}
 
 
 def _figure_docs() -> list:
