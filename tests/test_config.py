@@ -167,7 +167,8 @@ def _schema_required(path: str = "") -> list[str]:
 
 
 def test_the_schema_keys_are_the_dataclass_fields():
-    """config/schema.yaml and the dataclasses name the same keys, section by section."""
+    """config/schema.yaml and the dataclasses name the same keys, section by section, and the same
+    choices where a field is a Literal."""
     import dataclasses
     import typing
 
@@ -187,6 +188,8 @@ def test_the_schema_keys_are_the_dataclass_fields():
         assert sorted(f.name for f in dataclasses.fields(tp)) == sorted(props(node)), where
         nested = 0
         for name, sub in hints.items():
+            if typing.get_origin(sub) is typing.Literal:
+                assert list(typing.get_args(sub)) == props(node)[name]["enum"], f"{where}.{name}"
             inner = typing.get_args(sub)[0] if typing.get_origin(sub) is tuple else sub
             if dataclasses.is_dataclass(inner):
                 nested += 1 + walk(inner, props(node)[name], f"{where}.{name}")
