@@ -1,31 +1,32 @@
 """The learners: stable-baselines3's DQN and sb3-contrib's QR-DQN with a batched action selection
-for many parallel envs, a leaner DQN update and replay sampling (the same mathematics as SB3's, with
-less work per gradient step: the hot path of training), their keyword arguments from the config,
-and the device check."""
+for many parallel envs and a cheaper replay sampling, the DQN's gradient step as one numba kernel
+where it applies (SB3's own update everywhere else), their keyword arguments from the config, and
+the device check. They override public SB3 methods only (`tests/test_sb3_api.py` lists every SB3
+name hab uses)."""
 
 from __future__ import annotations
 
 import dataclasses
 import inspect
-import weakref
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from gymnasium import spaces
 from sb3_contrib import QRDQN
 from stable_baselines3 import DQN
-from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.buffers import NStepReplayBuffer, ReplayBuffer
 from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
+from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, update_learning_rate
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from stable_baselines3.dqn.policies import QNetwork
 
-from hab.agents.optim import adam_step, clip_grad_norm
-from hab.agents.update_kernel import KernelStep
+from hab.agents.update_kernel import KernelBinder, KernelStep
 from hab.core.config import Config, ConfigError
 from hab.core.rng import generator
 
@@ -70,26 +71,29 @@ def require_device(device: str) -> None:
                           f"GPU(s) (cuda:0..cuda:{torch.cuda.device_count() - 1})")
 
 
-class _BatchedActions:
-    """Batched action selection for many parallel envs, shared by the DQN and QR-DQN learners.
+class BatchedActions(OffPolicyAlgorithm):
+    """Batched action selection for many parallel envs, shared by the DQN and QR-DQN learners
+    (the base of `HabDQN` and `HabQRDQN`, before SB3's class in their bases).
 
     `predict` on an (N, obs_dim) batch evaluates the network once and, when exploring, takes a
     random action for each env independently with probability `exploration_rate` (SB3 draws one
-    coin for the whole batch), from a generator seeded by `set_random_seed`. It skips SB3's
-    per-call `set_training_mode` walk over the modules (the MLP has no dropout or batch norm, so
-    the mode changes nothing). `_update_info_buffer` reads only the finished envs' infos. The
-    saved zip is the plain algorithm's (`DQN.load` / `QRDQN.load` read it).
+    coin for the whole batch), from a generator seeded by `set_random_seed`. The saved zip is the
+    plain algorithm's (`DQN.load` / `QRDQN.load` read it): `save` leaves out hab's attributes.
     """
 
-    _eps_rng: np.random.Generator | None = None
+    exploration_rate: float  # DQN's and QR-DQN's epsilon
+    eps_rng: np.random.Generator | None = None
+    # hab's attributes, left out of the saved zip
+    NOT_SAVED: tuple[str, ...] = ("eps_rng",)
 
     def set_random_seed(self, seed: int | None = None) -> None:
         """Seed SB3 (python, numpy, torch, the env) and this model's exploration generator."""
-        super().set_random_seed(seed)  # type: ignore[misc]
-        self._eps_rng = generator(0 if seed is None else seed, "explore")
+        super().set_random_seed(seed)
+        self.eps_rng = generator(0 if seed is None else seed, "explore")
 
-    def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_eps_rng", "use_kernel", "_kernel"]  # type: ignore[misc]
+    def save(self, path: Any, exclude: Iterable[str] | None = None, include: Iterable[str] | None = None) -> None:
+        """SB3's `save`, without hab's attributes (`NOT_SAVED`)."""
+        super().save(path, exclude=[*(exclude or ()), *self.NOT_SAVED], include=include)
 
     def predict(
         self,
@@ -100,79 +104,28 @@ class _BatchedActions:
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """Greedy actions for an observation batch, epsilon-greedy per env unless `deterministic`."""
         if isinstance(observation, dict) or np.ndim(observation) != 2:
-            return super().predict(observation, state, episode_start, deterministic)  # type: ignore[misc]
+            return super().predict(observation, state, episode_start, deterministic)
+        if self.policy.training:  # SB3's `train` sets training mode; its `predict` unsets it, as here
+            self.policy.set_training_mode(False)
         with torch.no_grad():
             obs = torch.as_tensor(observation, device=self.device, dtype=torch.float32)
             actions = action_values(self, obs).argmax(dim=1).cpu().numpy()
         if not deterministic and self.exploration_rate > 0.0:
-            if self._eps_rng is None:
-                self._eps_rng = generator(0 if self.seed is None else self.seed, "explore")
-            explore = self._eps_rng.random(actions.shape[0]) < self.exploration_rate
+            if self.eps_rng is None:
+                self.eps_rng = generator(0 if self.seed is None else self.seed, "explore")
+            explore = self.eps_rng.random(actions.shape[0]) < self.exploration_rate
             n = int(explore.sum())
             if n:
-                actions[explore] = self._eps_rng.integers(0, int(self.action_space.n), n)
+                actions[explore] = self.eps_rng.integers(0, int(self.action_space.n), n)
         return actions, state
 
-    def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
-        if dones is None:
-            super()._update_info_buffer(infos, dones)  # type: ignore[misc]
-            return
-        ended = np.flatnonzero(dones)
-        if ended.size:
-            super()._update_info_buffer([infos[i] for i in ended], np.asarray(dones)[ended])  # type: ignore[misc]
 
-
-def action_values(model: DQN | QRDQN, obs: torch.Tensor) -> torch.Tensor:
-    """(N, n_actions) action values of a DQN (its Q-network) or a QR-DQN (the mean of its quantiles)."""
+def action_values(model: Any, obs: torch.Tensor) -> torch.Tensor:
+    """(N, n_actions) action values of a DQN (its Q-network: a learner, or a `TrainedQNetwork`) or
+    a QR-DQN (the mean of its quantiles)."""
     if isinstance(model, QRDQN):
         return model.quantile_net(obs).mean(dim=1)
-    return q_values(model.q_net, obs)
-
-
-# The layers (Linear, ReLU after it) of each plain-MLP Q-network seen so far, or None for another
-# network: worked out once per network (about 20 us, three times per vec step of training otherwise).
-Layers = tuple[tuple[torch.nn.Linear, bool], ...]
-_PLAIN_LAYERS: weakref.WeakKeyDictionary[torch.nn.Module, Layers | None] = weakref.WeakKeyDictionary()
-
-
-def plain_layers(q_net: torch.nn.Module) -> Layers | None:
-    """The layers (each Linear, and whether a ReLU follows it) of an SB3 `QNetwork` that is a plain
-    ReLU MLP on flat observations (SB3's default `MlpPolicy`), or None for anything else (another
-    activation, features extractor or layer), which then runs through its modules. Remembered per
-    network (its modules are not rearranged after it is built; their weights are read at each call)."""
-    if q_net not in _PLAIN_LAYERS:
-        _PLAIN_LAYERS[q_net] = _find_plain_layers(q_net)
-    return _PLAIN_LAYERS[q_net]
-
-
-def _find_plain_layers(q_net: torch.nn.Module) -> Layers | None:
-    mlp = getattr(q_net, "q_net", None)
-    space = getattr(q_net, "observation_space", None)
-    if not (isinstance(getattr(q_net, "features_extractor", None), FlattenExtractor)
-            and isinstance(mlp, torch.nn.Sequential) and isinstance(space, spaces.Box) and len(space.shape) == 1):
-        return None
-    mods = list(mlp)
-    layers = []
-    for i, m in enumerate(mods):
-        if isinstance(m, torch.nn.Linear) and m.bias is not None:
-            layers.append((m, i + 1 < len(mods) and isinstance(mods[i + 1], torch.nn.ReLU)))
-        elif not (isinstance(m, torch.nn.ReLU) and i > 0 and isinstance(mods[i - 1], torch.nn.Linear)):
-            return None
-    return tuple(layers)
-
-
-def q_values(q_net: torch.nn.Module, obs: torch.Tensor) -> torch.Tensor:
-    """`q_net(obs)`, computed with the same kernels in the same order (`F.linear`, `F.relu`) but
-    without the modules' call overhead when it is a plain MLP (`plain_layers`); else its modules."""
-    layers = plain_layers(q_net)
-    if layers is None or obs.dim() != 2:
-        return q_net(obs)
-    x = obs.float()  # SB3's preprocessing of a Box observation; the flatten of (N, D) is a no-op
-    for linear, relu in layers:
-        x = F.linear(x, linear.weight, linear.bias)
-        if relu:
-            x = F.relu(x)
-    return x
+    return model.q_net(obs)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -220,15 +173,19 @@ def load_q_network(path: str | Path) -> TrainedQNetwork | None:
 
 
 class FlatReplayBuffer(ReplayBuffer):
-    """SB3's replay buffer with a cheaper `sample`: the same random draws (the same transitions for
-    the same seed) gathered by one `np.take` per array along the flattened (position, env) axis
-    instead of two-index fancy indexing, and handed to torch without a second copy. Falls back to
-    SB3's sampling with observation normalisation or `optimize_memory_usage`."""
+    """SB3's replay buffer with a cheaper `sample`: SB3's very random draws (the same transitions
+    for the same seed: `BaseBuffer.sample`'s positions, then `ReplayBuffer`'s env indices), gathered
+    by one `np.take` per array along the flattened (position, env) axis instead of two-index fancy
+    indexing, and handed to torch without a second copy. SB3's own sampling with observation
+    normalisation or `optimize_memory_usage`."""
 
-    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> ReplayBufferSamples:
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:
+        """`batch_size` transitions drawn uniformly (as SB3's `ReplayBuffer.sample`)."""
         if env is not None or self.optimize_memory_usage:
-            return super()._get_samples(batch_inds, env)
-        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))  # as SB3 draws it
+            return super().sample(batch_size, env)
+        upper_bound = self.buffer_size if self.full else self.pos
+        batch_inds = np.random.randint(0, upper_bound, size=batch_size)
+        env_indices = np.random.randint(0, high=self.n_envs, size=(batch_size,))
         flat = batch_inds * self.n_envs + env_indices
 
         def take(a: np.ndarray) -> torch.Tensor:
@@ -241,69 +198,68 @@ class FlatReplayBuffer(ReplayBuffer):
                                    torch.from_numpy(dones).to(self.device), torch.from_numpy(rewards).to(self.device))
 
 
-class HabDQN(_BatchedActions, DQN):
-    """stable-baselines3's DQN with batched action selection (`_BatchedActions`) and a leaner update.
+class HabDQN(BatchedActions, DQN):
+    """stable-baselines3's DQN with batched action selection (`BatchedActions`) and its gradient
+    step as one numba kernel where that computes SB3's update (`kernel_step`).
 
-    `train` is SB3's DQN update (Huber loss on the 1-step TD target of the target network, gradient
-    norm clipped to `max_grad_norm`, the optimiser's step), with less work per gradient step: no
-    `set_training_mode` walk over the modules (no dropout or batch norm), the networks evaluated
-    layer by layer without the modules' call overhead (`q_values`), the gradient clipped with
-    torch's foreach kernels called directly (`clip_grad_norm`), and the losses summed on the
-    tensor side (no `item()` per step). The same kernels run in the same order as in SB3's update,
-    so the weights are the same numbers. Where it applies (a plain ReLU MLP, a plain Adam, the CPU,
-    1-step returns; `use_kernel`), each gradient step is instead one numba kernel
-    (`hab.agents.update_kernel`): SB3's update to float rounding, about a third less time.
+    `train` runs SB3's `DQN.train` unless `kernel_step` gives a kernel: then each gradient step is
+    one `hab.agents.update_kernel` call (SB3's update to float rounding, in about half its CPU time
+    on the demo's network: `benchmarks.bench_updates`) on a replay batch drawn as SB3 draws it,
+    after SB3's learning-rate update. The loss is
+    logged as SB3 logs it (`train/loss`, `train/learning_rate`); SB3's update counter
+    (`train/n_updates`, which SB3 writes only to stdout and CSV logs, neither of which hab keeps)
+    counts SB3's own updates only.
     """
 
-    # the gradient step as one numba kernel (`hab.agents.update_kernel`) where it applies;
-    # `train.update: torch` (`new_model`) sets False: torch's kernels, SB3's arithmetic exactly
+    # the gradient step as one numba kernel where it applies; `train.update: torch`
+    # (`with_update`) sets False: SB3's `DQN.train` always
     use_kernel: bool = True
+    kernel_binder: KernelBinder | None = None
+    NOT_SAVED = (*BatchedActions.NOT_SAVED, "use_kernel", "kernel_binder")
 
-    _kernel: tuple[tuple[int, ...], KernelStep | None] | None = None
-
-    def _kernel_step(self, optimizer: torch.optim.Optimizer) -> KernelStep | None:
-        """The update kernel bound to this learner's tensors, or None where it does not apply;
-        bound again when a tensor it reads was replaced (a loaded checkpoint's Adam state)."""
-        online, target = plain_layers(self.q_net), plain_layers(self.q_net_target)
-        key = KernelStep.key(online, target, optimizer)
-        if self._kernel is None or self._kernel[0] != key:
-            self._kernel = (key, KernelStep.bind(online, target, optimizer))
-        return self._kernel[1]
+    def kernel_step(self) -> KernelStep | None:
+        """The update kernel bound to this learner's tensors, or None where SB3's update runs:
+        `use_kernel` False, observation normalisation, n-step returns, a learning-rate schedule
+        that is not constant, or networks, optimiser or tensors the kernel does not compute
+        (`KernelStep.bind`: a plain ReLU MLP, a plain Adam, CPU float32; not before Adam's
+        first step, which makes its state)."""
+        buffer = self.replay_buffer
+        if (not self.use_kernel or self.get_vec_normalize_env() is not None
+                or not isinstance(buffer, ReplayBuffer) or isinstance(buffer, NStepReplayBuffer)
+                or constant_rate(self.lr_schedule) is None):
+            return None
+        if self.kernel_binder is None:
+            self.kernel_binder = KernelBinder()
+        return self.kernel_binder(self.q_net, self.q_net_target, self.policy.optimizer)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """`gradient_steps` DQN updates on replay batches of `batch_size` transitions."""
-        optimizer = self.policy.optimizer
-        self._update_learning_rate(optimizer)
-        # the trained parameters, in the policy's order (the target network's have no gradient)
-        params = list(self.q_net.parameters())
-        max_norm = float(self.max_grad_norm)
-        loss_sum = torch.zeros((), device=self.device)
-        kernel = self._kernel_step(optimizer) if self.use_kernel and self._vec_normalize_env is None else None
+        kernel = self.kernel_step()
+        if kernel is None:
+            super().train(gradient_steps, batch_size)
+            return
+        rate = constant_rate(self.lr_schedule)
+        assert rate is not None and self.replay_buffer is not None
+        update_learning_rate(self.policy.optimizer, rate)
+        self.logger.record("train/learning_rate", rate)
+        loss = 0.0
         for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            if kernel is not None and data.discounts is None and data.observations.dim() == 2:
-                loss_sum += kernel(data.observations, data.next_observations, data.actions, data.rewards,
-                                   data.dones, self.gamma, max_norm)
-                continue
-            discounts = data.discounts if data.discounts is not None else self.gamma
-            with torch.no_grad():
-                next_q = q_values(self.q_net_target, data.next_observations).max(dim=1)[0].reshape(-1, 1)
-                target = data.rewards + (1 - data.dones) * discounts * next_q
-            current = torch.gather(q_values(self.q_net, data.observations), dim=1, index=data.actions.long())
-            loss = F.smooth_l1_loss(current, target)
-            for p in params:
-                p.grad = None  # optimizer.zero_grad()
-            loss.backward()
-            with torch.no_grad():
-                clip_grad_norm([p.grad for p in params if p.grad is not None], max_norm)
-            adam_step(optimizer)
-            loss_sum += loss.detach()
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/loss", float(loss_sum) / max(gradient_steps, 1))
+            data = self.replay_buffer.sample(batch_size)
+            loss += kernel(data.observations, data.next_observations, data.actions, data.rewards, data.dones,
+                           self.gamma, float(self.max_grad_norm))
+        self.logger.record("train/loss", loss / max(gradient_steps, 1))
 
 
-class HabQRDQN(_BatchedActions, QRDQN):
+def constant_rate(schedule: object) -> float | None:
+    """The learning rate of a constant SB3 schedule (`FloatSchedule` of a `ConstantSchedule`: what
+    SB3 makes of a number, and hab's `train.dqn.learning_rate` is one), else None. The same at any
+    training progress, so the kernel sets it without SB3's progress counter."""
+    if isinstance(schedule, FloatSchedule) and isinstance(schedule.value_schedule, ConstantSchedule):
+        return float(schedule.value_schedule.val)
+    return None
+
+
+class HabQRDQN(BatchedActions, QRDQN):
     """sb3-contrib's QR-DQN (quantile regression, the distributional learner Loon flew) with
     batched action selection; an action's value is the mean of its quantiles."""
 
@@ -332,8 +288,9 @@ def new_model(cfg: Config, env: VecEnv, seed: int, tb_dir: str | Path | None) ->
 
 def with_update(model: DQN, cfg: Config) -> DQN:
     """`model` set to `cfg.train.update`'s gradient step (a new or a loaded learner: the choice is
-    not saved in its zip)."""
-    model.use_kernel = cfg.train.update == "kernel"
+    not saved in its zip); a QR-DQN's is sb3-contrib's."""
+    if isinstance(model, HabDQN):
+        model.use_kernel = cfg.train.update == "kernel"
     return model
 
 

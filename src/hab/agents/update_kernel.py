@@ -30,6 +30,8 @@ import numpy as np
 # training sets (hab.agents.train) applies to it too
 import scipy.linalg  # noqa: F401
 import torch
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import FlattenExtractor
 from threadpoolctl import threadpool_limits
 
 from hab.agents.optim import plain_adam
@@ -47,8 +49,27 @@ def learner_threads(n: int) -> Iterator[None]:
         yield
 
 
-# (Linear, whether a ReLU follows it) per layer: `hab.agents.learners.plain_layers` of a Q-network
+# (Linear, whether a ReLU follows it) per layer of a Q-network (`plain_layers`)
 Layers = tuple[tuple[torch.nn.Linear, bool], ...]
+
+
+def plain_layers(q_net: torch.nn.Module) -> Layers | None:
+    """The layers (each Linear, and whether a ReLU follows it) of an SB3 `QNetwork` that is a plain
+    ReLU MLP on flat observations (SB3's default `MlpPolicy`), or None for anything else (another
+    activation, features extractor or layer), which the kernel does not compute."""
+    mlp = getattr(q_net, "q_net", None)
+    space = getattr(q_net, "observation_space", None)
+    if not (isinstance(getattr(q_net, "features_extractor", None), FlattenExtractor)
+            and isinstance(mlp, torch.nn.Sequential) and isinstance(space, spaces.Box) and len(space.shape) == 1):
+        return None
+    mods = list(mlp)
+    layers = []
+    for i, m in enumerate(mods):
+        if isinstance(m, torch.nn.Linear) and m.bias is not None:
+            layers.append((m, i + 1 < len(mods) and isinstance(mods[i + 1], torch.nn.ReLU)))
+        elif not (isinstance(m, torch.nn.ReLU) and i > 0 and isinstance(mods[i - 1], torch.nn.Linear)):
+            return None
+    return tuple(layers)
 
 
 @cached_njit()
@@ -165,8 +186,8 @@ def _array(t: torch.Tensor) -> np.ndarray | None:
 class KernelStep:
     """`dqn_update` bound to one learner's networks and Adam: numpy views of the online and target
     layers' weights and of Adam's moments (the tensors themselves, so a checkpoint saves what the
-    kernel wrote), the step counts, and gradient buffers. Build it with `bind` at each `train` call
-    (loading a checkpoint replaces Adam's state tensors; a binding never outlives the call)."""
+    kernel wrote), the step counts, and gradient buffers. `KernelBinder` binds it again whenever one
+    of those tensors was replaced (loading a checkpoint replaces Adam's state tensors)."""
 
     weights: tuple[np.ndarray, ...]
     biases: tuple[np.ndarray, ...]
@@ -182,25 +203,27 @@ class KernelStep:
     grad_b: tuple[np.ndarray, ...]
 
     @staticmethod
-    def key(online: Layers | None, target: Layers | None, optimizer: torch.optim.Optimizer) -> tuple[int, ...]:
-        """The identities of every tensor a binding reads (the layers', Adam's state): a binding is
-        still valid while this is the same (it holds those tensors, so their ids stay theirs)."""
-        tensors: list[object] = [optimizer]
-        for layers in (online or (), target or ()):
-            tensors.extend(p for lin, _ in layers for p in (lin.weight, lin.bias))
-        for lin, _ in online or ():
-            for p in (lin.weight, lin.bias):
-                state = optimizer.state.get(p) or {}
-                tensors.extend((state.get("exp_avg"), state.get("exp_avg_sq"), state.get("step")))
-        return tuple(map(id, tensors))
+    def tensors(q_net: torch.nn.Module, q_net_target: torch.nn.Module,
+                optimizer: torch.optim.Optimizer) -> tuple[object, ...]:
+        """Every object a binding reads: the optimiser, both networks' parameters and Adam's state
+        tensors of the online ones (a binding stays valid while they are the same objects)."""
+        params = list(q_net.parameters())
+        out: list[object] = [optimizer, *params, *q_net_target.parameters()]
+        for p in params:
+            state = optimizer.state.get(p) or {}
+            out.extend((state.get("exp_avg"), state.get("exp_avg_sq"), state.get("step")))
+        return tuple(out)
 
     @classmethod
-    def bind(cls, online: Layers | None, target: Layers | None, optimizer: torch.optim.Optimizer) -> KernelStep | None:
-        """The binding, or None where the kernel does not compute what torch would: networks that
-        are not the same plain ReLU MLP (ReLU after every layer but the last), an optimiser that is
-        not a plain Adam without weight decay over exactly the online layers (weight, bias, in
-        order), or a tensor that is not CPU float32 contiguous, or Adam's state not made yet (its
-        first step goes through torch)."""
+    def bind(cls, q_net: torch.nn.Module, q_net_target: torch.nn.Module,
+             optimizer: torch.optim.Optimizer) -> KernelStep | None:
+        """The binding of a DQN's online and target Q-networks and its optimiser, or None where the
+        kernel does not compute what torch would: networks that are not the same plain ReLU MLP
+        (`plain_layers`, ReLU after every layer but the last), an optimiser that is not a plain Adam
+        without weight decay over exactly the online layers (weight, bias, in order), or a tensor
+        that is not CPU float32 contiguous, or Adam's state not made yet (its first step goes
+        through torch)."""
+        online, target = plain_layers(q_net), plain_layers(q_net_target)
         if not online or not target or len(online) != len(target):
             return None
         relus = tuple(i < len(online) - 1 for i in range(len(online)))
@@ -245,6 +268,26 @@ class KernelStep:
             _batch(rewards, np.float32).reshape(-1), _batch(dones, np.float32).reshape(-1),
             float(gamma), float(self.group["lr"]), float(beta1), float(beta2), float(self.group["eps"]),
             float(max_norm)))
+
+
+class KernelBinder:
+    """`KernelStep.bind` of a learner, bound again only when an object it reads was replaced (Adam's
+    state made by its first step or loaded from a checkpoint): `binder(q_net, q_net_target, optimizer)`."""
+
+    def __init__(self) -> None:
+        self.tensors: tuple[object, ...] = ()
+        self.step: KernelStep | None = None
+
+    def __call__(self, q_net: torch.nn.Module, q_net_target: torch.nn.Module,
+                 optimizer: torch.optim.Optimizer) -> KernelStep | None:
+        tensors = KernelStep.tensors(q_net, q_net_target, optimizer)
+        if len(tensors) != len(self.tensors) or any(a is not b for a, b in zip(tensors, self.tensors)):
+            self.tensors, self.step = tensors, KernelStep.bind(q_net, q_net_target, optimizer)
+        return self.step
+
+    def __deepcopy__(self, memo: dict) -> KernelBinder:
+        # a copied learner's tensors are other tensors (and a copied binding's arrays are not views of them)
+        return KernelBinder()
 
 
 def _batch(t: torch.Tensor, dtype: type) -> np.ndarray:
