@@ -256,6 +256,29 @@ def test_resume_keeps_exploration_schedule_mid_decay(cfg, tmp_path):
         assert eps == pytest.approx(max(0.5 - 0.4 * (steps - 8) / 1980, 0.1), abs=1e-6)
 
 
+def test_the_best_checkpoint_is_the_earliest_of_equal_scores_and_each_is_validated_once(cfg, tmp_path):
+    """Scores 0.2, 0.5, 0.5, 0.4 at the four checkpoints (the last one at the end): the model
+    written is the first 0.5 (800 steps), the end is not validated twice, and every checkpoint's
+    score is in the curve."""
+    cfg = tiny(cfg, total_timesteps=1600, checkpoint_every_steps=400)
+    scores = iter([0.2, 0.5, 0.5, 0.4])
+    seen: list[int] = []
+
+    def validate(model: DQN) -> float:
+        seen.append(int(model.num_timesteps))
+        return next(scores)
+
+    out = tmp_path / "dqn.zip"
+    train(cfg, lambda seed: LayerVecEnv(n_envs=8, length=40, seed=seed), out, tmp_path / "curve.csv",
+          tmp_path / "ck", run_key="toy", progress=False, validate=validate)
+    assert seen == [400, 800, 1200, 1600]
+    assert DQN.load(out).num_timesteps == 800
+    curve = pd.read_csv(tmp_path / "curve.csv").dropna(subset=["val_twr50"])
+    assert curve["steps"].tolist() == seen and curve["val_twr50"].tolist() == [0.2, 0.5, 0.5, 0.4]
+    run = json.loads(run_json_path(out).read_text())
+    assert run["best"] == {"steps": 800, "val_twr50": 0.5} and run["steps"] == 1600
+
+
 class BlasThreads(BaseCallback):
     """The BLAS libraries' thread counts seen during training."""
 

@@ -1,23 +1,27 @@
 """Checkpoints of a training run that resume: the store (model, replay buffer, curve so far and
 the best model, named by a `state.json` written last), the lock a run holds on its folder, the
-run's fingerprint (what makes a checkpoint resumable) and the run record beside the model."""
+run's fingerprint (what makes a checkpoint resumable), the callback that validates the model, keeps
+the best one and writes the checkpoints during training, and the run record beside the model."""
 
 from __future__ import annotations
 
+import datetime
 import fcntl
 import hashlib
 import json
 import logging
+import math
 import os
 import shutil
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from stable_baselines3 import DQN
 
-from hab.agents.callbacks import LearningCurve
+from hab.agents.callbacks import LearningCurve, LearningCurveCallback, PeriodicCallback
 from hab.agents.studies import model_keys
 from hab.core.config import Config, keys_with
 from hab.core.errors import HabError
@@ -181,6 +185,79 @@ class CheckpointStore:
         for p in self.directory.iterdir():
             if p.is_file() and p.name not in keep_names and not p.name.startswith("."):
                 p.unlink()
+
+
+class BestCheckpointCallback(PeriodicCallback):
+    """Every `every_steps` env steps: with `validate` (`model -> mean validation TWR50`, 0-1), score
+    the model (`val_twr50` in `curve_cb`'s curve, TensorBoard's `eval/val_twr50`, the log) and keep
+    it when it beats the best so far (strictly: the earliest of equal scores stays), written once
+    as `store.best_path(steps)`; then write a checkpoint to `store` whose state names the best
+    (its file, steps and score) and the run's segments, so that both survive a resume.
+
+    `resumed` is the checkpoint the run resumes from (None: a fresh run), whose best and segments
+    carry on. `write_final` ends the run: it scores the last model (unless it was just scored) and
+    writes the best one (without `validate`, the last) to the final path.
+    """
+
+    def __init__(self, store: CheckpointStore, curve_cb: LearningCurveCallback, every_steps: int,
+                 validate: Callable[[DQN], float] | None, resumed: Checkpoint | None, run_key: str) -> None:
+        super().__init__(every_steps, lambda model, _steps: self.checkpoint(model))
+        self.store = store
+        self.curve_cb = curve_cb
+        self.validate = validate
+        self.run_key = run_key
+        self.best: Best | None = resumed.best if resumed is not None and validate is not None else None
+        self.scored_at: int | None = None
+        self.history = [] if resumed is None else [dict(h) for h in resumed.history]
+        start = 0 if resumed is None else resumed.steps
+        self.segment: dict[str, Any] = {
+            "start_steps": start, "end_steps": start, "wall_s": 0.0,
+            "started_at": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
+        self.t0 = time.monotonic()
+
+    def segments(self, steps: int) -> list[dict[str, Any]]:
+        """The run's segments (see `run_record`), this process's ending at `steps` env steps now."""
+        self.segment.update(end_steps=int(steps), wall_s=round(time.monotonic() - self.t0, 3))
+        return [*self.history, dict(self.segment)]
+
+    def checkpoint(self, model: DQN) -> None:
+        """Validate `model` (keeping it when best), then write a checkpoint of it."""
+        if self.validate is not None:
+            self.consider(model, self.store.best_path(int(model.num_timesteps)), save=True)
+        self.store.save(model, self.curve_cb.curve, self.best, self.segments(int(model.num_timesteps)))
+
+    def consider(self, model: DQN, path: Path, save: bool) -> None:
+        """Score `model`; when it beats the best so far it becomes the best, kept at `path`
+        (written there atomically when `save`)."""
+        assert self.validate is not None
+        steps = int(model.num_timesteps)
+        self.curve_cb.add_row(force=True)  # the training metrics beside the validation score
+        value = float(self.validate(model))
+        self.scored_at = steps
+        self.curve_cb.curve.set_validation(steps, value, float(getattr(model, "exploration_rate", math.nan)))
+        self.curve_cb.curve.write_csv(self.store.partial_curve)
+        model.logger.record("eval/val_twr50", value)
+        prev = "none" if self.best is None else f"{self.best.score:.3f} at {self.best.steps}"
+        log.info("%s: validation TWR50 %.3f at %d steps (best so far %s)", self.run_key, value, steps, prev)
+        if self.best is None or value > self.best.score:
+            if save:
+                with atomic_path(path) as tmp:
+                    model.save(tmp)
+            self.best = Best(steps, value, path)
+
+    def write_final(self, model: DQN, out_model: Path) -> None:
+        """Write the run's model to `out_model` atomically: the best on validation (the last model
+        scored first unless it just was), the last model without `validate`."""
+        steps = int(model.num_timesteps)
+        if self.validate is not None and self.scored_at != steps:
+            self.consider(model, out_model, save=False)  # when best, the last model is written below
+        with atomic_path(out_model) as tmp:
+            if self.best is not None and self.best.model != out_model:
+                log.info("%s: writing the best model, %.3f validation TWR50 at %d of %d steps", self.run_key,
+                         self.best.score, self.best.steps, steps)
+                shutil.copyfile(self.best.model, tmp)
+            else:
+                model.save(tmp)
 
 
 def run_record(run_key: str, fingerprint: str, total_timesteps: int, steps: int,

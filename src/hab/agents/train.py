@@ -25,27 +25,25 @@ the written final model is the best one (the earliest on ties), not the last sna
 
 from __future__ import annotations
 
-import datetime
 import json
 import logging
-import shutil
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
-from hab.agents.callbacks import (
-    LearningCurve,
-    LearningCurveCallback,
-    PeriodicCallback,
-    TqdmCallback,
+from hab.agents.callbacks import LearningCurve, LearningCurveCallback, TqdmCallback
+from hab.agents.checkpoints import (
+    BestCheckpointCallback,
+    Checkpoint,
+    CheckpointStore,
+    run_json_path,
+    run_record,
+    training_fingerprint,
 )
-from hab.agents.checkpoints import Best, CheckpointStore, run_json_path, run_record, training_fingerprint
 from hab.agents.learners import learner_class, new_model, quiet_logger, require_device, with_update
 from hab.agents.update_kernel import learner_threads
 from hab.agents.validation import validation_objective
@@ -55,6 +53,7 @@ from hab.core.rng import generator
 from hab.winds.month import MonthData
 
 log = logging.getLogger(__name__)
+
 
 def run_seed(cfg: Config, month: str, *keys: object) -> int:
     """A 31-bit seed for SB3/torch/the VecEnv, derived from `cfg.seed`, the month and `keys`."""
@@ -87,114 +86,61 @@ def train(
     """
     tc = cfg.train
     require_device(tc.device)
-    out_model, curve_csv = Path(out_model), Path(curve_csv)
     store = CheckpointStore(checkpoint_dir, training_fingerprint(cfg, run_key))
     store.lock()
     try:
         with learner_threads(tc.torch_threads):
-            return _train_locked(cfg, tc, make_env, out_model, curve_csv, store, run_key=run_key, tb_dir=tb_dir,
-                                 callbacks=callbacks, progress=progress, validate=validate)
+            return _train_locked(cfg, make_env, Path(out_model), Path(curve_csv), store, run_key, tb_dir,
+                                 callbacks, progress, validate if tc.select_best else None)
     finally:
         store.unlock()
 
 
-def _train_locked(cfg: Config, tc: Any, make_env: Callable[[int], VecEnv], out_model: Path, curve_csv: Path,
-                  store: CheckpointStore, *, run_key: str, tb_dir: str | Path | None,
-                  callbacks: Sequence[BaseCallback], progress: bool, validate: Callable[[DQN], float] | None) -> Path:
-    """`train` once the store's lock is held."""
+def _train_locked(cfg: Config, make_env: Callable[[int], VecEnv], out_model: Path, curve_csv: Path,
+                  store: CheckpointStore, run_key: str, tb_dir: str | Path | None, callbacks: Sequence[BaseCallback],
+                  progress: bool, validate: Callable[[DQN], float] | None) -> Path:
+    """`train` once the store's lock is held (`validate` None: no best-model selection)."""
+    tc = cfg.train
     ckpt = store.latest()
-    select = tc.select_best and validate is not None
-    best: Best | None = None
-    history: list[dict[str, Any]] = []
-    if ckpt is None:
-        env = make_env(run_seed(cfg, run_key, "env", 0))
-        model = new_model(cfg, env, run_seed(cfg, run_key, "model"), tb_dir)
-        curve = LearningCurve()
-        start = 0
-    else:
-        start = ckpt.steps
-        log.info("resuming %s from the checkpoint at %d steps", run_key, start)
-        env = make_env(run_seed(cfg, run_key, "env", start))
-        model = quiet_logger(with_update(learner_class(cfg).load(
-            ckpt.model, env=env, device=tc.device, tensorboard_log=None if tb_dir is None else str(tb_dir)), cfg), tb_dir)
-        model.load_replay_buffer(ckpt.replay_buffer)
-        model.set_random_seed(run_seed(cfg, run_key, "model", start))
-        curve = LearningCurve.read_csv(ckpt.curve)
-        curve.truncate(start)
-        best = ckpt.best
-        history = [dict(h) for h in ckpt.history]
-        if model.num_timesteps != start:
-            raise RuntimeError(f"checkpoint {ckpt.model}: holds {model.num_timesteps} steps, state says {start}")
-    t0 = time.monotonic()
-    segment = {"start_steps": start, "end_steps": start, "wall_s": 0.0,
-               "started_at": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
-
-    def segments(steps: int) -> list[dict[str, Any]]:
-        segment.update(end_steps=int(steps), wall_s=round(time.monotonic() - t0, 3))
-        return [*history, dict(segment)]
-
-    partial = store.partial_curve
-    curve.write_csv(partial)
-    curve_cb = LearningCurveCallback(curve, partial, tc.curve_every_steps, tc.curve_window_episodes)
-
-    def score(m: DQN) -> float:
-        assert validate is not None
-        steps = int(m.num_timesteps)
-        curve_cb.add_row(force=True)  # the training metrics beside the validation score
-        value = float(validate(m))
-        curve.set_validation(steps, value, float(getattr(m, "exploration_rate", np.nan)))
-        curve.write_csv(partial)
-        m.logger.record("eval/val_twr50", value)
-        prev = "none" if best is None else f"{best.score:.3f} at {best.steps}"
-        log.info("%s: validation TWR50 %.3f at %d steps (best so far %s)", run_key, value, steps, prev)
-        return value
-
-    def checkpoint(m: DQN, _steps: int) -> None:
-        nonlocal best
-        if select:
-            value = score(m)
-            if best is None or value > best.score:
-                path = store.best_path(int(m.num_timesteps))
-                with atomic_path(path) as tmp:
-                    m.save(tmp)
-                best = Best(int(m.num_timesteps), value, path)
-        store.save(m, curve, best if select else None, segments(int(m.num_timesteps)))
-
-    ckpt_cb = PeriodicCallback(tc.checkpoint_every_steps, checkpoint)
-    cbs: list[BaseCallback] = [curve_cb, ckpt_cb]
-    if progress:
-        cbs.append(TqdmCallback(tc.total_timesteps, desc=f"train {run_key}"))
-    cbs.extend(callbacks)
-    remaining = max(tc.total_timesteps - start, 0)
+    start = 0 if ckpt is None else ckpt.steps
+    env = make_env(run_seed(cfg, run_key, "env", start))
+    model = _resumed_model(cfg, env, ckpt, run_key, tb_dir)
+    curve = LearningCurve() if ckpt is None else LearningCurve.read_csv(ckpt.curve)
+    curve.truncate(start)
+    curve.write_csv(store.partial_curve)
+    curve_cb = LearningCurveCallback(curve, store.partial_curve, tc.curve_every_steps, tc.curve_window_episodes)
+    ckpt_cb = BestCheckpointCallback(store, curve_cb, tc.checkpoint_every_steps, validate, ckpt, run_key)
+    bar = [TqdmCallback(tc.total_timesteps, desc=f"train {run_key}")] if progress else []
     try:
-        model.learn(
-            total_timesteps=remaining,
-            callback=cbs,
-            reset_num_timesteps=start == 0,
-            log_interval=max(env.num_envs, 1),
-            tb_log_name="dqn",
-        )
+        model.learn(total_timesteps=max(tc.total_timesteps - start, 0), callback=[curve_cb, ckpt_cb, *bar, *callbacks],
+                    reset_num_timesteps=start == 0, log_interval=max(env.num_envs, 1), tb_log_name="dqn")
         curve_cb.add_row()
     finally:
         env.close()
-    if select and (best is None or best.steps != int(model.num_timesteps)):
-        value = score(model)
-        if best is None or value > best.score:
-            best = Best(int(model.num_timesteps), value, out_model)
-    if select and best is not None and best.model != out_model:
-        log.info("%s: writing the best model, %.3f validation TWR50 at %d of %d steps", run_key, best.score,
-                 best.steps, int(model.num_timesteps))
-        with atomic_path(out_model) as tmp:
-            shutil.copyfile(best.model, tmp)
-    else:
-        with atomic_path(out_model) as tmp:
-            model.save(tmp)
+    ckpt_cb.write_final(model, out_model)
     curve.write_csv(curve_csv)
-    record = run_record(run_key, store.fingerprint, tc.total_timesteps, int(model.num_timesteps),
-                        segments(int(model.num_timesteps)), best if select else None, out_model)
+    steps = int(model.num_timesteps)
+    record = run_record(run_key, store.fingerprint, tc.total_timesteps, steps, ckpt_cb.segments(steps), ckpt_cb.best,
+                        out_model)
     write_text_atomic(run_json_path(out_model), json.dumps(record, indent=1) + "\n")
     store.clear()
     return out_model
+
+
+def _resumed_model(cfg: Config, env: VecEnv, ckpt: Checkpoint | None, run_key: str, tb_dir: str | Path | None) -> DQN:
+    """A new learner on `env` (no checkpoint), else the checkpoint's, with its replay buffer and
+    generators seeded for the steps it resumes at."""
+    if ckpt is None:
+        return new_model(cfg, env, run_seed(cfg, run_key, "model"), tb_dir)
+    log.info("resuming %s from the checkpoint at %d steps", run_key, ckpt.steps)
+    model = learner_class(cfg).load(ckpt.model, env=env, device=cfg.train.device,
+                                    tensorboard_log=None if tb_dir is None else str(tb_dir))
+    model = quiet_logger(with_update(model, cfg), tb_dir)
+    model.load_replay_buffer(ckpt.replay_buffer)
+    model.set_random_seed(run_seed(cfg, run_key, "model", ckpt.steps))
+    if model.num_timesteps != ckpt.steps:
+        raise RuntimeError(f"checkpoint {ckpt.model}: holds {model.num_timesteps} steps, state says {ckpt.steps}")
+    return model
 
 
 # ---------------------------------------------------------------------------------------------
