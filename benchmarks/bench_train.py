@@ -7,7 +7,8 @@
 Needs the month's cubes (results/winds/{synthetic,forecast}/MONTH.zarr). For each profile:
 
 - end to end: `DQN.learn` on the month's HabVecEnv after the replay buffer holds
-  `learning_starts` transitions, env steps per second of wall time;
+  `learning_starts` transitions, env steps per second of wall time and per CPU second of the
+  process (all its threads: the one to compare on a machine shared with other work);
 - per vec step (one `env.step` of all n_envs balloons), the components, timed alone:
   simulator (`env.step` with random actions), policy inference (`model.predict` on the obs
   batch), replay buffer (`replay_buffer.add`), gradient steps (`model.train`, scaled by the
@@ -75,9 +76,9 @@ def bench_profile(cfg: Config, month: str, data: Any, steps: int, device: str) -
     kw = dqn_kwargs(cfg)
     warm = max(int(kw.get("learning_starts", 100)), kw.get("batch_size", 32)) + 20 * n
     model.learn(warm)  # fill the buffer past learning_starts, compile kernels
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     model.learn(steps, reset_num_timesteps=False)
-    wall = time.perf_counter() - t
+    wall, cpu = time.perf_counter() - t, time.process_time() - cpu
     done_steps = model.num_timesteps - warm
     vec_steps = done_steps / n
     e2e = wall / vec_steps
@@ -105,6 +106,7 @@ def bench_profile(cfg: Config, month: str, data: Any, steps: int, device: str) -
         "train_freq": freq,
         "gradient_steps": gs,
         "env_steps_per_s": done_steps / wall,
+        "env_steps_per_cpu_s": done_steps / cpu,
         "ms_per_vec_step": {k: 1e3 * v for k, v in parts.items()},
         "ms_per_gradient_step": 1e3 * grad_one,
         "wall_s": wall,
@@ -153,6 +155,7 @@ def _print(name: str, r: dict[str, Any], update: str, args: argparse.Namespace) 
           f"device {args.device}, gradient step: {update}")
     print(f"  end to end: {r['env_steps_per_s']:,.0f} env steps/s ({r['env_steps']:,} steps in {r['wall_s']:.1f} s); "
           f"{PAPER_STEPS / r['env_steps_per_s'] / 3600:,.1f} h for the paper's 150 M steps")
+    print(f"  per CPU second of the process: {r['env_steps_per_cpu_s']:,.0f} env steps (robust to other load)")
     print(f"  one gradient step: {r['ms_per_gradient_step']:.2f} ms")
     for k, v in r["ms_per_vec_step"].items():
         print(f"  {k:24s} {v:8.3f} ms per vec step  {100 * v / total:5.1f} %")
