@@ -183,6 +183,12 @@ train:
   # on validation_episodes fixed validation episodes; dqn.zip is the best one (false: the last one)
   select_best: true
   validation_episodes: 128
+  # The forecast planner (eval.forecast_planner, which sees what the DQN sees) as a teacher and as
+  # an adviser (docs/training.md, "The forecast planner in training"): teacher_decisions of its
+  # decisions written into the replay buffer before RL (0: none); planner_advice: the DQN observes
+  # the action the planner recommends (training and flight; about 3-4 times the training time)
+  teacher_decisions: 0
+  planner_advice: false
   dqn:
     learning_rate: 0.0005             # 2.5e-4 with the history observation: 0.01-0.03 lower (docs/training.md)
     buffer_size: 500000

@@ -200,6 +200,8 @@ properties:
       curriculum_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       select_best: {type: boolean}
       validation_episodes: {type: integer, minimum: 1}
+      teacher_decisions: {type: integer, minimum: 0}
+      planner_advice: {type: boolean}
       dqn:
         type: object
         additionalProperties: false

@@ -23,7 +23,10 @@ _STUDY_KEYS = keys_with("study")
 
 def model_keys(cfg: Config) -> tuple[str, ...]:
     """The config keys (sections or dotted keys, `Config.values`) a trained model depends on: those of
-    the `model` role (`MODEL_KEYS`, the same under every `cfg`)."""
+    the `model` role (`MODEL_KEYS`), and the forecast planner's settings where the planner teaches or
+    advises it (`train.teacher_decisions`, `train.planner_advice`)."""
+    if cfg.train.teacher_decisions > 0 or cfg.train.planner_advice:
+        return (*MODEL_KEYS, "eval.forecast_planner")
     return MODEL_KEYS
 
 

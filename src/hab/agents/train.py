@@ -44,6 +44,7 @@ from hab.agents.checkpoints import (
     run_record,
     training_fingerprint,
 )
+from hab.agents.demonstrations import planner_teacher
 from hab.agents.learners import learner_class, new_model, quiet_logger, require_device, with_update
 from hab.agents.update_kernel import learner_threads
 from hab.agents.validation import validation_objective
@@ -72,6 +73,7 @@ def train(
     callbacks: Sequence[BaseCallback] = (),
     progress: bool = True,
     validate: Callable[[DQN], float] | None = None,
+    teacher: Callable[[DQN, VecEnv], object] | None = None,
 ) -> Path:
     """Train (or resume) a DQN on the VecEnv `make_env(seed)` for cfg.train.total_timesteps env steps.
 
@@ -82,7 +84,8 @@ def train(
     The checkpoint directory is locked for the whole run (`CheckpointStore.lock`: a second
     trainer of it stops with `TrainingLocked`, touching nothing). During training the curve is
     kept beside the checkpoints; `curve_csv`, `out_model` and its `run_json_path` appear only
-    at the end, each atomically.
+    at the end, each atomically. A new learner (not a resumed one, whose replay buffer holds them
+    already) is first given to `teacher(learner, env)` (`hab.agents.demonstrations.planner_teacher`).
     """
     tc = cfg.train
     require_device(tc.device)
@@ -91,20 +94,23 @@ def train(
     try:
         with learner_threads(tc.torch_threads):
             return _train_locked(cfg, make_env, Path(out_model), Path(curve_csv), store, run_key, tb_dir,
-                                 callbacks, progress, validate if tc.select_best else None)
+                                 callbacks, progress, validate if tc.select_best else None, teacher)
     finally:
         store.unlock()
 
 
 def _train_locked(cfg: Config, make_env: Callable[[int], VecEnv], out_model: Path, curve_csv: Path,
                   store: CheckpointStore, run_key: str, tb_dir: str | Path | None, callbacks: Sequence[BaseCallback],
-                  progress: bool, validate: Callable[[DQN], float] | None) -> Path:
+                  progress: bool, validate: Callable[[DQN], float] | None,
+                  teacher: Callable[[DQN, VecEnv], object] | None = None) -> Path:
     """`train` once the store's lock is held (`validate` None: no best-model selection)."""
     tc = cfg.train
     ckpt = store.latest()
     start = 0 if ckpt is None else ckpt.steps
     env = make_env(run_seed(cfg, run_key, "env", start))
     model = _resumed_model(cfg, env, ckpt, run_key, tb_dir)
+    if ckpt is None and teacher is not None:
+        log.info("%s: the teacher's demonstrations: %s", run_key, teacher(model, env))
     curve = LearningCurve() if ckpt is None else LearningCurve.read_csv(ckpt.curve)
     curve.truncate(start)
     curve.write_csv(store.partial_curve)
@@ -167,12 +173,14 @@ def month_env_factory(
     episodes: Any,
     results_dir: str | Path = "results",
 ) -> Callable[[int], VecEnv]:
-    """`seed -> HabVecEnv` of `cfg.train.n_envs` balloons whose resets draw from `episodes`."""
+    """`seed -> HabVecEnv` of `cfg.train.n_envs` balloons whose resets draw from `episodes` (with the
+    forecast planner's advice in the observations when `train.planner_advice`)."""
+    from hab.agents.planner_advice import advised_env
     from hab.sim import make_vec_env
 
     def make(seed: int) -> VecEnv:
-        return make_vec_env(month, cfg.train.n_envs, config=cfg, seed=seed, results_dir=results_dir,
-                            episodes=episodes, winds=winds)
+        return advised_env(cfg, make_vec_env(month, cfg.train.n_envs, config=cfg, seed=seed, results_dir=results_dir,
+                                             episodes=episodes, winds=winds), winds[1])
 
     return make
 
@@ -266,4 +274,4 @@ def train_month(
         validate = validation_objective(cfg, month, data, cfg.train.validation_episodes, stream="validation")
     run_key = month if seed_index == 0 else f"{month}-seed{seed_index}"
     return train(cfg, make_env, out_model, curve_csv, checkpoint_dir, run_key=run_key, tb_dir=tb_dir,
-                 callbacks=cbs, progress=progress, validate=validate)
+                 callbacks=cbs, progress=progress, validate=validate, teacher=planner_teacher(cfg, data.forecast))

@@ -9,7 +9,8 @@ from collections.abc import Callable
 import numpy as np
 from stable_baselines3 import DQN
 
-from hab.agents.policies import DQNPolicy
+from hab.agents.planner_advice import advised_flight
+from hab.agents.policies import DQNPolicy, Policy
 from hab.agents.pool import EpisodePool, build_pool, lowest_threshold
 from hab.agents.rollout import run_batch
 from hab.core.config import Config
@@ -33,13 +34,15 @@ def validation_episodes(cfg: Config, pool: EpisodePool, n: int | None = None) ->
 
 
 def mean_twr50(model: DQN, make_sim: Callable[[int], BatchSimulator], episodes: Episodes,
-               interval_steps: int = 1) -> float:
-    """Mean TWR50 (0-1) of `model`'s greedy policy on `episodes`, flown as one batch.
+               interval_steps: int = 1, flown: Callable[[DQNPolicy], Policy] | None = None) -> float:
+    """Mean TWR50 (0-1) of `model`'s greedy policy on `episodes`, flown as one batch (as
+    `flown(policy)` flies it, e.g. `hab.agents.planner_advice.advised_flight`).
 
     `make_sim(n)` builds a fresh BatchSimulator of n balloons (with a fixed seed).
     """
     sim = make_sim(len(episodes))
-    metrics, _ = run_batch(DQNPolicy(model, interval_steps=interval_steps), sim, episodes)
+    policy = DQNPolicy(model, interval_steps=interval_steps)
+    metrics, _ = run_batch(policy if flown is None else flown(policy), sim, episodes)
     return float(np.mean(metrics["twr50"]))
 
 
@@ -62,4 +65,5 @@ def validation_objective(cfg: Config, month: str, data: MonthData, n: int, strea
     def make_sim(k: int) -> BatchSimulator:
         return BatchSimulator(data.synthetic, data.forecast, cfg.sim, k, generator(cfg.seed, stream, month, "sim"))
 
-    return lambda model: mean_twr50(model, make_sim, episodes, cfg.sim.control_interval_steps)
+    flown = advised_flight(cfg, data.forecast)
+    return lambda model: mean_twr50(model, make_sim, episodes, cfg.sim.control_interval_steps, flown)

@@ -506,6 +506,10 @@ class TrainConfig(Settings):
     # best-model selection: score at each checkpoint and the end on validation episodes, keep the best
     select_best: bool
     validation_episodes: int
+    # the forecast planner (eval.forecast_planner) as a teacher: this many of its decisions written into
+    # the replay buffer before RL (0: none); and its advice as an observation feature of the DQN
+    teacher_decisions: int
+    planner_advice: bool
     # stable-baselines3 DQN keyword arguments (net_arch goes into policy_kwargs).
     dqn: dict[str, Any]
 

@@ -172,14 +172,19 @@ def load_learned(name: str, month: str, cfg: Config, model_path: ModelPaths) -> 
 
 
 def _dqn(ctx: FactoryContext) -> PolicyFactory:
-    """A learned policy's (or an ensemble's) network; epsilon-greedy draws keyed "dqn" for the
-    learned ones, by name for an ensemble."""
+    """A learned policy's (or an ensemble's) network, flown with the forecast planner's advice when
+    the models were trained with it (`train.planner_advice`); epsilon-greedy draws keyed "dqn" for
+    the learned ones, by name for an ensemble."""
+    from hab.agents.planner_advice import advised_flight
+
     cfg = ctx.cfg
     dqn = load_learned(ctx.name, ctx.month, cfg, ctx.model_path)
+    flown = advised_flight(cfg, ctx.forecast)
     eps, key = cfg.eval.dqn_epsilon, "dqn" if get(ctx.name).per_seed else ctx.name
     if eps > 0.0:
-        return lambda b: dqn.exploring(eps, generator(cfg.seed, ctx.stream, ctx.month, "policy", key, b))
-    return lambda b: dqn
+        return lambda b: flown(dqn.exploring(eps, generator(cfg.seed, ctx.stream, ctx.month, "policy", key, b)))
+    policy = flown(dqn)
+    return lambda b: policy
 
 
 def _stay(ctx: FactoryContext) -> PolicyFactory:
