@@ -44,11 +44,10 @@ EXPECTED = [
     "ReplayBuffer.device", "ReplayBuffer.dones", "ReplayBuffer.full", "ReplayBuffer.n_envs",
     "ReplayBuffer.next_observations", "ReplayBuffer.observations", "ReplayBuffer.optimize_memory_usage",
     "ReplayBuffer.pos", "ReplayBuffer.rewards", "ReplayBuffer.sample", "ReplayBuffer.timeouts", "VecEnv.__init__",
-    "VecEnv._get_indices", "VecEnv._reset_options", "VecEnv._reset_seeds", "VecEnv._seeds", "VecEnv.close",
-    "VecEnv.env_is_wrapped", "VecEnv.env_method", "VecEnv.get_attr", "VecEnv.get_images", "VecEnv.num_envs",
-    "VecEnv.reset", "VecEnv.set_attr", "VecEnv.step_async", "VecEnv.step_wait", "VecEnvWrapper.__init__",
-    "VecEnvWrapper.reset", "VecEnvWrapper.step_wait", "VecEnvWrapper.venv", "sb3_contrib.QRDQN",
-    "stable_baselines3.DQN", "stable_baselines3.common.buffers.NStepReplayBuffer",
+    "VecEnv.close", "VecEnv.env_is_wrapped", "VecEnv.env_method", "VecEnv.get_attr", "VecEnv.get_images",
+    "VecEnv.num_envs", "VecEnv.reset", "VecEnv.seed", "VecEnv.set_attr", "VecEnv.step_async", "VecEnv.step_wait",
+    "VecEnvWrapper.__init__", "VecEnvWrapper.reset", "VecEnvWrapper.step_wait", "VecEnvWrapper.venv",
+    "sb3_contrib.QRDQN", "stable_baselines3.DQN", "stable_baselines3.common.buffers.NStepReplayBuffer",
     "stable_baselines3.common.buffers.ReplayBuffer", "stable_baselines3.common.callbacks.BaseCallback",
     "stable_baselines3.common.logger.Logger", "stable_baselines3.common.off_policy_algorithm.OffPolicyAlgorithm",
     "stable_baselines3.common.save_util.load_from_zip_file",
@@ -61,10 +60,6 @@ EXPECTED = [
     "stable_baselines3.common.vec_env.base_vec_env.VecEnvStepReturn", "stable_baselines3.dqn.policies.DQNPolicy",
     "stable_baselines3.dqn.policies.QNetwork",
 ]
-
-# The private VecEnv helpers that `hab.sim.vec_env.HabVecEnv` (outside the training stack) still
-# uses: SB3's seeding of `VecEnv.seed` taken at `reset`, and its index helper.
-VEC_ENV_PRIVATE = ["VecEnv._get_indices", "VecEnv._reset_options", "VecEnv._reset_seeds", "VecEnv._seeds"]
 
 # Names with a leading underscore that SB3 itself documents for subclasses to override: a custom
 # callback's hooks (SB3's guide, "Custom Callback": `_on_step`, `_on_training_start`, ...).
@@ -276,7 +271,7 @@ def test_the_sb3_names_hab_uses_are_the_listed_ones() -> None:
 
 
 def test_hab_uses_no_private_sb3_name() -> None:
-    assert private(sb3_names()) == VEC_ENV_PRIVATE
+    assert private(sb3_names()) == []
 
 
 def test_a_private_super_call_is_found(tmp_path: Path) -> None:

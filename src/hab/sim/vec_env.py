@@ -55,20 +55,25 @@ class HabVecEnv(VecEnv):
         self._actions = np.ones(sim.n, dtype=np.int64)
         self._t_start = time.time()
         self.last_info: dict[str, NDArray] = {}
+        self.next_seed: int | None = None
 
     def reset(self) -> NDArray[np.float32]:
         """Reset every balloon (reseeding the simulator when `seed` was called) and return obs (N, obs_dim)."""
-        seed = self._seeds[0] if self._seeds else None
-        if seed is not None:
-            self.sim.rng = np.random.default_rng(seed)
-        self._reset_seeds()
-        self._reset_options()
+        if self.next_seed is not None:
+            self.sim.rng = np.random.default_rng(self.next_seed)
+            self.next_seed = None
         self._t_start = time.time()
         obs = self.sim.reset()
         if self.render_mode is not None:
             self._tracks = [[] for _ in range(self.render_envs)]
             self._record()
         return obs
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Reseed the simulator's generator with `seed` at the next `reset` (None: leave it); the
+        per-env seeds SB3's `VecEnv.seed` reports (seed + i)."""
+        self.next_seed = None if seed is None else int(seed)
+        return [None if seed is None else int(seed) + i for i in range(self.num_envs)]
 
     def step_async(self, actions: NDArray) -> None:
         """Store the actions (N,) for `step_wait`."""
@@ -116,8 +121,8 @@ class HabVecEnv(VecEnv):
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """The simulator's attribute, once per selected env (there is one simulator); render_mode is the VecEnv's."""
         if attr_name == "render_mode":
-            return [self.render_mode for _ in self._get_indices(indices)]
-        return [getattr(self.sim, attr_name) for _ in self._get_indices(indices)]
+            return [self.render_mode for _ in env_indices(self.num_envs, indices)]
+        return [getattr(self.sim, attr_name) for _ in env_indices(self.num_envs, indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         """Set an attribute of the simulator (shared by all envs)."""
@@ -126,11 +131,11 @@ class HabVecEnv(VecEnv):
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
         """Call a simulator method once and report its result for each selected env."""
         result = getattr(self.sim, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._get_indices(indices)]
+        return [result for _ in env_indices(self.num_envs, indices)]
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         """No env is wrapped (the Monitor bookkeeping is built in)."""
-        return [False for _ in self._get_indices(indices)]
+        return [False for _ in env_indices(self.num_envs, indices)]
 
     def get_images(self) -> Sequence[NDArray[np.uint8]]:
         """RGB frames (H, W, 3 uint8) of the first `render_envs` balloons' episodes so far
@@ -144,6 +149,15 @@ class HabVecEnv(VecEnv):
         return [render.figure_rgb(render.episode_figure(np.asarray(track, dtype=np.float64), self.sim, i,
                                                         self.sim.cfg, fig=self._figures[i]))
                 for i, track in enumerate(self._tracks)]
+
+
+def env_indices(n_envs: int, indices: VecEnvIndices = None) -> list[int]:
+    """The env indices an SB3 `indices` argument selects of `n_envs` (None: all; an int: that one)."""
+    if indices is None:
+        return list(range(n_envs))
+    if isinstance(indices, int):
+        return [indices]
+    return list(indices)
 
 
 def make_vec_env(
