@@ -3,14 +3,16 @@
 
 Each variant is a config overlay (YAML) over the base config (`--config`, default config/config.yaml).
 For every variant, month and training seed it trains a model on the month's cubes in `--results`
-(reused when its file exists) and flies it, with greedy and the oracle beside it, on the month's
+(reused when its file exists) and flies it, and the seeds' ensemble, with greedy, the forecast
+planner and the oracle beside them, on the month's
 **validation** episodes: drawn by Table 5's protocol (`eval.episodes` counted episodes above
 `eval.score_threshold`) from the stream `hab.core.rng.VALIDATION_STREAM`, never from the test
 stream of the Table 5 episodes, which only the pipeline's final evaluation flies (a choice made on
 the reported episodes would inflate the reported margin). The comparison is
 `hab.evaluation.tables.policies_table`'s: mean TWR50 on the counted episodes with its 95 % interval
-over seeds, the paired difference to greedy and the share of the greedy-to-oracle gap closed, plus
-the training wall time. Results go to `--out` (CSV, one row per variant and month, marked
+over seeds, the paired differences to greedy and to the forecast planner (the DQN's and the
+ensemble's, `dqn_ensemble`: every seed's model as one controller) and the share of the
+greedy-to-oracle gap closed, plus the training wall time. Results go to `--out` (CSV, one row per variant and month, marked
 `episodes: validation`) and are printed.
 
     python -m benchmarks.train_variants --months 2023-01 2023-04 --seeds 3 \\
@@ -37,7 +39,7 @@ from hab.core.rng import VALIDATION_STREAM
 from hab.evaluation.episodes import read_eval, run_evaluate
 from hab.evaluation.tables import policies_table
 
-BASELINES = ("greedy", "oracle")
+BASELINES = ("greedy", "forecast_planner", "oracle")
 
 
 def baseline_key(cfg: Config) -> str:
@@ -47,7 +49,7 @@ def baseline_key(cfg: Config) -> str:
 
 
 def validation_eval(cfg: Config, month: str, policy: str, lay: Layout, out: Path,
-                    model: Path | None = None) -> pd.DataFrame:
+                    model: Path | Sequence[Path] | None = None) -> pd.DataFrame:
     """`policy`'s per-episode frame on `month`'s validation episodes, flown once into `out`."""
     if not out.exists():
         run_evaluate(month, policy, cfg, *lay.cubes(month), out, model_path=model, progress=False,
@@ -57,8 +59,9 @@ def validation_eval(cfg: Config, month: str, policy: str, lay: Layout, out: Path
 
 def run_variants(base: Config, variants: Mapping[str, dict[str, Any]], months: Sequence[str], seeds: int,
                  results: str | Path) -> pd.DataFrame:
-    """Train every variant (a config overlay over `base`) for `months` x `seeds` and compare it with
-    greedy and the oracle on the validation episodes; one row per variant and month."""
+    """Train every variant (a config overlay over `base`) for `months` x `seeds` and compare it (and
+    its seeds' ensemble) with greedy, the forecast planner and the oracle on the validation
+    episodes; one row per variant and month."""
     lay = Layout(results)
     runs = lay.root / "experiments" / "train_variants"
     rows = []
@@ -78,11 +81,13 @@ def run_variants(base: Config, variants: Mapping[str, dict[str, Any]], months: S
                     wall.append(time.time() - t0)
                 frames.append(validation_eval(cfg, month, "dqn", lay, root / "validation" / month / f"seed{k}.csv",
                                               model))
-            flights = {(month, "dqn"): frames}
+            models = [root / "models" / month / f"seed{k}" / "dqn.zip" for k in range(seeds)]
+            flights = {(month, "dqn"): frames, (month, "dqn_ensemble"): [
+                validation_eval(cfg, month, "dqn_ensemble", lay, root / "validation" / month / "ensemble.csv", models)]}
             for b in BASELINES:
                 flights[(month, b)] = [validation_eval(cfg, month, b, lay, baselines / month / f"{b}.csv")]
             table = policies_table(flights).set_index("policy")
-            r = table.loc["dqn"]
+            r, ens = table.loc["dqn"], table.loc["dqn_ensemble"]
             rows.append({
                 "variant": name, "month": month, "episodes": "validation", "seeds": seeds,
                 "dqn": r["counted_twr50_mean"], "dqn_ci_lo": r["counted_twr50_ci_lo"],
@@ -92,6 +97,10 @@ def run_variants(base: Config, variants: Mapping[str, dict[str, Any]], months: S
                 "minus_greedy": r["counted_twr50_minus_greedy"],
                 "minus_greedy_ci_lo": r["counted_twr50_minus_greedy_ci_lo"],
                 "minus_greedy_ci_hi": r["counted_twr50_minus_greedy_ci_hi"], "gap_closed": r["counted_gap_closed"],
+                "forecast_planner": table.loc["forecast_planner", "counted_twr50_mean"],
+                **{f"{who}minus_forecast_planner{end}": row[f"counted_twr50_minus_forecast_planner{end}"]
+                   for who, row in (("", r), ("ensemble_", ens)) for end in ("", "_ci_lo", "_ci_hi")},
+                "ensemble": ens["counted_twr50_mean"],
                 "train_s_per_seed": sum(wall) / len(wall) if wall else float("nan"),
             })
             print(pd.DataFrame(rows[-1:]).to_string(index=False, float_format=lambda x: f"{x:.3f}"), flush=True)

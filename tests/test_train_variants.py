@@ -58,7 +58,10 @@ def test_the_variant_runner_flies_validation_episodes_only(cfg, toy_results, str
     table = tv.run_variants(c, {"base": {}, "faster": {"train": {"dqn": {"learning_rate": 0.003}}}}, [MONTH], 1,
                             toy_results)
     assert table["variant"].tolist() == ["base", "faster"] and (table["episodes"] == "validation").all()
-    assert np.isfinite(table[["dqn", "greedy", "oracle", "minus_greedy"]].to_numpy()).all()
+    assert np.isfinite(table[["dqn", "greedy", "oracle", "minus_greedy", "forecast_planner", "minus_forecast_planner",
+                              "ensemble", "ensemble_minus_forecast_planner"]].to_numpy()).all()
+    # one seed: its ensemble is the model itself
+    np.testing.assert_allclose(table["ensemble"], table["dqn"])
     used = {k[0] for k in streams}
     assert TEST_STREAM not in used, sorted(used)
     assert VALIDATION_STREAM in used
