@@ -266,6 +266,10 @@ eval:
     beam: 4
     measured_decay_m: 1000.0
     measured_decay_s: 1.0e+9
+    # It decides when the DQN does (every sim.control_interval_steps steps, the action held in
+    # between, a search every ceil(replan_steps / control_interval_steps) decisions); true: at every
+    # simulator step, as the oracle does (finer control than the DQN has)
+    every_step: false
   # Figures: DQN trajectories drawn per month (highest TWR50), heatmap bins per axis and the
   # fewest episodes a heatmap bin needs to be shown.
   trajectories: 4

@@ -279,6 +279,7 @@ properties:
           beam: {type: integer, minimum: 1}
           measured_decay_m: {type: number, minimum: 0, description: "vertical e-folding (m) of the measured-minus-forecast wind added to the forecast (0: none)"}
           measured_decay_s: {type: number, minimum: 0, description: "e-folding (s) of that correction along the look-ahead (0: none)"}
+          every_step: {type: boolean, description: "act at every simulator step (true) or, as the DQN does, at its decisions every sim.control_interval_steps (false)"}
       trajectories: {type: integer, minimum: 1}
       heatmap_bins: {type: integer, minimum: 2}
       heatmap_min_count: {type: integer, minimum: 1}

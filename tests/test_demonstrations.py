@@ -7,9 +7,9 @@ import pytest
 from test_planner import planner_cfg
 from test_train import MONTH, Kill, short_sim, tiny, toy_results  # noqa: F401 - the fixture
 
-from hab.agents.demonstrations import fill_with_demonstrations, planner_decision_interval, planner_teacher
+from hab.agents.demonstrations import fill_with_demonstrations, planner_teacher
 from hab.agents.learners import new_model
-from hab.agents.planner import ForecastPlannerPolicy
+from hab.agents.planner import ForecastPlannerPolicy, decision_interval
 from hab.agents.pool import build_pool
 from hab.agents.studies import MODEL_KEYS, model_keys
 from hab.agents.train import load_month, month_env_factory, train_month
@@ -29,9 +29,9 @@ def toy_env(cfg, results, seed=1):
 
 
 def test_the_teacher_replans_at_its_own_interval_in_decisions():
-    assert planner_decision_interval(15, 10) == 2
-    assert planner_decision_interval(30, 10) == 3
-    assert planner_decision_interval(5, 10) == 1
+    assert decision_interval(15, 10) == 2
+    assert decision_interval(30, 10) == 3
+    assert decision_interval(5, 10) == 1
 
 
 def test_demonstrations_are_the_planners_flights_written_as_sb3_writes_transitions(cfg, toy_results):

@@ -1,19 +1,17 @@
 """The forecast planner as a teacher: its flights written into a learner's replay buffer before RL.
 
 `fill_with_demonstrations` flies the forecast planner (`hab.agents.planner.ForecastPlannerPolicy`,
-which sees what the DQN sees) in the training VecEnv for `decisions` decisions and adds every
+which sees what the DQN sees) in the training VecEnv for `n_decisions` decisions and adds every
 transition (observation, the planner's action, reward, next observation, done) to the learner's
 replay buffer exactly as SB3's own collection would (`ReplayBuffer.add`, the terminal observation
 of a finished episode as its next observation). Then RL starts as usual (SB3's `learn` resets the
 env): the demonstrations are replayed among the learner's own transitions until the buffer's ring
 overwrites them (after `buffer_size` decisions of training).
 
-The planner decides at the DQN's decisions (every `sim.control_interval_steps` simulator steps,
-the action held in between, as the DQN's is): at a replan it searches as in flight and its action
-is the go-to-altitude controller's toward the plan's first target; it replans every
-ceil(`replan_steps` / `control_interval_steps`) decisions, at least every decision. Every balloon
-of the VecEnv starts and ends its episodes together (all episodes are `sim.steps` long), so one
-search plans for all of them.
+The planner decides as it does in flight, at the DQN's decisions (`hab.agents.planner.PlannerDecisions`:
+every `sim.control_interval_steps` simulator steps, the action held in between). Every balloon of
+the VecEnv starts and ends its episodes together (all episodes are `sim.steps` long), so one search
+plans for all of them.
 """
 
 from __future__ import annotations
@@ -27,8 +25,7 @@ from numpy.typing import NDArray
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from hab.agents.planner import ForecastPlannerPolicy
-from hab.agents.policies import altitude_actions
+from hab.agents.planner import ForecastPlannerPolicy, PlannerDecisions
 from hab.core.config import Config
 from hab.sim.vec_env import HabVecEnv
 from hab.winds.lookup import ForecastWinds
@@ -43,35 +40,27 @@ class Demonstrations:
     mean_twr50: float
 
 
-def planner_decision_interval(replan_steps: int, control_interval_steps: int) -> int:
-    """Decisions between the teacher's searches: ceil(replan_steps / control_interval_steps), >= 1."""
-    return max(1, math.ceil(int(replan_steps) / max(int(control_interval_steps), 1)))
-
-
 def fill_with_demonstrations(buffer: ReplayBuffer, env: HabVecEnv, planner: ForecastPlannerPolicy,
-                             decisions: int) -> Demonstrations:
-    """Fly `planner` in `env` for at least `decisions` decisions (whole vec steps of `env.num_envs`)
+                             n_decisions: int) -> Demonstrations:
+    """Fly `planner` in `env` for at least `n_decisions` decisions (whole vec steps of `env.num_envs`)
     from a fresh reset and add each transition to `buffer`; returns what was added."""
-    if decisions <= 0:
+    if n_decisions <= 0:
         return Demonstrations(0, 0, float("nan"))
     sim = env.sim
-    every = planner_decision_interval(planner.cfg.replan_steps, sim.cfg.control_interval_steps)
     obs = env.reset()
-    planner.reset(sim)
-    vec_steps = math.ceil(decisions / env.num_envs)
-    target: NDArray[np.float64] | None = None
+    teacher = PlannerDecisions(planner, sim.cfg.control_interval_steps)
+    teacher.reset(sim)
+    vec_steps = math.ceil(n_decisions / env.num_envs)
     twr: list[float] = []
-    for k in range(vec_steps):
-        if target is None or k % every == 0:
-            target = planner.plan(sim)
-        actions = altitude_actions(sim.alt, target, planner.cfg.tolerance_m)
+    for _ in range(vec_steps):
+        actions = teacher.actions(sim)
         new_obs, rewards, dones, infos = env.step(actions)
         next_obs = new_obs.copy()
         for i in np.flatnonzero(dones):
             next_obs[i] = infos[i]["terminal_observation"]
             twr.append(float(infos[i]["twr50"]))
         if dones.any():
-            target = None  # new episodes: plan afresh
+            teacher.reset(sim)  # new episodes: plan afresh
         buffer.add(obs, next_obs, actions.reshape(-1, 1), rewards, dones, infos)
         obs = new_obs
     return Demonstrations(vec_steps * env.num_envs, len(twr), float(np.mean(twr)) if twr else float("nan"))

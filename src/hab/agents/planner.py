@@ -16,6 +16,15 @@ was of this kind): `hab.agents.oracle.RecedingHorizonSearch` with the look-ahead
   exp(-dt / measured_decay_s), j* the measurement nearest in altitude (`correction`). At a
   measured altitude, now, that is the measured wind: the measurement replaces the forecast there.
 
+It decides when the DQN does (`DecidingPlannerPolicy`, the default): at each of the DQN's decisions,
+every `sim.control_interval_steps` simulator steps, its action is the go-to-altitude controller's
+toward its plan's first target, held until the next decision, as the DQN's is; it searches afresh
+every ceil(`replan_steps` / `control_interval_steps`) decisions (`decision_interval`) and at every
+new episode (`PlannerDecisions`). With `eval.forecast_planner.every_step` it acts at every
+simulator step instead (`ForecastPlannerPolicy.act`, the oracle's way): more control than the DQN
+has, so not the comparison for a learner deciding every 10 minutes. The same decisions teach
+(`hab.agents.demonstrations`) and advise (`hab.agents.planner_advice`) the DQN.
+
 It never reads the synthetic (true) winds: its builder gets the forecast only, and what it reads
 of the real simulator is its state (`get_state`: position, altitude, the wind it moves with now,
 the history memory of the observation), i.e. what the balloon measures
@@ -25,12 +34,14 @@ flights are unchanged, where the oracle's change).
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hab.agents.oracle import RecedingHorizonSearch
+from hab.agents.policies import altitude_actions
 from hab.core.config import ForecastPlannerConfig, SimConfig
 from hab.sim.dynamics import ALT, LAT, LON, T, WU, WV
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
@@ -146,3 +157,67 @@ class ForecastPlannerPolicy(RecedingHorizonSearch):
                        self.cfg.measured_decay_s)
         X[WU] += c[:, 0]
         X[WV] += c[:, 1]
+
+
+def decision_interval(replan_steps: int, control_interval_steps: int) -> int:
+    """Decisions between the planner's searches when it decides as the DQN does:
+    ceil(replan_steps / control_interval_steps), at least 1."""
+    return max(1, math.ceil(int(replan_steps) / max(int(control_interval_steps), 1)))
+
+
+class PlannerDecisions:
+    """The forecast planner's action (N,) at each of the DQN's decisions: toward its plan's first
+    target, searched afresh every `decision_interval` decisions and after `reset`."""
+
+    def __init__(self, planner: ForecastPlannerPolicy, control_interval_steps: int) -> None:
+        self.planner = planner
+        self.every = decision_interval(planner.cfg.replan_steps, control_interval_steps)
+        self.target: NDArray[np.float64] | None = None
+        self.decisions = 0
+
+    def reset(self, sim: BatchSimulator) -> None:
+        """New episodes: search afresh at the next decision."""
+        self.planner.reset(sim)
+        self.target = None
+        self.decisions = 0
+
+    def actions(self, sim: BatchSimulator) -> NDArray[np.int64]:
+        """The action of every balloon of `sim` at this decision."""
+        if self.target is None or self.decisions % self.every == 0:
+            self.target = self.planner.plan(sim)
+        self.decisions += 1
+        return altitude_actions(sim.alt, self.target, self.planner.cfg.tolerance_m)
+
+
+class DecidingPlannerPolicy:
+    """The forecast planner deciding when the DQN does: every `interval_steps` simulator steps,
+    the action held in between (`decide` per decision, which `hab.agents.rollout.run_batch` holds
+    in the simulator; `act` per step)."""
+
+    name = "forecast_planner"
+
+    def __init__(self, planner: ForecastPlannerPolicy, interval_steps: int) -> None:
+        self.decisions = PlannerDecisions(planner, interval_steps)
+        self.interval_steps = int(interval_steps)
+        self.sim: BatchSimulator | None = None
+        self._held: NDArray[np.int64] | None = None
+        self._steps = 0
+
+    def reset(self, sim: BatchSimulator) -> None:
+        """Start a new batch on `sim`."""
+        self.decisions.reset(sim)
+        self.sim = sim
+        self._held = None
+        self._steps = 0
+
+    def decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
+        """The actions (N,) of one decision, on the simulator of the last `reset`."""
+        assert self.sim is not None, "DecidingPlannerPolicy.decide before reset"
+        return self.decisions.actions(self.sim)
+
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
+        """Actions (N,): a decision every `interval_steps` steps, held in between."""
+        if self._held is None or self._steps % self.interval_steps == 0:
+            self._held = self.decisions.actions(sim)
+        self._steps += 1
+        return self._held.copy()

@@ -2,8 +2,7 @@
 
 At each of the DQN's decisions the forecast planner (`hab.agents.planner.ForecastPlannerPolicy`,
 which sees what the DQN sees) gives the action its plan recommends (the go-to-altitude controller's
-toward the plan's first target; searched afresh every ceil(`replan_steps` /
-`control_interval_steps`) decisions, `hab.agents.demonstrations.planner_decision_interval`), and
+toward the plan's first target, the planner's own decisions: `hab.agents.planner.PlannerDecisions`), and
 the observation gains its one-hot (descend, stay, ascend): `N_ADVICE` entries in [0, 1] after the
 simulator's own. `AdvisedVecEnv` adds it in training (an SB3 `VecEnvWrapper`), `AdvisedDQNPolicy`
 in flight, the same way; both search for the whole batch at once (its balloons start and end their
@@ -20,9 +19,8 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env import VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from hab.agents.demonstrations import planner_decision_interval
-from hab.agents.planner import ForecastPlannerPolicy
-from hab.agents.policies import DQNPolicy, Policy, altitude_actions
+from hab.agents.planner import ForecastPlannerPolicy, PlannerDecisions
+from hab.agents.policies import DQNPolicy, Policy
 from hab.core.config import Config
 from hab.sim import BatchSimulator
 from hab.sim.actions import N_ACTIONS
@@ -33,27 +31,19 @@ N_ADVICE = N_ACTIONS
 
 
 class PlannerAdvice:
-    """The planner's recommended action at each decision, as (N, N_ADVICE) one-hot rows."""
+    """The planner's action at each decision (`hab.agents.planner.PlannerDecisions`) as (N, N_ADVICE)
+    one-hot rows."""
 
     def __init__(self, planner: ForecastPlannerPolicy, control_interval_steps: int) -> None:
-        self.planner = planner
-        self.every = planner_decision_interval(planner.cfg.replan_steps, control_interval_steps)
-        self.target: NDArray[np.float64] | None = None
-        self.decisions = 0
+        self.decisions = PlannerDecisions(planner, control_interval_steps)
 
     def reset(self, sim: BatchSimulator) -> None:
         """New episodes: search afresh at the next decision."""
-        self.planner.reset(sim)
-        self.target = None
-        self.decisions = 0
+        self.decisions.reset(sim)
 
     def advise(self, sim: BatchSimulator) -> NDArray[np.float32]:
         """The one-hot of the recommended action of every balloon of `sim` now (one decision)."""
-        if self.target is None or self.decisions % self.every == 0:
-            self.target = self.planner.plan(sim)
-        self.decisions += 1
-        actions = altitude_actions(sim.alt, self.target, self.planner.cfg.tolerance_m)
-        return np.eye(N_ADVICE, dtype=np.float32)[actions]
+        return np.eye(N_ADVICE, dtype=np.float32)[self.decisions.actions(sim)]
 
 
 def advised(obs: NDArray[np.floating], advice: NDArray[np.float32]) -> NDArray[np.float32]:

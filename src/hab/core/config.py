@@ -549,10 +549,12 @@ class ForecastPlannerConfig(OracleConfig):
     exp(-|dz| / measured_decay_m); 0: none) for about `measured_decay_s` of the look-ahead
     (weight exp(-dt / measured_decay_s); 0: none; the default 1e9 s: no decay over a look-ahead of
     hours). Its own defaults (converged on validation episodes, docs/evaluation.md): K = 18, a
-    150 s look-ahead step, replanning every 15 steps."""
+    150 s look-ahead step, replanning every 15 steps. It decides when the DQN does, every
+    `sim.control_interval_steps` steps (`every_step`: at every simulator step, the oracle's way)."""
 
     measured_decay_m: float
     measured_decay_s: float
+    every_step: bool
 
 
 @section("eval")

@@ -214,11 +214,13 @@ def _oracle(ctx: FactoryContext) -> PolicyFactory:
 
 
 def _forecast_planner(ctx: FactoryContext) -> PolicyFactory:
-    from hab.agents.planner import ForecastPlannerPolicy
+    from hab.agents.planner import DecidingPlannerPolicy, ForecastPlannerPolicy
 
     # the forecast alone: the planner gets no handle on the synthetic (true) winds
     planner = ForecastPlannerPolicy(ctx.forecast, ctx.cfg.sim, ctx.cfg.eval.forecast_planner)
-    return lambda b: planner
+    if ctx.cfg.eval.forecast_planner.every_step:
+        return lambda b: planner
+    return lambda b: DecidingPlannerPolicy(planner, ctx.cfg.sim.control_interval_steps)
 
 
 register(PolicySpec("dqn", "learned", _dqn, DQN_KEYS, order=0))
