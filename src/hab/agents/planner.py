@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hab.agents.oracle import RecedingHorizonSearch
-from hab.agents.policies import altitude_actions
+from hab.agents.policies import HeldDecisions, altitude_actions
 from hab.core.config import ForecastPlannerConfig, SimConfig
 from hab.sim.dynamics import ALT, LAT, LON, T, WU, WV
 from hab.winds.lookup import ForecastWinds, SyntheticWinds
@@ -189,35 +189,23 @@ class PlannerDecisions:
         return altitude_actions(sim.alt, self.target, self.planner.cfg.tolerance_m)
 
 
-class DecidingPlannerPolicy:
+class DecidingPlannerPolicy(HeldDecisions):
     """The forecast planner deciding when the DQN does: every `interval_steps` simulator steps,
-    the action held in between (`decide` per decision, which `hab.agents.rollout.run_batch` holds
-    in the simulator; `act` per step)."""
+    the action held in between (`hab.agents.policies.HeldDecisions`)."""
 
     name = "forecast_planner"
 
     def __init__(self, planner: ForecastPlannerPolicy, interval_steps: int) -> None:
         self.decisions = PlannerDecisions(planner, interval_steps)
         self.interval_steps = int(interval_steps)
-        self.sim: BatchSimulator | None = None
-        self._held: NDArray[np.int64] | None = None
-        self._steps = 0
 
-    def reset(self, sim: BatchSimulator) -> None:
-        """Start a new batch on `sim`."""
-        self.decisions.reset(sim)
-        self.sim = sim
-        self._held = None
-        self._steps = 0
+    def reset(self, sim: BatchSimulator | None) -> None:
+        """Start a new batch on `sim`: the planner searches afresh at its first decision."""
+        super().reset(sim)
+        if sim is not None:
+            self.decisions.reset(sim)
 
     def decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
         """The actions (N,) of one decision, on the simulator of the last `reset`."""
         assert self.sim is not None, "DecidingPlannerPolicy.decide before reset"
         return self.decisions.actions(self.sim)
-
-    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
-        """Actions (N,): a decision every `interval_steps` steps, held in between."""
-        if self._held is None or self._steps % self.interval_steps == 0:
-            self._held = self.decisions.actions(sim)
-        self._steps += 1
-        return self._held.copy()

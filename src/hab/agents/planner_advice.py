@@ -5,7 +5,7 @@ which sees what the DQN sees) gives the action its plan recommends (the go-to-al
 toward the plan's first target, the planner's own decisions: `hab.agents.planner.PlannerDecisions`), and
 the observation gains its one-hot (descend, stay, ascend): `N_ADVICE` entries in [0, 1] after the
 simulator's own. `AdvisedVecEnv` adds it in training (an SB3 `VecEnvWrapper`), `AdvisedDQNPolicy`
-in flight, the same way; both search for the whole batch at once (its balloons start and end their
+in flight (a decision at a time, held in the simulator), the same way; both search for the whole batch at once (its balloons start and end their
 episodes together).
 """
 
@@ -20,7 +20,7 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from hab.agents.planner import ForecastPlannerPolicy, PlannerDecisions
-from hab.agents.policies import DQNPolicy, Policy
+from hab.agents.policies import DQNPolicy, HeldDecisions, Policy
 from hab.core.config import Config
 from hab.sim import BatchSimulator
 from hab.sim.actions import N_ACTIONS
@@ -83,9 +83,9 @@ class AdvisedVecEnv(VecEnvWrapper):
         return advised(obs, self.last), rewards, dones, infos
 
 
-class AdvisedDQNPolicy:
-    """A DQN trained on advised observations, flown with the same advice (`act`, one simulator step
-    at a time: a decision every `interval_steps`, held in between)."""
+class AdvisedDQNPolicy(HeldDecisions):
+    """A DQN trained on advised observations, flown with the same advice: a decision every
+    `interval_steps` simulator steps, held in between (`hab.agents.policies.HeldDecisions`)."""
 
     name = "dqn_advised"
 
@@ -93,21 +93,17 @@ class AdvisedDQNPolicy:
         self.dqn = dqn
         self.advice = PlannerAdvice(planner, interval_steps)
         self.interval_steps = int(interval_steps)
-        self._held: NDArray[np.int64] | None = None
-        self._steps = 0
 
-    def reset(self, sim: BatchSimulator) -> None:
-        """Start a new batch."""
-        self.advice.reset(sim)
-        self._held = None
-        self._steps = 0
+    def reset(self, sim: BatchSimulator | None) -> None:
+        """Start a new batch on `sim`: the planner searches afresh at its first decision."""
+        super().reset(sim)
+        if sim is not None:
+            self.advice.reset(sim)
 
-    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
-        """Actions (N,): the network's on the advised observation at a decision, held in between."""
-        if self._held is None or self._steps % self.interval_steps == 0:
-            self._held = self.dqn.decide(advised(obs, self.advice.advise(sim)))
-        self._steps += 1
-        return self._held.copy()
+    def decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
+        """The network's actions (N,) on the advised observation, on the simulator of the last `reset`."""
+        assert self.sim is not None, "AdvisedDQNPolicy.decide before reset"
+        return self.dqn.decide(advised(obs, self.advice.advise(self.sim)))
 
 
 def advised_env(cfg: Config, env: HabVecEnv, forecast: ForecastWinds) -> HabVecEnv | AdvisedVecEnv:

@@ -163,7 +163,32 @@ class GreedyPolicy:
         return altitude_actions(sim.alt, self.target_altitude(sim), self.tolerance_m)
 
 
-class DQNPolicy:
+class HeldDecisions:
+    """A policy that decides every `interval_steps` simulator steps (`decide`, the actions (N,) of one
+    decision, which `hab.agents.rollout.run_batch` holds in the simulator) and, flown one step at a
+    time (`act`), holds its last decision in between. `sim` is the simulator of the last `reset`."""
+
+    interval_steps: int = 1
+
+    def reset(self, sim: BatchSimulator | None) -> None:
+        """Start a new batch on `sim`: the next step is a decision."""
+        self.sim: BatchSimulator | None = sim
+        self._held: NDArray[np.int64] | None = None
+        self._steps = 0
+
+    def decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
+        """The actions (N,) of one decision."""
+        raise NotImplementedError
+
+    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
+        """Actions (N,): a decision at every `interval_steps`-th step, the held ones in between."""
+        if self._held is None or self._steps % self.interval_steps == 0:
+            self._held = self.decide(obs)
+        self._steps += 1
+        return self._held.copy()
+
+
+class DQNPolicy(HeldDecisions):
     """A trained stable-baselines3 DQN, greedy (deterministic) on the whole batch at once, or
     epsilon-greedy (`exploring`).
 
@@ -195,8 +220,7 @@ class DQNPolicy:
         # decide every `interval_steps` steps and hold the action in between (sim.control_interval_steps),
         # as the training env does; the batch's balloons step in lockstep
         self.interval_steps = int(interval_steps)
-        self._held: NDArray[np.int64] | None = None
-        self._steps = 0
+        self.reset(None)
         shape = model.observation_space.shape
         self.obs_dim = int(shape[0]) if shape else None
         self.members = tuple(members)  # further networks of an ensemble (`ensemble`), same observation
@@ -247,20 +271,6 @@ class DQNPolicy:
         except Exception as exc:  # noqa: BLE001 - name the file whatever SB3 raised
             raise ValueError(f"cannot load DQN model {path}: {exc}") from exc
         return cls(model, source=str(path))
-
-    def reset(self, sim: BatchSimulator) -> None:
-        """Start a new batch: the next step is a decision."""
-        self._held = None
-        self._steps = 0
-
-    def act(self, obs: NDArray[np.floating], sim: BatchSimulator) -> NDArray[np.int64]:
-        """Actions (N,): the network's at every `interval_steps`-th step, the held ones in between."""
-        if self._held is not None and self._steps % self.interval_steps != 0:
-            self._steps += 1
-            return self._held.copy()
-        self._held = self.decide(obs)
-        self._steps += 1
-        return self._held.copy()
 
     def decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
         """The actions (N,) of one decision: the Q-network's greedy ones (epsilon-greedy when exploring).
