@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 
-from hab.report.timings import benchmark_summary, format_minutes, main, stage_markdown, stage_times
+from hab.report.timings import benchmark_summary, format_minutes, main, recorded_stage_times, stage_markdown, stage_times
 
 
 def _tsv(path, s: float, cpu: float | None = None) -> None:  # noqa: ANN001
@@ -43,5 +43,19 @@ def test_the_demo_records_its_wall_time(tmp_path, capsys) -> None:  # noqa: ANN0
     main(["--results", str(tmp_path), "--wall-s", "833.4", "--commit", "abc1234"])
     out = capsys.readouterr().out
     assert "make demo: 13 min 53 s wall time" in out and "| forecast scores | 1 |" in out
-    assert json.loads((tmp_path / "benchmarks" / "demo.json").read_text()) == {"wall_s": 833.4, "commit": "abc1234"}
+    record = json.loads((tmp_path / "benchmarks" / "demo.json").read_text())
+    assert record["wall_s"] == 833.4 and record["commit"] == "abc1234"
     assert format_minutes(42.4) == "42 s" and format_minutes(60) == "1 min 0 s"
+
+
+def test_the_demo_record_keeps_its_own_stage_table_when_other_targets_add_jobs(tmp_path) -> None:  # noqa: ANN001
+    """`other_years` and `paper_experiments` write benchmark files into the same stage folders after
+    the demo: the README's table is the one recorded at the demo's end."""
+    rules = tmp_path / "benchmarks" / "rules"
+    _tsv(rules / "eval" / "2023-07" / "greedy.tsv", 10.0, 9.0)
+    main(["--results", str(tmp_path), "--wall-s", "60", "--commit", "abc1234"])
+    _tsv(rules / "eval" / "2022-07" / "greedy.tsv", 30.0, 9.0)  # another target's job, later
+    record = json.loads((tmp_path / "benchmarks" / "demo.json").read_text())
+    assert recorded_stage_times(record, tmp_path).set_index("part").loc["evaluation", "jobs"] == 1
+    assert stage_times(tmp_path).set_index("part").loc["evaluation", "jobs"] == 2
+    assert recorded_stage_times({"wall_s": 60}, tmp_path).set_index("part").loc["evaluation", "jobs"] == 2

@@ -29,7 +29,7 @@ import yaml
 
 from hab.core.io import write_text_atomic
 from hab.report.html import PAPER_VALUES
-from hab.report.timings import demo_record_path, format_minutes, stage_markdown, stage_times
+from hab.report.timings import demo_record_path, format_minutes, recorded_stage_times, stage_markdown
 
 BEGIN = "<!-- results:begin -->"
 END = "<!-- results:end -->"
@@ -159,7 +159,7 @@ def results_block(results_dir: str | Path, commit: str, date: str) -> str:
                   "(two jobs at a time on 2 cores):", ""]
     else:
         parts += ["Job time per stage (no `make demo` wall time recorded):", ""]
-    parts += [stage_markdown(stage_times(root)), "",
+    parts += [stage_markdown(recorded_stage_times(demo, root)), "",
               "Forecast score per month (the paper's Tables 3 and 4 in brackets, real SW USA data):", "",
               score_markdown(pd.read_csv(root / "tables" / "forecast_score_zero.csv"),
                              pd.read_csv(root / "tables" / "forecast_score_mean.csv"), paper), "",

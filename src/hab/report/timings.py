@@ -78,12 +78,23 @@ def demo_record_path(results_dir: str | Path = "results") -> Path:
     return Path(results_dir) / "benchmarks" / "demo.json"
 
 
-def write_demo_record(results_dir: str | Path, wall_s: float, commit: str) -> Path:
-    """Record a demo run's wall time (s, install excluded) and the commit it ran (atomically)."""
+def write_demo_record(results_dir: str | Path, wall_s: float, commit: str, stages: pd.DataFrame | None = None) -> Path:
+    """Record a demo run's wall time (s, install excluded), the commit it ran and its stage table
+    (`stage_times` at its end: targets run later add their own jobs to the benchmark folders),
+    atomically."""
     path = demo_record_path(results_dir)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(path, json.dumps({"wall_s": round(float(wall_s), 1), "commit": commit}) + "\n")
+    record: dict[str, object] = {"wall_s": round(float(wall_s), 1), "commit": commit}
+    if stages is not None:
+        record["stages"] = stages.to_dict("records")
+    write_text_atomic(path, json.dumps(record) + "\n")
     return path
+
+
+def recorded_stage_times(record: Mapping[str, object], results_dir: str | Path = "results") -> pd.DataFrame:
+    """The stage table a demo record holds (`write_demo_record`), else today's `stage_times`."""
+    stages = record.get("stages")
+    return pd.DataFrame(stages) if isinstance(stages, list) and stages else stage_times(results_dir)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -95,7 +106,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     table = stage_times(args.results)
     if args.wall_s is not None:
-        write_demo_record(args.results, args.wall_s, args.commit)
+        write_demo_record(args.results, args.wall_s, args.commit, table)
         print(f"make demo: {format_minutes(args.wall_s)} wall time (install excluded)")
     if len(table):
         print(stage_markdown(table))
