@@ -256,27 +256,37 @@ def test_resume_keeps_exploration_schedule_mid_decay(cfg, tmp_path):
         assert eps == pytest.approx(max(0.5 - 0.4 * (steps - 8) / 1980, 0.1), abs=1e-6)
 
 
-def test_the_best_checkpoint_is_the_earliest_of_equal_scores_and_each_is_validated_once(cfg, tmp_path):
-    """Scores 0.2, 0.5, 0.5, 0.4 at the four checkpoints (the last one at the end): the model
-    written is the first 0.5 (800 steps), the end is not validated twice, and every checkpoint's
-    score is in the curve."""
+@pytest.mark.parametrize(("scores", "validated", "written", "best"), [
+    # the last checkpoint is not the best: the model that ends the run (after SB3's last gradient
+    # steps) is scored too, and the earliest of the equal best checkpoints is written
+    ([0.2, 0.5, 0.5, 0.4, 0.45], [400, 800, 1200, 1600, 1600], 800, (800, 0.5)),
+    # the model that ends the run scores best: it is the one written
+    ([0.2, 0.5, 0.5, 0.4, 0.7], [400, 800, 1200, 1600, 1600], 1600, (1600, 0.7)),
+    # the last checkpoint is the best: it is written, and the end is not scored again
+    ([0.2, 0.5, 0.5, 0.6], [400, 800, 1200, 1600], 1600, (1600, 0.6)),
+])
+def test_the_best_model_is_the_earliest_of_equal_scores_over_the_checkpoints_and_the_end(
+        cfg, tmp_path, scores, validated, written, best):
+    """Scores at the four checkpoints (the last one at the run's last env step) and, where asked, at
+    the end: the model written is the best, the earliest on ties; every score is in the curve (the
+    end's in the last checkpoint's row, which it follows)."""
     cfg = tiny(cfg, total_timesteps=1600, checkpoint_every_steps=400)
-    scores = iter([0.2, 0.5, 0.5, 0.4])
+    given = iter(scores)
     seen: list[int] = []
 
     def validate(model: DQN) -> float:
         seen.append(int(model.num_timesteps))
-        return next(scores)
+        return next(given)
 
     out = tmp_path / "dqn.zip"
     train(cfg, lambda seed: LayerVecEnv(n_envs=8, length=40, seed=seed), out, tmp_path / "curve.csv",
           tmp_path / "ck", run_key="toy", progress=False, validate=validate)
-    assert seen == [400, 800, 1200, 1600]
-    assert DQN.load(out).num_timesteps == 800
+    assert seen == validated
+    assert DQN.load(out).num_timesteps == written
     curve = pd.read_csv(tmp_path / "curve.csv").dropna(subset=["val_twr50"])
-    assert curve["steps"].tolist() == seen and curve["val_twr50"].tolist() == [0.2, 0.5, 0.5, 0.4]
+    assert curve["steps"].tolist() == [400, 800, 1200, 1600] and curve["val_twr50"].tolist() == [*scores[:3], scores[-1]]
     run = json.loads(run_json_path(out).read_text())
-    assert run["best"] == {"steps": 800, "val_twr50": 0.5} and run["steps"] == 1600
+    assert run["best"] == {"steps": best[0], "val_twr50": best[1]} and run["steps"] == 1600
 
 
 class BlasThreads(BaseCallback):

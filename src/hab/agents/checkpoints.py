@@ -195,8 +195,8 @@ class BestCheckpointCallback(PeriodicCallback):
     (its file, steps and score) and the run's segments, so that both survive a resume.
 
     `resumed` is the checkpoint the run resumes from (None: a fresh run), whose best and segments
-    carry on. `write_final` ends the run: it scores the last model (unless it was just scored) and
-    writes the best one (without `validate`, the last) to the final path.
+    carry on. `write_final` ends the run: it scores the last model (unless the best is the
+    checkpoint at its steps) and writes the best one (without `validate`, the last) to the final path.
     """
 
     def __init__(self, store: CheckpointStore, curve_cb: LearningCurveCallback, every_steps: int,
@@ -207,7 +207,6 @@ class BestCheckpointCallback(PeriodicCallback):
         self.validate = validate
         self.run_key = run_key
         self.best: Best | None = resumed.best if resumed is not None and validate is not None else None
-        self.scored_at: int | None = None
         self.history = [] if resumed is None else [dict(h) for h in resumed.history]
         start = 0 if resumed is None else resumed.steps
         self.segment: dict[str, Any] = {
@@ -233,7 +232,6 @@ class BestCheckpointCallback(PeriodicCallback):
         steps = int(model.num_timesteps)
         self.curve_cb.add_row(force=True)  # the training metrics beside the validation score
         value = float(self.validate(model))
-        self.scored_at = steps
         self.curve_cb.curve.set_validation(steps, value, float(getattr(model, "exploration_rate", math.nan)))
         self.curve_cb.curve.write_csv(self.store.partial_curve)
         model.logger.record("eval/val_twr50", value)
@@ -246,10 +244,12 @@ class BestCheckpointCallback(PeriodicCallback):
             self.best = Best(steps, value, path)
 
     def write_final(self, model: DQN, out_model: Path) -> None:
-        """Write the run's model to `out_model` atomically: the best on validation (the last model
-        scored first unless it just was), the last model without `validate`."""
+        """Write the run's model to `out_model` atomically: the best on validation, the last model
+        without `validate`. The last model is scored first unless the best is the checkpoint at its
+        steps: SB3 takes the run's last gradient steps after the callbacks of its last env step, so
+        the model that ends the run is not the one its last checkpoint scored."""
         steps = int(model.num_timesteps)
-        if self.validate is not None and self.scored_at != steps:
+        if self.validate is not None and (self.best is None or self.best.steps != steps):
             self.consider(model, out_model, save=False)  # when best, the last model is written below
         with atomic_path(out_model) as tmp:
             if self.best is not None and self.best.model != out_model:
