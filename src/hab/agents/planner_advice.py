@@ -5,8 +5,8 @@ which sees what the DQN sees) gives the action its plan recommends (the go-to-al
 toward the plan's first target, the planner's own decisions: `hab.agents.planner.PlannerDecisions`), and
 the observation gains its one-hot (descend, stay, ascend): `N_ADVICE` entries in [0, 1] after the
 simulator's own. `AdvisedVecEnv` adds it in training (an SB3 `VecEnvWrapper`), `AdvisedDQNPolicy`
-in flight (a decision at a time, held in the simulator), the same way; both search for the whole batch at once (its balloons start and end their
-episodes together).
+(the deciding planner whose decision the network reads) in flight, the same way; both search for
+the whole batch at once (its balloons start and end their episodes together).
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env import VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from hab.agents.planner import ForecastPlannerPolicy, PlannerDecisions
-from hab.agents.policies import DQNPolicy, HeldDecisions, Policy
+from hab.agents.planner import DecidingPlannerPolicy, ForecastPlannerPolicy, PlannerDecisions
+from hab.agents.policies import DQNPolicy, Policy
 from hab.core.config import Config
 from hab.sim import BatchSimulator
 from hab.sim.actions import N_ACTIONS
@@ -30,20 +30,9 @@ from hab.winds.lookup import ForecastWinds
 N_ADVICE = N_ACTIONS
 
 
-class PlannerAdvice:
-    """The planner's action at each decision (`hab.agents.planner.PlannerDecisions`) as (N, N_ADVICE)
-    one-hot rows."""
-
-    def __init__(self, planner: ForecastPlannerPolicy, control_interval_steps: int) -> None:
-        self.decisions = PlannerDecisions(planner, control_interval_steps)
-
-    def reset(self, sim: BatchSimulator) -> None:
-        """New episodes: search afresh at the next decision."""
-        self.decisions.reset(sim)
-
-    def advise(self, sim: BatchSimulator) -> NDArray[np.float32]:
-        """The one-hot of the recommended action of every balloon of `sim` now (one decision)."""
-        return np.eye(N_ADVICE, dtype=np.float32)[self.decisions.actions(sim)]
+def one_hot(actions: NDArray[np.int64]) -> NDArray[np.float32]:
+    """The advice rows (N, N_ADVICE) of the planner's actions (N,)."""
+    return np.eye(N_ADVICE, dtype=np.float32)[actions]
 
 
 def advised(obs: NDArray[np.floating], advice: NDArray[np.float32]) -> NDArray[np.float32]:
@@ -62,14 +51,14 @@ class AdvisedVecEnv(VecEnvWrapper):
                            np.concatenate([box.high, np.ones(N_ADVICE, np.float32)]), dtype=np.float32)
         super().__init__(venv, observation_space=space)
         self.sim: BatchSimulator = venv.sim
-        self.advice = PlannerAdvice(planner, self.sim.cfg.control_interval_steps)
+        self.decisions = PlannerDecisions(planner, self.sim.cfg.control_interval_steps)
         self.last = np.zeros((venv.num_envs, N_ADVICE), np.float32)
 
     def reset(self) -> NDArray[np.float32]:
         """Reset every balloon and return the advised first observations."""
         obs = self.venv.reset()
-        self.advice.reset(self.sim)
-        self.last = self.advice.advise(self.sim)
+        self.decisions.reset(self.sim)
+        self.last = one_hot(self.decisions.actions(self.sim))
         return advised(obs, self.last)
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -78,32 +67,25 @@ class AdvisedVecEnv(VecEnvWrapper):
         for i in np.flatnonzero(dones):
             infos[i]["terminal_observation"] = advised(infos[i]["terminal_observation"][None], self.last[i:i + 1])[0]
         if dones.any():
-            self.advice.reset(self.sim)
-        self.last = self.advice.advise(self.sim)
+            self.decisions.reset(self.sim)
+        self.last = one_hot(self.decisions.actions(self.sim))
         return advised(obs, self.last), rewards, dones, infos
 
 
-class AdvisedDQNPolicy(HeldDecisions):
-    """A DQN trained on advised observations, flown with the same advice: a decision every
-    `interval_steps` simulator steps, held in between (`hab.agents.policies.HeldDecisions`)."""
+class AdvisedDQNPolicy(DecidingPlannerPolicy):
+    """A DQN trained on advised observations, flown with the same advice: at each decision (every
+    `interval_steps` simulator steps, held in between) the planner's action, one-hot, ends the
+    observation the network decides on."""
 
     name = "dqn_advised"
 
     def __init__(self, dqn: DQNPolicy, planner: ForecastPlannerPolicy, interval_steps: int) -> None:
+        super().__init__(planner, interval_steps)
         self.dqn = dqn
-        self.advice = PlannerAdvice(planner, interval_steps)
-        self.interval_steps = int(interval_steps)
-
-    def reset(self, sim: BatchSimulator | None) -> None:
-        """Start a new batch on `sim`: the planner searches afresh at its first decision."""
-        super().reset(sim)
-        if sim is not None:
-            self.advice.reset(sim)
 
     def decide(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
-        """The network's actions (N,) on the advised observation, on the simulator of the last `reset`."""
-        assert self.sim is not None, "AdvisedDQNPolicy.decide before reset"
-        return self.dqn.decide(advised(obs, self.advice.advise(self.sim)))
+        """The network's actions (N,) on the observation advised by the planner's decision."""
+        return self.dqn.decide(advised(obs, one_hot(super().decide(obs))))
 
 
 def advised_env(cfg: Config, env: HabVecEnv, forecast: ForecastWinds) -> HabVecEnv | AdvisedVecEnv:
